@@ -1,0 +1,10 @@
+#pragma once
+// The guff subcommands. Each takes the whole argv and the index of its first own argument, and
+// returns the process exit code (0 success, 1 error; a command may document others).
+
+namespace guff::cli {
+
+int inspect_main(int argc, char** argv, int first);
+int sample_main(int argc, char** argv, int first);
+
+}  // namespace guff::cli

@@ -1,0 +1,38 @@
+// guff: the Guff command-line client.
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "commands.h"
+
+namespace {
+
+constexpr const char* kUsage = R"(guff — networked character animation, command-line client
+
+usage: guff COMMAND [ARGS...]
+
+offline commands (no server needed):
+  inspect MESH.md5mesh [--anim ANIM.md5anim] [--frames 0,1,139] [--json]
+                      summary of a model (and an animation); --json: the guff.inspect.v1 document
+  sample [DIR]        write the built-in sample soldier (md5mesh + md5anims) into DIR
+                      (default: ./guff-sample)
+
+  help                this text
+
+Exit codes: 0 success, 1 error (the message is on stderr).
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "help") == 0 || std::strcmp(argv[1], "--help") == 0 ||
+      std::strcmp(argv[1], "-h") == 0) {
+    std::fputs(kUsage, argc < 2 ? stderr : stdout);
+    return argc < 2 ? 1 : 0;
+  }
+  const std::string command = argv[1];
+  if (command == "inspect") return guff::cli::inspect_main(argc, argv, 2);
+  if (command == "sample") return guff::cli::sample_main(argc, argv, 2);
+  std::fprintf(stderr, "guff: unknown command '%s' (try 'guff help')\n", command.c_str());
+  return 1;
+}

@@ -1,0 +1,22 @@
+# guff_options: the compile options every Guff target links (warnings, sanitizers).
+add_library(guff_options INTERFACE)
+target_compile_features(guff_options INTERFACE cxx_std_20)
+target_compile_options(guff_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
+  -Wnull-dereference -Wformat=2 -Wimplicit-fallthrough)
+if(GUFF_WERROR)
+  target_compile_options(guff_options INTERFACE -Werror)
+endif()
+if(GUFF_SANITIZE)
+  target_compile_options(guff_options INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(guff_options INTERFACE -fsanitize=address,undefined)
+endif()
+# Generated code (protobuf) links this instead: same sanitizers, no warnings policy.
+add_library(guff_options_generated INTERFACE)
+if(GUFF_SANITIZE)
+  target_compile_options(guff_options_generated INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(guff_options_generated INTERFACE -fsanitize=address,undefined)
+endif()

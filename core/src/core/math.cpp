@@ -1,0 +1,38 @@
+#include "guff/core/math.h"
+
+#include <algorithm>
+
+namespace guff {
+namespace {
+double dot4(const Quat& a, const Quat& b) {
+  return static_cast<double>(a.w) * b.w + static_cast<double>(a.x) * b.x + static_cast<double>(a.y) * b.y +
+         static_cast<double>(a.z) * b.z;
+}
+}  // namespace
+
+Quat slerp_reference(const Quat& a, const Quat& b, double t) {
+  double dot = dot4(a, b);
+  double s = 1.0;
+  if (dot < 0.0) { dot = -dot; s = -1.0; }
+  dot = std::min(dot, 1.0);
+  const double angle = std::acos(dot);
+  double wa, wb;
+  if (angle < 1e-9) {
+    wa = 1.0 - t;
+    wb = t;
+  } else {
+    const double sn = std::sin(angle);
+    wa = std::sin((1.0 - t) * angle) / sn;
+    wb = std::sin(t * angle) / sn;
+  }
+  wb *= s;
+  const auto mix = [&](float x, float y) { return static_cast<float>(wa * static_cast<double>(x) + wb * static_cast<double>(y)); };
+  return Quat(mix(a.w, b.w), mix(a.x, b.x), mix(a.y, b.y), mix(a.z, b.z));
+}
+
+float rotation_angle_between(const Quat& a, const Quat& b) {
+  const double dot = std::fabs(dot4(a, b));
+  return static_cast<float>(2.0 * std::acos(std::min(dot, 1.0)));
+}
+
+}  // namespace guff

@@ -1,0 +1,40 @@
+#include "guff/rig/skeleton.h"
+
+namespace guff {
+
+Result<std::shared_ptr<const Skeleton>> Skeleton::build(const md5::MeshFile& mesh, std::string_view file_name) {
+  const auto fail = [&](std::string message) {
+    return Error{std::string(file_name), 0, 0, std::move(message)};
+  };
+  const size_t n = mesh.joints.size();
+  if (n == 0) return fail("model has no joints");
+  if (mesh.joints[0].parent >= 0) return fail("joint 0 (\"" + mesh.joints[0].name + "\") must be the root");
+  std::shared_ptr<Skeleton> s(new Skeleton());
+  s->parents_.resize(n);
+  s->names_.resize(n);
+  s->bind_model_.resize(n);
+  s->bind_local_.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const md5::MeshJoint& j = mesh.joints[i];
+    if (i > 0 && (j.parent < 0 || static_cast<size_t>(j.parent) >= i)) {
+      return fail("joint " + std::to_string(i) + " (\"" + j.name + "\"): parent " + std::to_string(j.parent) +
+                  (j.parent < 0 ? " makes a second root; joint 0 must be the only root"
+                                : " does not precede it"));
+    }
+    s->parents_[i] = i == 0 ? -1 : j.parent;
+    s->names_[i] = j.name;
+    s->bind_model_[i] = Transform{j.position, quat_from_md5(j.orientation)};
+    // Doom's default pose: parent-relative, r = rp^-1 r, t = rp^-1 (t - tp).
+    s->bind_local_[i] = i == 0 ? s->bind_model_[0]
+                               : compose(inverse(s->bind_model_[size_t(j.parent)]), s->bind_model_[i]);
+  }
+  return std::shared_ptr<const Skeleton>(std::move(s));
+}
+
+int Skeleton::find(std::string_view name) const {
+  for (size_t i = 0; i < names_.size(); ++i)
+    if (names_[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+}  // namespace guff

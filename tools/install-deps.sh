@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package Guff's build, tests, fuzzers and benchmarks need.
+# Used by the README's quick start and by .ci/run. Safe to run again.
+set -euo pipefail
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  clang libclang-rt-14-dev            # libFuzzer targets and the sanitizer preset with clang
+  libglm-dev                          # math
+  libgtest-dev libgmock-dev           # unit and end-to-end tests
+  libbenchmark-dev                    # bench/
+  libprotobuf-dev protobuf-compiler   # proto/
+  libgrpc++-dev protobuf-compiler-grpc
+  libboost-dev libboost-system-dev    # Boost.Asio (server)
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages already installed"
+  exit 0
+fi
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
