@@ -1,7 +1,8 @@
 # guff_tests: every *_test.cpp under tests/ (but fuzz/) in one GoogleTest binary.
 include(GoogleTest)
 file(GLOB_RECURSE GUFF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(guff_tests ${GUFF_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp)
+add_executable(guff_tests ${GUFF_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/support/synthetic.cpp ${CMAKE_CURRENT_SOURCE_DIR}/support/alloc_counter.cpp)
 target_include_directories(guff_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(guff_tests PRIVATE guff_core guff_server GTest::gtest GTest::gtest_main guff_options)
 # Real MD5 files live beside the repository (CI lays ../shared next to the clone).
