@@ -26,8 +26,8 @@ find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 
-add_subdirectory(core)
 add_subdirectory(proto)
+add_subdirectory(core)
 add_subdirectory(client)
 add_subdirectory(server)
 
