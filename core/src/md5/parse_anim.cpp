@@ -1,0 +1,220 @@
+// md5anim version 10, in Doom 3's reading order (md5-format.md section 3), with every index,
+// count and component range checked (docs/md5.md lists the checks Doom does not make).
+
+#include <bit>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "guff/md5/md5.h"
+#include "lexer.h"
+
+namespace guff::md5 {
+
+namespace {
+
+using detail::Reader;
+
+// Smallest number of bytes one item can take in a valid file (see parse_mesh.cpp).
+constexpr std::int64_t kMinJointBytes = 7 + 14;  // hierarchy "a 0 0 0" + baseframe "(0 0 0)(0 0 0)"
+constexpr std::int64_t kMinFrameBytes = 14 + 8;  // bounds "(0 0 0)(0 0 0)" + "frame 0{" "}"
+constexpr std::int64_t kMinComponentBytes = 2;   // a digit and a separator
+
+bool parse_header(Reader& r, std::string& commandline) {
+  int version = 0;
+  if (!r.keyword("MD5Version", "'MD5Version' at the start of the file")) return false;
+  if (!r.integer(version, "integer version number after 'MD5Version'")) return false;
+  if (version != 10) {
+    return r.fail_last("MD5Version " + std::to_string(version) +
+                       " is not supported (Guff reads version 10)");
+  }
+  return r.keyword("commandline", "'commandline' after the version") &&
+         r.name(commandline, "commandline string after 'commandline'");
+}
+
+bool parse_hierarchy(Reader& r, AnimFile& a) {
+  const int nj = static_cast<int>(a.hierarchy.size());
+  const int nc = a.num_animated_components;
+  if (!r.keyword("hierarchy", "'hierarchy' after numAnimatedComponents") ||
+      !r.keyword("{", "'{' after 'hierarchy'")) {
+    return false;
+  }
+  for (int i = 0; i < nj; ++i) {
+    r.ctx = {"joint", i, nj, -1};
+    AnimJoint& j = a.hierarchy[static_cast<std::size_t>(i)];
+    int parent = 0;
+    if (!r.name(j.name, "joint name") ||
+        !r.integer(parent, "integer parent index after the joint name")) {
+      return false;
+    }
+    if (i == 0 && parent >= 0) {
+      return r.fail_last("joint 0 must be the root (parent < 0), but its parent is " +
+                         std::to_string(parent));
+    }
+    if (i > 0 && parent < 0) {
+      return r.fail_last("only joint 0 may be a root, but joint " + std::to_string(i) +
+                         " has parent " + std::to_string(parent));
+    }
+    if (i > 0 && parent >= i) {
+      return r.fail_last("parent " + std::to_string(parent) + " of joint " + std::to_string(i) +
+                         " must be an earlier joint (0.." + std::to_string(i - 1) + ")");
+    }
+    j.parent = parent < 0 ? -1 : parent;
+    if (!r.integer(j.flags, "integer component flags after the parent index")) return false;
+    if (j.flags < 0 || j.flags > 63) {
+      return r.fail_last("joint " + std::to_string(i) + ": flags " + std::to_string(j.flags) +
+                         " are not in 0..63");
+    }
+    if (!r.integer(j.start, "integer first component index after the flags")) return false;
+    const int used = std::popcount(static_cast<unsigned>(j.flags));
+    if (used > 0) {
+      // Doom checks only start < numAnimatedComponents; the joint's components must all fit.
+      if (j.start < 0 || std::int64_t{j.start} + used > nc) {
+        return r.fail_last("joint " + std::to_string(i) + ": components " +
+                           std::to_string(j.start) + ".." +
+                           std::to_string(std::int64_t{j.start} + used - 1) +
+                           " (flags " + std::to_string(j.flags) +
+                           ") are outside the frame's numAnimatedComponents " +
+                           std::to_string(nc));
+      }
+    } else if (nc > 0 && (j.start < 0 || j.start >= nc)) {
+      // Unused for flags 0, but Doom range-checks it, so a file Doom refuses is refused here.
+      return r.fail_last("joint " + std::to_string(i) + ": first component " +
+                         std::to_string(j.start) + " is not in 0.." + std::to_string(nc - 1));
+    }
+  }
+  r.ctx = {};
+  if (!r.at_punct('}')) {
+    return r.fail_expected("'}' after the last joint of the hierarchy (numJoints is " +
+                           std::to_string(nj) + ")");
+  }
+  return r.keyword("}", "'}'");
+}
+
+bool parse_bounds(Reader& r, AnimFile& a) {
+  if (!r.keyword("bounds", "'bounds' after the hierarchy") ||
+      !r.keyword("{", "'{' after 'bounds'")) {
+    return false;
+  }
+  for (int f = 0; f < a.num_frames; ++f) {
+    r.ctx = {"bounds", f, a.num_frames, -1};
+    Aabb& b = a.bounds[static_cast<std::size_t>(f)];
+    if (!r.vec(b.min, "to open the bounds minimum", "bounds minimum") ||
+        !r.vec(b.max, "to open the bounds maximum", "bounds maximum")) {
+      return false;
+    }
+  }
+  r.ctx = {};
+  if (!r.at_punct('}')) {
+    return r.fail_expected("'}' after the last bounds (numFrames is " +
+                           std::to_string(a.num_frames) + ")");
+  }
+  return r.keyword("}", "'}'");
+}
+
+bool parse_baseframe(Reader& r, AnimFile& a) {
+  const int nj = static_cast<int>(a.baseframe.size());
+  if (!r.keyword("baseframe", "'baseframe' after the bounds") ||
+      !r.keyword("{", "'{' after 'baseframe'")) {
+    return false;
+  }
+  for (int i = 0; i < nj; ++i) {
+    r.ctx = {"baseframe joint", i, nj, -1};
+    BaseJoint& b = a.baseframe[static_cast<std::size_t>(i)];
+    if (!r.vec(b.position, "to open the baseframe position", "baseframe position") ||
+        !r.vec(b.orientation, "after the baseframe position", "baseframe orientation")) {
+      return false;
+    }
+  }
+  r.ctx = {};
+  if (!r.at_punct('}')) {
+    return r.fail_expected("'}' after the last baseframe joint (numJoints is " +
+                           std::to_string(nj) + ")");
+  }
+  return r.keyword("}", "'}'");
+}
+
+bool parse_frames(Reader& r, AnimFile& a) {
+  const int nc = a.num_animated_components;
+  for (int f = 0; f < a.num_frames; ++f) {
+    r.ctx = {"frame", f, a.num_frames, -1};
+    int number = 0;
+    if (!r.keyword("frame", "'frame'") ||
+        !r.integer(number, "integer frame number after 'frame'")) {
+      return false;
+    }
+    if (number != f) {
+      return r.fail_last("frame number " + std::to_string(number) + " must equal its position " +
+                         std::to_string(f));
+    }
+    if (!r.keyword("{", "'{' after the frame number")) return false;
+    float* dst = a.components.data() + static_cast<std::size_t>(f) * static_cast<std::size_t>(nc);
+    for (int c = 0; c < nc; ++c) {
+      if (r.at_punct('}')) {
+        return r.fail_expected("frame component " + std::to_string(c) + " (a frame holds " +
+                               std::to_string(nc) + " numbers, numAnimatedComponents)");
+      }
+      if (!r.number(dst[c], "frame component")) return false;
+    }
+    if (!r.at_punct('}')) {
+      return r.fail_expected("'}' after the " + std::to_string(nc) +
+                             " components of the frame (numAnimatedComponents)");
+    }
+    if (!r.keyword("}", "'}'")) return false;
+  }
+  r.ctx = {};
+  // Like Doom, nothing after the last frame is read.
+  return true;
+}
+
+bool parse_anim_file(Reader& r, AnimFile& a) {
+  if (!parse_header(r, a.commandline)) return false;
+  int nj = 0;
+  if (!r.keyword("numFrames", "'numFrames' after the commandline") ||
+      !r.count(a.num_frames, "numFrames", "integer frame count after 'numFrames'", 1,
+               kMinFrameBytes) ||
+      !r.keyword("numJoints", "'numJoints' after numFrames") ||
+      !r.count(nj, "numJoints", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
+      !r.keyword("frameRate", "'frameRate' after numJoints") ||
+      !r.integer(a.frame_rate, "integer frame rate after 'frameRate'")) {
+    return false;
+  }
+  if (a.frame_rate <= 0) {
+    // Doom accepts 0 and then divides by it.
+    return r.fail_last("frameRate " + std::to_string(a.frame_rate) + " must be > 0");
+  }
+  int& nc = a.num_animated_components;
+  if (!r.keyword("numAnimatedComponents", "'numAnimatedComponents' after frameRate") ||
+      !r.integer(nc, "integer component count after 'numAnimatedComponents'")) {
+    return false;
+  }
+  if (nc < 0 || nc > 6 * nj) {
+    return r.fail_last("numAnimatedComponents " + std::to_string(nc) + " is not in 0.." +
+                       std::to_string(6 * nj) + " (6 per joint, numJoints is " +
+                       std::to_string(nj) + ")");
+  }
+  const std::int64_t need = std::int64_t{a.num_frames} * (kMinFrameBytes + kMinComponentBytes * nc) +
+                            std::int64_t{nj} * kMinJointBytes;
+  if (need > static_cast<std::int64_t>(r.remaining())) {
+    return r.fail_last("numAnimatedComponents " + std::to_string(nc) + " with numFrames " +
+                       std::to_string(a.num_frames) + " and numJoints " + std::to_string(nj) +
+                       " is more than the rest of the file can hold");
+  }
+  a.hierarchy.resize(static_cast<std::size_t>(nj));
+  a.bounds.resize(static_cast<std::size_t>(a.num_frames));
+  a.baseframe.resize(static_cast<std::size_t>(nj));
+  a.components.resize(static_cast<std::size_t>(a.num_frames) * static_cast<std::size_t>(nc));
+  return parse_hierarchy(r, a) && parse_bounds(r, a) && parse_baseframe(r, a) &&
+         parse_frames(r, a);
+}
+
+}  // namespace
+
+Result<AnimFile> parse_anim(std::string_view text, std::string_view file_name) {
+  Reader r(text, file_name, /*concatenate_strings=*/false);
+  AnimFile anim;
+  if (!parse_anim_file(r, anim)) return r.take_error();
+  return anim;
+}
+
+}  // namespace guff::md5

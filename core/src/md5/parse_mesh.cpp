@@ -1,0 +1,258 @@
+// md5mesh version 10, in Doom 3's reading order (md5-format.md section 2), with every index and
+// count checked (docs/md5.md lists the checks Doom does not make).
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "guff/md5/md5.h"
+#include "lexer.h"
+
+namespace guff::md5 {
+
+namespace {
+
+using detail::Reader;
+using detail::Where;
+
+// Smallest number of bytes one item can take in a valid file; a count the rest of the text
+// cannot hold at this rate is refused before anything is allocated.
+constexpr std::int64_t kMinJointBytes = 17;    // a 0(0 0 0)(0 0 0)
+constexpr std::int64_t kMinMeshBytes = 40;     // mesh{shader a numverts 0 numtris 0 numweights 0}
+constexpr std::int64_t kMinVertBytes = 13;     // vert 0(0 0)0 1
+constexpr std::int64_t kMinTriBytes = 11;      // tri 0 0 0 0
+constexpr std::int64_t kMinWeightBytes = 18;   // weight 0 0 0(0 0 0)
+
+std::string plural(int n, const char* word) {
+  return std::to_string(n) + ' ' + word + (n == 1 ? "" : "s");
+}
+
+bool parse_header(Reader& r, std::string& commandline) {
+  int version = 0;
+  if (!r.keyword("MD5Version", "'MD5Version' at the start of the file")) return false;
+  if (!r.integer(version, "integer version number after 'MD5Version'")) return false;
+  if (version != 10) {
+    return r.fail_last("MD5Version " + std::to_string(version) +
+                       " is not supported (Guff reads version 10)");
+  }
+  return r.keyword("commandline", "'commandline' after the version") &&
+         r.name(commandline, "commandline string after 'commandline'");
+}
+
+bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
+  if (!r.keyword("joints", "'joints' after numMeshes") ||
+      !r.keyword("{", "'{' after 'joints'")) {
+    return false;
+  }
+  joints.resize(static_cast<std::size_t>(num_joints));
+  for (int i = 0; i < num_joints; ++i) {
+    r.ctx = {"joint", i, num_joints, -1};
+    MeshJoint& j = joints[static_cast<std::size_t>(i)];
+    int parent = 0;
+    if (!r.name(j.name, "joint name") ||
+        !r.integer(parent, "integer parent index after the joint name")) {
+      return false;
+    }
+    // Doom only checks parent < numJoints - 1; every later stage assumes parent < own index
+    // and a single root at 0, so Guff checks that here.
+    if (i == 0 && parent >= 0) {
+      return r.fail_last("joint 0 must be the root (parent < 0), but its parent is " +
+                         std::to_string(parent));
+    }
+    if (i > 0 && parent < 0) {
+      return r.fail_last("only joint 0 may be a root, but joint " + std::to_string(i) +
+                         " has parent " + std::to_string(parent));
+    }
+    if (i > 0 && parent >= i) {
+      return r.fail_last("parent " + std::to_string(parent) + " of joint " + std::to_string(i) +
+                         " must be an earlier joint (0.." + std::to_string(i - 1) + ")");
+    }
+    j.parent = parent < 0 ? -1 : parent;
+    if (!r.vec(j.position, "after joint parent index", "joint position") ||
+        !r.vec(j.orientation, "after joint position", "joint orientation")) {
+      return false;
+    }
+  }
+  r.ctx = {};
+  if (!r.at_punct('}')) {
+    return r.fail_expected("'}' after the last joint (numJoints is " + std::to_string(num_joints) +
+                           ")");
+  }
+  return r.keyword("}", "'}'");
+}
+
+bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshPart& part) {
+  r.ctx = {"mesh", mesh_index, num_meshes, -1};
+  if (!r.keyword("mesh", "'mesh' to start a mesh block") ||
+      !r.keyword("{", "'{' after 'mesh'")) {
+    return false;
+  }
+  r.ctx = {nullptr, 0, 0, mesh_index};
+  if (r.optional_keyword("name") && !r.name(part.name, "mesh name after 'name'")) return false;
+  if (!r.keyword("shader", "'shader' in the mesh block") ||
+      !r.name(part.shader, "shader name after 'shader'")) {
+    return false;
+  }
+
+  // ---- vertices
+  int nv = 0;
+  if (!r.keyword("numverts", "'numverts' after the shader") ||
+      !r.count(nv, "numverts", "integer vertex count after 'numverts'", 0, kMinVertBytes)) {
+    return false;
+  }
+  part.vertices.resize(static_cast<std::size_t>(nv));
+  // Where each vertex's weight start was written: its range can only be checked once
+  // numweights is known.
+  std::vector<Where> start_at(static_cast<std::size_t>(nv));
+  for (int i = 0; i < nv; ++i) {
+    r.ctx = {"vert", i, nv, mesh_index};
+    MeshVertex& v = part.vertices[static_cast<std::size_t>(i)];
+    int index = 0;
+    if (!r.keyword("vert", "'vert'") ||
+        !r.integer(index, "integer vertex index after 'vert'")) {
+      return false;
+    }
+    // Doom ignores this index; Guff requires it to be the line's position (this is what
+    // keeps index-trusting loaders and hand-edited files honest).
+    if (index != i) {
+      return r.fail_last("vert index " + std::to_string(index) +
+                         " must equal its position " + std::to_string(i));
+    }
+    if (!r.vec(v.uv, "before the texture coordinates", "texture coordinates") ||
+        !r.integer(v.weight_start, "integer first weight index after the texture coordinates")) {
+      return false;
+    }
+    start_at[static_cast<std::size_t>(i)] = r.last();
+    if (v.weight_start < 0) {
+      return r.fail_last("vertex " + std::to_string(i) + ": first weight index " +
+                         std::to_string(v.weight_start) + " is negative");
+    }
+    if (!r.integer(v.weight_count, "integer weight count after the first weight index")) {
+      return false;
+    }
+    if (v.weight_count <= 0) {
+      return r.fail_last("vertex " + std::to_string(i) + " has weight count " +
+                         std::to_string(v.weight_count) + " (every vertex needs >= 1 weight)");
+    }
+  }
+
+  // ---- triangles
+  r.ctx = {nullptr, 0, 0, mesh_index};
+  int nt = 0;
+  if (!r.keyword("numtris", "'numtris' after the last vert (numverts is " + std::to_string(nv) +
+                                ")") ||
+      !r.count(nt, "numtris", "integer triangle count after 'numtris'", 0, kMinTriBytes)) {
+    return false;
+  }
+  part.triangles.resize(static_cast<std::size_t>(nt));
+  for (int i = 0; i < nt; ++i) {
+    r.ctx = {"tri", i, nt, mesh_index};
+    int index = 0;
+    if (!r.keyword("tri", "'tri'") || !r.integer(index, "integer triangle index after 'tri'")) {
+      return false;
+    }
+    if (index != i) {
+      return r.fail_last("tri index " + std::to_string(index) + " must equal its position " +
+                         std::to_string(i));
+    }
+    for (int k = 0; k < 3; ++k) {
+      int& corner = part.triangles[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
+      if (!r.integer(corner, "integer vertex index of a triangle corner")) return false;
+      if (corner < 0 || corner >= nv) {
+        return r.fail_last("triangle " + std::to_string(i) + ": vertex index " +
+                           std::to_string(corner) + " is out of range (mesh has " +
+                           plural(nv, "vertex") + ")");
+      }
+    }
+  }
+
+  // ---- weights
+  r.ctx = {nullptr, 0, 0, mesh_index};
+  int nw = 0;
+  if (!r.keyword("numweights",
+                 "'numweights' after the last tri (numtris is " + std::to_string(nt) + ")") ||
+      !r.count(nw, "numweights", "integer weight count after 'numweights'", 0, kMinWeightBytes)) {
+    return false;
+  }
+  const Where nw_at = r.last();
+  part.weights.resize(static_cast<std::size_t>(nw));
+  for (int i = 0; i < nw; ++i) {
+    r.ctx = {"weight", i, nw, mesh_index};
+    MeshWeight& w = part.weights[static_cast<std::size_t>(i)];
+    int index = 0;
+    if (!r.keyword("weight", "'weight'") ||
+        !r.integer(index, "integer weight index after 'weight'")) {
+      return false;
+    }
+    if (index != i) {
+      return r.fail_last("weight index " + std::to_string(index) + " must equal its position " +
+                         std::to_string(i));
+    }
+    if (!r.integer(w.joint, "integer joint index after the weight index")) return false;
+    if (w.joint < 0 || w.joint >= num_joints) {
+      return r.fail_last("weight " + std::to_string(i) + ": joint index " +
+                         std::to_string(w.joint) + " is out of range (mesh has " +
+                         plural(num_joints, "joint") + ")");
+    }
+    if (!r.number(w.bias, "weight bias after the joint index") ||
+        !r.vec(w.position, "after the weight bias", "weight position")) {
+      return false;
+    }
+  }
+
+  // ---- vertex weight ranges, now that numweights is known (Doom only warns here)
+  r.ctx = {nullptr, 0, 0, mesh_index};
+  for (int i = 0; i < nv; ++i) {
+    const MeshVertex& v = part.vertices[static_cast<std::size_t>(i)];
+    if (std::int64_t{v.weight_start} + v.weight_count > nw) {
+      return r.fail_at(start_at[static_cast<std::size_t>(i)],
+                       "vertex " + std::to_string(i) + ": weights " +
+                           std::to_string(v.weight_start) + ".." +
+                           std::to_string(std::int64_t{v.weight_start} + v.weight_count - 1) +
+                           " are out of range (mesh has " + plural(nw, "weight") +
+                           ", numweights at line " + std::to_string(nw_at.line) + ")");
+    }
+  }
+
+  if (!r.at_punct('}')) {
+    return r.fail_expected("'}' after the last weight (numweights is " + std::to_string(nw) +
+                           ")");
+  }
+  if (!r.keyword("}", "'}'")) return false;
+  r.ctx = {};
+  return true;
+}
+
+bool parse_mesh_file(Reader& r, MeshFile& out) {
+  if (!parse_header(r, out.commandline)) return false;
+  int num_joints = 0;
+  int num_meshes = 0;
+  if (!r.keyword("numJoints", "'numJoints' after the commandline") ||
+      !r.count(num_joints, "numJoints", "integer joint count after 'numJoints'", 1,
+               kMinJointBytes) ||
+      !r.keyword("numMeshes", "'numMeshes' after numJoints") ||
+      !r.count(num_meshes, "numMeshes", "integer mesh count after 'numMeshes'", 0,
+               kMinMeshBytes)) {
+    return false;
+  }
+  if (!parse_joints(r, num_joints, out.joints)) return false;
+  out.meshes.resize(static_cast<std::size_t>(num_meshes));
+  for (int m = 0; m < num_meshes; ++m) {
+    if (!parse_part(r, m, num_meshes, num_joints, out.meshes[static_cast<std::size_t>(m)])) {
+      return false;
+    }
+  }
+  // Like Doom, nothing after the last mesh block is read.
+  return true;
+}
+
+}  // namespace
+
+Result<MeshFile> parse_mesh(std::string_view text, std::string_view file_name) {
+  Reader r(text, file_name, /*concatenate_strings=*/true);
+  MeshFile mesh;
+  if (!parse_mesh_file(r, mesh)) return r.take_error();
+  return mesh;
+}
+
+}  // namespace guff::md5
