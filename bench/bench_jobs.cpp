@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "guff/jobs/jobs.h"
+#include "guff/sample/soldier.h"
 #include "workload.h"
 
 namespace guff::bench {
@@ -146,6 +147,20 @@ void register_workload(const Workload* w) {
 // Builds every workload once and registers its benchmarks. Called from main.
 void register_job_benchmarks(std::vector<Workload>& storage) {
   storage.push_back(make_w1());
+  // The built-in soldier: walk, blended with run in character_frame.
+  {
+    const sample::SampleCharacter soldier = sample::make_soldier();
+    auto model = build_model(soldier.mesh, "soldier");
+    std::shared_ptr<const Clip> walk, run;
+    for (const auto& c : soldier.clips) {
+      if (!model) break;
+      auto clip = Clip::build(c.anim, *model->skeleton, c.name);
+      if (!clip) continue;
+      if (c.name == "walk") walk = *clip;
+      if (c.name == "run") run = *clip;
+    }
+    if (model && walk && run) storage.push_back(Workload{"Soldier", std::move(*model), walk, run});
+  }
   const std::string bob_dir = std::string(GUFF_SHARED_DIR) + "/data/md5";
   if (std::filesystem::exists(bob_dir + "/Bob.md5mesh")) {
     auto model = load_model(bob_dir + "/Bob.md5mesh");
