@@ -5,6 +5,10 @@ target_compile_options(guff_options INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
   -Wnull-dereference -Wformat=2 -Wimplicit-fallthrough)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # GCC 12 reports false -Wrestrict overlaps inside std::string at -O3 (GCC bug 105329).
+  target_compile_options(guff_options INTERFACE -Wno-restrict)
+endif()
 if(GUFF_WERROR)
   target_compile_options(guff_options INTERFACE -Werror)
 endif()
