@@ -451,7 +451,9 @@ bool Reader::integer(int& out, std::string_view what) {
   return true;
 }
 
-bool Reader::number(float& out, std::string_view what) {
+bool Reader::number(float& out, std::string_view what) { return read_number(out, {}, what); }
+
+bool Reader::read_number(float& out, std::string_view prefix, std::string_view what) {
   if (failed_) return false;
   const Token* t = &peek();
   const Where first{t->line, t->column};
@@ -461,7 +463,9 @@ bool Reader::number(float& out, std::string_view what) {
     consume();
     t = &peek();
   }
-  if (t->kind != TokenKind::kNumber) return fail_expected(what);
+  if (t->kind != TokenKind::kNumber) {
+    return prefix.empty() ? fail_expected(what) : fail_expected(std::string(prefix) += what);
+  }
   if (to_float(*t, negative, out) != NumberStatus::kOk) {
     return fail_at(first, "number " + std::string(negative ? "-" : "") + printable(t->text) +
                               " is out of the float range");
@@ -491,7 +495,7 @@ bool Reader::vec(float* out, int n, std::string_view open_what, std::string_view
     consume();
   }
   for (int i = 0; i < n; ++i) {
-    if (!number(out[i], what)) return false;
+    if (!read_number(out[i], "number in ", what)) return false;
   }
   const Token& t = peek();
   if (t.kind != TokenKind::kPunct || t.value[0] != ')') {

@@ -148,6 +148,8 @@ class Reader {
  private:
   const Token& peek();
   void consume() { have_token_ = false; }
+  // number() with "expected " + prefix + what as the message.
+  bool read_number(float& out, std::string_view prefix, std::string_view what);
   std::string with_context(std::string message) const;
 
   Lexer lexer_;

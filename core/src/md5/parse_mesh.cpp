@@ -23,8 +23,8 @@ constexpr std::int64_t kMinVertBytes = 13;     // vert 0(0 0)0 1
 constexpr std::int64_t kMinTriBytes = 11;      // tri 0 0 0 0
 constexpr std::int64_t kMinWeightBytes = 18;   // weight 0 0 0(0 0 0)
 
-std::string plural(int n, const char* word) {
-  return std::to_string(n) + ' ' + word + (n == 1 ? "" : "s");
+std::string plural(int n, const char* one, const char* many) {
+  return std::to_string(n) + ' ' + (n == 1 ? one : many);
 }
 
 bool parse_header(Reader& r, std::string& commandline) {
@@ -161,7 +161,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
       if (corner < 0 || corner >= nv) {
         return r.fail_last("triangle " + std::to_string(i) + ": vertex index " +
                            std::to_string(corner) + " is out of range (mesh has " +
-                           plural(nv, "vertex") + ")");
+                           plural(nv, "vertex", "vertices") + ")");
       }
     }
   }
@@ -192,7 +192,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
     if (w.joint < 0 || w.joint >= num_joints) {
       return r.fail_last("weight " + std::to_string(i) + ": joint index " +
                          std::to_string(w.joint) + " is out of range (mesh has " +
-                         plural(num_joints, "joint") + ")");
+                         plural(num_joints, "joint", "joints") + ")");
     }
     if (!r.number(w.bias, "weight bias after the joint index") ||
         !r.vec(w.position, "after the weight bias", "weight position")) {
@@ -200,8 +200,13 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
     }
   }
 
-  // ---- vertex weight ranges, now that numweights is known (Doom only warns here)
+  // An extra weight line is reported as such before the ranges are looked at.
   r.ctx = {nullptr, 0, 0, mesh_index};
+  if (!r.at_punct('}')) {
+    return r.fail_expected("'}' after the last weight (numweights is " + std::to_string(nw) +
+                           ")");
+  }
+  // ---- vertex weight ranges, now that numweights is known (Doom only warns here)
   for (int i = 0; i < nv; ++i) {
     const MeshVertex& v = part.vertices[static_cast<std::size_t>(i)];
     if (std::int64_t{v.weight_start} + v.weight_count > nw) {
@@ -209,15 +214,11 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
                        "vertex " + std::to_string(i) + ": weights " +
                            std::to_string(v.weight_start) + ".." +
                            std::to_string(std::int64_t{v.weight_start} + v.weight_count - 1) +
-                           " are out of range (mesh has " + plural(nw, "weight") +
+                           " are out of range (mesh has " + plural(nw, "weight", "weights") +
                            ", numweights at line " + std::to_string(nw_at.line) + ")");
     }
   }
 
-  if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last weight (numweights is " + std::to_string(nw) +
-                           ")");
-  }
   if (!r.keyword("}", "'}'")) return false;
   r.ctx = {};
   return true;
