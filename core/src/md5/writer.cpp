@@ -46,6 +46,15 @@ class TextOut {
     return *this;
   }
 
+  // Text inside a // comment: a control byte (a newline above all) would end the comment early.
+  TextOut& comment(std::string_view text) {
+    for (const char c : text) {
+      const auto u = static_cast<unsigned char>(c);
+      s_.push_back(u < 0x20 || u == 0x7f ? ' ' : c);
+    }
+    return *this;
+  }
+
   TextOut& quoted(std::string_view text) {
     s_.push_back('"');
     for (const char c : text) {
@@ -100,7 +109,7 @@ std::string write_mesh(const MeshFile& mesh) {
     // id's exporter names the parent in a trailing comment; it helps people reading the file.
     const bool has_parent = j.parent >= 0 && static_cast<size_t>(j.parent) < mesh.joints.size();
     out.raw("\t\t// ");
-    if (has_parent) out.raw(mesh.joints[static_cast<size_t>(j.parent)].name);
+    if (has_parent) out.comment(mesh.joints[static_cast<size_t>(j.parent)].name);
     out.raw("\n");
   }
   out.raw("}\n");
@@ -154,7 +163,7 @@ std::string write_anim(const AnimFile& anim) {
     out.raw("\t").quoted(j.name).raw("\t").integer(j.parent).raw(" ").integer(j.flags).raw(" ");
     out.integer(j.start).raw("\t// ");
     if (j.parent >= 0 && static_cast<size_t>(j.parent) < num_joints)
-      out.raw(anim.hierarchy[static_cast<size_t>(j.parent)].name);
+      out.comment(anim.hierarchy[static_cast<size_t>(j.parent)].name);
     if (j.flags != 0) {
       // The flagged components spelled out, as id's exporter does ("( Tx Ty Qz )").
       static constexpr const char* kNames[6] = {"Tx", "Ty", "Tz", "Qx", "Qy", "Qz"};
