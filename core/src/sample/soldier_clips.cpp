@@ -154,10 +154,13 @@ void shoulder_rifle(Pose& p, float a, float muzzle_down) {
   p.pitch("upperarm_r", -58.0f * a);
   p.roll("upperarm_r", -18.0f * a);
   p.pitch("forearm_r", -72.0f * a);
-  p.pitch("upperarm_l", -62.0f * a);
-  p.roll("upperarm_l", -28.0f * a);
-  p.pitch("forearm_l", -68.0f * a);
+  // The left hand goes under the handguard and closes round it.
+  p.pitch("upperarm_l", -48.0f * a);
+  p.roll("upperarm_l", -26.0f * a);
+  p.pitch("forearm_l", -50.0f * a);
   p.yaw("forearm_l", -20.0f * a);
+  for (const char* f : {"index", "middle", "ring", "pinky"})
+    for (int s = 1; s <= 3; ++s) p.roll(std::string(f) + std::to_string(s) + "_l", -35.0f * a);
   p.aim("hand_r", axis_angle(kY, muzzle_down), a);
   p.pitch("spine1", 3.0f * a);
   p.yaw("spine2", -6.0f * a);
