@@ -234,6 +234,30 @@ TEST(Md5RealFiles, EveryInvalidFileFailsBothParsers) {
   EXPECT_EQ(files, 6);
 }
 
+// The fuzz seeds in tests/fuzz/corpus are meant to be valid files (so mutations start from deep
+// inside the grammar). Found through this file's own path, which CMake passes in full.
+TEST(Md5FuzzSeeds, AllParse) {
+  const std::filesystem::path corpus =
+      std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz" / "corpus";
+  if (!std::filesystem::is_directory(corpus)) GTEST_SKIP() << "no " << corpus;
+  int files = 0;
+  for (const char* kind : {"mesh", "anim"}) {
+    for (const auto& e : std::filesystem::directory_iterator(corpus / kind)) {
+      const std::string path = e.path().string();
+      const std::string text = guff::test::read_file(path);
+      if (std::string(kind) == "mesh") {
+        const auto r = parse_mesh(text, path);
+        EXPECT_TRUE(r.ok()) << r.error().to_string();
+      } else {
+        const auto r = parse_anim(text, path);
+        EXPECT_TRUE(r.ok()) << r.error().to_string();
+      }
+      ++files;
+    }
+  }
+  EXPECT_GE(files, 4);
+}
+
 template <typename F>
 double best_ms(int runs, F&& f) {
   double best = 1e9;
