@@ -6,5 +6,7 @@ namespace guff::cli {
 
 int inspect_main(int argc, char** argv, int first);
 int sample_main(int argc, char** argv, int first);
+// guff tune analyze|plan|reduce|check|plot (check exits 0 clean, 2 warnings, 1 errors).
+int tune_main(int argc, char** argv, int first);
 
 }  // namespace guff::cli

@@ -15,7 +15,13 @@ offline commands (no server needed):
   inspect MESH.md5mesh [--anim ANIM.md5anim] [--frames 0,1,139] [--json]
                       summary of a model (and an animation); --json: the guff.inspect.v1 document
   sample [DIR]        write the built-in sample soldier (md5mesh + md5anims) into DIR
-                      (default: ./guff-sample)
+                      (default: ./guff-sample) and its configuration soldier.character.json
+  tune analyze MESH ANIM [--json]        the segment table (distances, intermediate frames)
+  tune plan MESH ANIM... [--uniformity] [--evolution cubic] [--timing T] -o CHARACTER.json
+  tune reduce ANIM [--tolerance X] -o OUT.md5anim   keyframe reduction (+ OUT.plan.json)
+  tune check CHARACTER.json [--json]     validate + transition warnings (exit 0 clean, 2 warnings)
+  tune plot MESH ANIM -o PLOT.svg        the paper's figures 9 and 10
+                      ('guff tune help' lists every flag)
 
   help                this text
 
@@ -33,6 +39,7 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   if (command == "inspect") return guff::cli::inspect_main(argc, argv, 2);
   if (command == "sample") return guff::cli::sample_main(argc, argv, 2);
+  if (command == "tune") return guff::cli::tune_main(argc, argv, 2);
   std::fprintf(stderr, "guff: unknown command '%s' (try 'guff help')\n", command.c_str());
   return 1;
 }

@@ -7,6 +7,8 @@
 
 namespace guff::config {
 
+double default_rubber_threshold(double model_size) { return kDefaultRubberFraction * model_size; }
+
 std::vector<FieldError> resolve_plans(const v1::Character& c, CharacterAssets& assets) {
   std::vector<FieldError> errors;
   const double fps_ref = fps_ref_of(c);
@@ -124,7 +126,7 @@ void analyze_character(const v1::Character& c, const CharacterAssets& assets, Ch
   }
   tuning::AnalysisOptions options;
   options.rubber_threshold =
-      c.analysis().rubber_threshold() > 0.0 ? c.analysis().rubber_threshold() : 0.12 * report.model_size;
+      c.analysis().rubber_threshold() > 0.0 ? c.analysis().rubber_threshold() : kDefaultRubberFraction * report.model_size;
   options.max_jump_risk = max_jump_risk_of(c);
   report.rubber_threshold = options.rubber_threshold;
   report.max_jump_risk = options.max_jump_risk;

@@ -252,16 +252,23 @@ Result<v1::Character> parse_character(std::string_view json, std::string_view fi
   return c;
 }
 
-std::string character_to_json(const v1::Character& character) {
+namespace {
+
+std::string message_to_json(const google::protobuf::Message& m) {
   google::protobuf::util::JsonPrintOptions options;
   options.add_whitespace = true;
   options.always_print_primitive_fields = true;
   options.preserve_proto_field_names = true;
   std::string out;
-  const auto status = google::protobuf::util::MessageToJsonString(character, &out, options);
+  const auto status = google::protobuf::util::MessageToJsonString(m, &out, options);
   if (!status.ok()) return "{}\n";
   return out;
 }
+
+}  // namespace
+
+std::string character_to_json(const v1::Character& character) { return message_to_json(character); }
+std::string sequence_to_json(const v1::Sequence& sequence) { return message_to_json(sequence); }
 
 std::string resolve_path(const std::string& dir, const std::string& path) {
   const std::filesystem::path p(path);

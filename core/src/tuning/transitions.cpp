@@ -61,19 +61,26 @@ struct Timeline {
   }
 };
 
+constexpr size_t kRubberPoints = 1024;
+
 double shape_difference(const ShapeAt& x, const ShapeAt& y) {
   const size_t n = std::min(x.a.size(), y.a.size());
   if (n == 0) return 0.0;
   const Vec3 cx = glm::mix(x.centroid_a, x.centroid_b, x.t);
   const Vec3 cy = glm::mix(y.centroid_a, y.centroid_b, y.t);
   const Vec3 shift = cx - cy;
+  // The mean is estimated on evenly strided points (at most ~kRubberPoints): the analysis tries
+  // every start frame of every non-deterministic blend, and the estimate of a mean over thousands
+  // of vertices moves little.
+  const size_t stride = std::max<size_t>(1, n / kRubberPoints);
   double sum = 0.0;
-  for (size_t i = 0; i < n; ++i) {
+  size_t count = 0;
+  for (size_t i = 0; i < n; i += stride, ++count) {
     const Vec3 px = glm::mix(x.a[i], x.b[i], x.t);
     const Vec3 py = glm::mix(y.a[i], y.b[i], y.t);
     sum += static_cast<double>(glm::length(px - py - shift));
   }
-  return sum / static_cast<double>(n);
+  return sum / static_cast<double>(count);
 }
 
 // The worst aligned-frame difference of a blend starting at p0 (interior frames 1..B-1 only: at

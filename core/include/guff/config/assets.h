@@ -40,6 +40,10 @@ struct SequenceSummary {
   double timing = 1.0;
 };
 
+// Rubber threshold when analysis.rubber_threshold is unset: this fraction of the model's size.
+inline constexpr double kDefaultRubberFraction = 0.15;
+double default_rubber_threshold(double model_size);
+
 struct CheckReport {
   std::string file;
   std::vector<FieldError> errors;

@@ -36,6 +36,8 @@ Result<v1::Character> parse_character(std::string_view json, std::string_view fi
 
 // The JSON `guff tune plan` writes: two-space indented, proto field names, defaults printed.
 std::string character_to_json(const v1::Character& character);
+// One sequence in the same style (the plan file `guff tune reduce` writes beside its md5anim).
+std::string sequence_to_json(const v1::Sequence& sequence);
 
 struct LoadedCharacter {
   v1::Character config;

@@ -35,6 +35,8 @@ struct TransitionSpec {
   bool following_cycles = false;
 };
 
+// Rubber compares the centred shapes of aligned frames (vertices lerped between the keyframes
+// around each playback frame), as a mean distance estimated on at most ~1024 evenly strided points.
 struct AnalysisOptions {
   double rubber_threshold = 0.0;  // mean centred vertex distance (model units); <= 0: no rubber test
   double max_jump_risk = 0.2;     // non-deterministic jump: allowed fraction of start frames

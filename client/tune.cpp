@@ -1,0 +1,413 @@
+// guff tune: the intermediate configuration stage (paper sections 3 and 4) on the command line.
+//   analyze  the segment table of one clip (distances and counts under every control)
+//   plan     writes a character configuration (guff.config.v1 JSON)
+//   reduce   keyframe reduction: a smaller md5anim plus its segment plan
+//   check    validates a configuration and prints the transition warnings (exit 0 / 2 / 1)
+//   plot     the paper's figures 9 and 10 as SVG
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "guff/config/assets.h"
+#include "guff/config/planner.h"
+#include "guff/core/json.h"
+#include "guff/tuning/reduce.h"
+#include "tune_common.h"
+
+namespace guff::cli {
+namespace tune {
+
+int plot_main(int argc, char** argv, int first);  // tune_plot.cpp
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: guff tune COMMAND ...
+
+  analyze MESH ANIM [--json] [PLAN FLAGS]
+      the segment table: keyframe pair, distance, normalised distance, intermediate frames under
+      Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)
+  plan MESH ANIM... [--uniformity] [--evolution CURVE] [PLAN FLAGS] [--name N] [--cycles A,B|none] -o FILE
+      writes a character configuration; without --uniformity and --evolution: Doom's default plan
+  reduce ANIM [--mesh MESH] [--tolerance X] [--json] -o OUT.md5anim
+      drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the
+      model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)
+  check CHARACTER.json [--json]
+      validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors
+  plot MESH ANIM [PLAN FLAGS] -o PLOT.svg
+      figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)
+
+PLAN FLAGS: --evolution none|sine|parabola|cubic (analyze/plot default cubic) --timing T (1)
+  --total N | --mean M (default: Doom's total, fps_ref/frameRate - 1 per segment) --min N --max N
+  --middle W (evolution weight of the middle relative to the ends, default 0.25)
+  --exponent E (uniformity relation exponent, default 1) --fps-ref F (60) --no-uniformity
+)";
+
+bool write_file(const std::string& cmd, const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));
+  if (f) f.close();
+  if (!f) {
+    std::fprintf(stderr, "guff tune %s: cannot write %s\n", cmd.c_str(), path.c_str());
+    return false;
+  }
+  return true;
+}
+
+// `path` relative to `dir` when both resolve (so a configuration moves with its files).
+std::string relative_to(const std::string& path, const std::string& dir) {
+  std::error_code ec;
+  const auto abs_path = std::filesystem::weakly_canonical(std::filesystem::absolute(path, ec), ec);
+  const auto abs_dir = std::filesystem::weakly_canonical(std::filesystem::absolute(dir.empty() ? "." : dir, ec), ec);
+  if (ec) return path;
+  const auto rel = abs_path.lexically_relative(abs_dir);
+  return rel.empty() ? path : rel.string();
+}
+
+std::string folder_of(const std::string& path) {
+  const std::string p = std::filesystem::path(path).parent_path().string();
+  return p.empty() ? "." : p;
+}
+
+// ---- analyze ------------------------------------------------------------------------------------
+
+int analyze_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, kPlanValueFlags, {"json", "help", "uniformity", "no-uniformity"});
+  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
+  if (!args.ok() || args.positional().size() != 2) {
+    std::fprintf(stderr, "guff tune analyze: %s\n%s", args.ok() ? "expected MESH and ANIM" : args.error().c_str(), kUsage);
+    return 1;
+  }
+  PlanFlags flags;
+  if (!read_plan_flags("analyze", args, true, tuning::Curve::kCubic, flags)) return 1;
+  Analysed a;
+  if (!load_analysed("analyze", args.positional()[0], args.positional()[1], nullptr, a)) return 1;
+  const int segments = a.clip->num_frames() - 1;
+  const tuning::PlanRequest request = request_for(flags, segments);
+  const tuning::SegmentTable table =
+      tuning::analyze_segments(a.distances, request, flags.timing, a.clip->frame_rate(), flags.fps_ref);
+  long long sums[6] = {0, 0, 0, 0, 0, 0};
+  double distance_sum = 0.0;
+  for (const auto& r : table.rows) {
+    sums[0] += r.doom; sums[1] += r.uniformity; sums[2] += r.sine; sums[3] += r.parabola; sums[4] += r.cubic;
+    sums[5] += r.combined;
+    distance_sum += r.distance;
+  }
+  const double size = tuning::shape_size(a.shapes);
+  if (args.has("json")) {
+    std::string out;
+    JsonWriter w(out);
+    w.begin_object();
+    w.field("format", "guff.tune.analyze.v1");
+    w.field("mesh", a.mesh_path).field("anim", a.anim_path);
+    w.field("keyframes", a.clip->num_frames()).field("frame_rate", a.clip->frame_rate());
+    w.field("points", a.shapes.num_points).field("model_size", size);
+    w.field("fps_ref", flags.fps_ref).field("uniformity_enabled", request.uniformity);
+    w.field("evolution", tuning::curve_name(request.evolution)).field("middle", request.middle);
+    w.field("exponent", request.exponent).field("timing", flags.timing);
+    w.field("min_frames", request.min_frames);
+    w.key("max_frames");
+    if (request.max_frames == INT_MAX) w.null(); else w.value(request.max_frames);
+    w.field("total", static_cast<long long>(table.total)).field("combined_total", static_cast<long long>(table.combined_total));
+    w.key("segments").begin_array();
+    for (const auto& r : table.rows)
+      w.begin_object()
+          .field("from", r.from).field("to", r.to)
+          .field("distance", r.distance).field("normalized", r.normalized)
+          .field("doom", r.doom).field("uniformity", r.uniformity)
+          .field("sine", r.sine).field("parabola", r.parabola).field("cubic", r.cubic)
+          .field("combined", r.combined)
+          .end_object();
+    w.end_array();
+    w.key("totals").begin_object()
+        .field("distance", distance_sum).field("doom", sums[0]).field("uniformity", sums[1])
+        .field("sine", sums[2]).field("parabola", sums[3]).field("cubic", sums[4]).field("combined", sums[5])
+        .end_object();
+    w.key("playback_frames").begin_object()
+        .field("doom", static_cast<long long>(sums[0] + segments))
+        .field("combined", static_cast<long long>(sums[5] + segments))
+        .end_object();
+    w.end_object();
+    out += '\n';
+    std::fwrite(out.data(), 1, out.size(), stdout);
+    return 0;
+  }
+  std::printf("%s + %s: %d keyframes at %d fps, %d points, size %.4g\n", a.mesh_path.c_str(), a.anim_path.c_str(),
+              a.clip->num_frames(), a.clip->frame_rate(), a.shapes.num_points, size);
+  std::printf("total %lld intermediate frames before timing (%s uniformity, evolution %s, middle %.3g, timing %.3g)\n",
+              table.total, request.uniformity ? "with" : "without", std::string(tuning::curve_name(request.evolution)).c_str(),
+              request.middle, flags.timing);
+  std::printf("%9s %12s %6s %5s %5s %5s %5s %5s %8s\n", "segment", "distance", "norm", "doom", "unif", "sine", "parab",
+              "cubic", "combined");
+  for (const auto& r : table.rows)
+    std::printf("%4d-%-4d %12.5g %6.3f %5d %5d %5d %5d %5d %8d\n", r.from, r.to, r.distance, r.normalized, r.doom,
+                r.uniformity, r.sine, r.parabola, r.cubic, r.combined);
+  std::printf("%9s %12.5g %6s %5lld %5lld %5lld %5lld %5lld %8lld\n", "total", distance_sum, "", sums[0], sums[1],
+              sums[2], sums[3], sums[4], sums[5]);
+  return 0;
+}
+
+// ---- plan ---------------------------------------------------------------------------------------
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  size_t i = 0;
+  while (i <= s.size()) {
+    const size_t c = std::min(s.find(',', i), s.size());
+    if (c > i) out.push_back(s.substr(i, c - i));
+    i = c + 1;
+  }
+  return out;
+}
+
+int plan_main(int argc, char** argv, int first) {
+  std::set<std::string> value_flags = kPlanValueFlags;
+  value_flags.insert({"output", "name", "cycles"});
+  Args args(argc, argv, first, value_flags, {"help", "uniformity", "no-uniformity"});
+  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
+  if (!args.ok() || args.positional().size() < 2 || !args.get("output")) {
+    std::fprintf(stderr, "guff tune plan: %s\n%s",
+                 !args.ok() ? args.error().c_str() : args.positional().size() < 2 ? "expected MESH and at least one ANIM" : "-o FILE is required",
+                 kUsage);
+    return 1;
+  }
+  PlanFlags flags;
+  if (!read_plan_flags("plan", args, false, tuning::Curve::kNone, flags)) return 1;
+  const std::string output = *args.get("output");
+  const std::string out_dir = folder_of(output);
+  const std::string mesh_path = args.positional()[0];
+  auto model = load_model(mesh_path);
+  if (!model) {
+    std::fprintf(stderr, "guff tune plan: %s\n", model.error().to_string().c_str());
+    return 1;
+  }
+  std::optional<std::vector<std::string>> cycles;
+  if (auto c = args.get("cycles")) cycles = *c == "none" ? std::vector<std::string>{} : split_list(*c);
+
+  config::v1::Character character;
+  character.set_name(args.get("name").value_or(std::filesystem::path(mesh_path).stem().string()));
+  character.set_mesh(relative_to(mesh_path, out_dir));
+  character.mutable_fsm()->set_fps_ref(flags.fps_ref);
+  config::PlanOptions options;
+  options.timing = flags.timing;
+  options.fps_ref = flags.fps_ref;
+  for (size_t i = 1; i < args.positional().size(); ++i) {
+    Analysed a;
+    if (!load_analysed("plan", mesh_path, args.positional()[i], &*model, a)) return 1;
+    const std::string name = a.clip->name();
+    if (config::find_sequence(character, name) >= 0) {
+      std::fprintf(stderr, "guff tune plan: two anims are called \"%s\"\n", name.c_str());
+      return 1;
+    }
+    options.request = request_for(flags, a.clip->num_frames() - 1);
+    const bool cyc = cycles ? std::find(cycles->begin(), cycles->end(), name) != cycles->end()
+                            : config::looks_cyclic(a.shapes);
+    *character.add_sequences() =
+        config::plan_sequence(*a.clip, a.shapes, name, relative_to(a.anim_path, out_dir), cyc,
+                              config::has_root_motion(*a.clip, tuning::shape_size(a.shapes)), options);
+  }
+  if (cycles)
+    for (const std::string& n : *cycles)
+      if (config::find_sequence(character, n) < 0) {
+        std::fprintf(stderr, "guff tune plan: --cycles: no anim called \"%s\"\n", n.c_str());
+        return 1;
+      }
+  const auto errors = config::validate_character(character);
+  if (!errors.empty()) {
+    std::fprintf(stderr, "guff tune plan: %s\n", errors.front().to_string().c_str());
+    return 1;
+  }
+  if (!write_file("plan", output, config::character_to_json(character))) return 1;
+  std::printf("%s\n", output.c_str());
+  return 0;
+}
+
+// ---- reduce -------------------------------------------------------------------------------------
+
+// The md5mesh to measure with: --mesh, else the one mesh in the anim's folder that fits it.
+std::string find_mesh_for(const std::string& anim_path, const md5::AnimFile& anim) {
+  std::error_code ec;
+  std::vector<std::string> fits;
+  for (const auto& e : std::filesystem::directory_iterator(folder_of(anim_path), ec)) {
+    if (e.path().extension() != ".md5mesh") continue;
+    auto mesh = md5::load_mesh(e.path().string());
+    if (mesh && md5::check_compatible(*mesh, anim).empty()) fits.push_back(e.path().string());
+  }
+  return fits.size() == 1 ? fits.front() : std::string();
+}
+
+int reduce_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, {"output", "tolerance", "mesh", "fps-ref"}, {"help", "json"});
+  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
+  if (!args.ok() || args.positional().size() != 1 || !args.get("output")) {
+    std::fprintf(stderr, "guff tune reduce: %s\n%s",
+                 !args.ok() ? args.error().c_str() : args.positional().size() != 1 ? "expected one ANIM" : "-o OUT.md5anim is required",
+                 kUsage);
+    return 1;
+  }
+  const std::string anim_path = args.positional()[0];
+  const std::string output = *args.get("output");
+  double fps_ref = 60.0, tolerance = -1.0;
+  const auto number = [&](const char* flag, double& v) {
+    if (auto s = args.get(flag)) {
+      char* end = nullptr;
+      v = std::strtod(s->c_str(), &end);
+      if (s->empty() || *end != '\0' || !std::isfinite(v) || !(v > 0.0)) {
+        std::fprintf(stderr, "guff tune reduce: --%s: '%s' must be a number > 0\n", flag, s->c_str());
+        return false;
+      }
+    }
+    return true;
+  };
+  if (!number("tolerance", tolerance) || !number("fps-ref", fps_ref)) return 1;
+  auto anim = md5::load_anim(anim_path);
+  if (!anim) {
+    std::fprintf(stderr, "guff tune reduce: %s\n", anim.error().to_string().c_str());
+    return 1;
+  }
+  const std::string mesh_path = args.get("mesh").value_or(find_mesh_for(anim_path, *anim));
+  Model model;
+  if (!mesh_path.empty()) {
+    auto m = load_model(mesh_path);
+    if (!m) {
+      std::fprintf(stderr, "guff tune reduce: %s\n", m.error().to_string().c_str());
+      return 1;
+    }
+    model = std::move(*m);
+  } else {
+    // No mesh: a skeleton from the anim's baseframe, measured on joint origins.
+    md5::MeshFile bones;
+    std::vector<Transform> models;
+    for (size_t j = 0; j < anim->hierarchy.size(); ++j) {
+      const md5::AnimJoint& aj = anim->hierarchy[j];
+      const Transform local{anim->baseframe[j].position, quat_from_md5(anim->baseframe[j].orientation)};
+      const Transform m = aj.parent >= 0 && size_t(aj.parent) < models.size() ? compose(models[size_t(aj.parent)], local) : local;
+      models.push_back(m);
+      bones.joints.push_back({aj.name, aj.parent, m.translation, md5_from_quat(m.rotation)});
+    }
+    auto m = build_model(bones, anim_path);
+    if (!m) {
+      std::fprintf(stderr, "guff tune reduce: %s\n", m.error().to_string().c_str());
+      return 1;
+    }
+    model = std::move(*m);
+  }
+  auto clip = Clip::build(*anim, *model.skeleton, std::filesystem::path(anim_path).stem().string(), anim_path);
+  if (!clip) {
+    std::fprintf(stderr, "guff tune reduce: %s does not fit %s: %s\n", anim_path.c_str(), mesh_path.c_str(),
+                 clip.error().message.c_str());
+    return 1;
+  }
+  const Mesh* mesh = mesh_path.empty() ? nullptr : model.mesh.get();
+  tuning::PoseShaper shaper(*model.skeleton, mesh);
+  const tuning::KeyframeShapes shapes = tuning::shape_keyframes(shaper, **clip, progress_for("skinning keyframes"));
+  if (tolerance < 0.0) tolerance = tuning::default_tolerance(tuning::shape_size(shapes));
+  const auto input = tuning::doom_default_plan((*clip)->num_frames() - 1, (*clip)->frame_rate(), fps_ref);
+  const tuning::ReductionResult r =
+      tuning::reduce_keyframes(**clip, shaper, shapes, input, tolerance, progress_for("reducing keyframes"));
+  const md5::AnimFile reduced = tuning::reduced_anim(*anim, r.kept);
+  if (!write_file("reduce", output, md5::write_anim(reduced))) return 1;
+  // The plan: a guff.config.v1.Sequence naming the written file.
+  config::v1::Sequence seq;
+  const std::filesystem::path out_path(output);
+  seq.set_name(out_path.stem().string());
+  seq.set_anim(out_path.filename().string());
+  for (int n : r.segments) seq.add_segments(n);
+  seq.set_cycles(config::looks_cyclic(shapes));
+  seq.set_root_motion(config::has_root_motion(**clip, tuning::shape_size(shapes)));
+  seq.mutable_plan()->set_method(config::v1::PlanSettings::REDUCED);
+  seq.mutable_plan()->set_tolerance(tolerance);
+  seq.mutable_plan()->set_max_error(r.max_error);
+  long long total = 0;
+  for (int n : r.segments) total += n;
+  seq.mutable_plan()->set_total(static_cast<int>(total));
+  const std::string plan_json = config::sequence_to_json(seq);
+  std::string plan_path = (out_path.parent_path() / (out_path.stem().string() + ".plan.json")).string();
+  if (!write_file("reduce", plan_path, plan_json)) return 1;
+  const long long before_frames = tuning::playback_length(input), after_frames = tuning::playback_length(r.segments);
+  if (args.has("json")) {
+    std::string out;
+    JsonWriter w(out);
+    w.begin_object();
+    w.field("format", "guff.tune.reduce.v1");
+    w.field("anim", anim_path).field("output", output).field("plan", plan_path);
+    w.field("metric", mesh ? "vertices" : "joints").field("mesh", mesh_path);
+    w.field("tolerance", tolerance).field("max_error", r.max_error).field("worst_frame", r.worst_frame);
+    w.field("frames_before", (*clip)->num_frames()).field("frames_after", static_cast<int>(r.kept.size()));
+    w.field("bytes_before", static_cast<long long>(r.bytes_before)).field("bytes_after", static_cast<long long>(r.bytes_after));
+    w.field("playback_frames_before", before_frames).field("playback_frames_after", after_frames);
+    w.key("kept").begin_array();
+    for (int k : r.kept) w.value(k);
+    w.end_array();
+    w.key("segments").begin_array();
+    for (int n : r.segments) w.value(n);
+    w.end_array();
+    w.end_object();
+    out += '\n';
+    std::fwrite(out.data(), 1, out.size(), stdout);
+  } else {
+    std::printf("%s: %d -> %zu keyframes (measured on %s%s%s), tolerance %.4g, max error %.4g (frame %d)\n",
+                anim_path.c_str(), (*clip)->num_frames(), r.kept.size(), mesh ? "the vertices of " : "joint origins",
+                mesh ? mesh_path.c_str() : "", "", tolerance, r.max_error, r.worst_frame);
+    std::printf("keyframe memory %lld -> %lld bytes (%.1f%%); playback frames %lld -> %lld\n", r.bytes_before,
+                r.bytes_after, 100.0 * static_cast<double>(r.bytes_after) / static_cast<double>(std::max(r.bytes_before, 1LL)),
+                before_frames, after_frames);
+    std::printf("wrote %s and %s\n", output.c_str(), plan_path.c_str());
+  }
+  return 0;
+}
+
+// ---- check --------------------------------------------------------------------------------------
+
+int check_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, {}, {"help", "json"});
+  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
+  if (!args.ok() || args.positional().size() != 1) {
+    std::fprintf(stderr, "guff tune check: %s\n%s", args.ok() ? "expected one CHARACTER.json" : args.error().c_str(), kUsage);
+    return 1;
+  }
+  const config::CheckReport report = config::check_character(args.positional()[0], progress_for("skinning sequences"));
+  if (args.has("json")) {
+    const std::string out = config::check_report_json(report);
+    std::fwrite(out.data(), 1, out.size(), stdout);
+  } else {
+    for (const auto& e : report.errors) std::fprintf(stderr, "%s: %s\n", report.file.c_str(), e.to_string().c_str());
+    for (const auto& w : report.warnings)
+      std::printf("warning: %s\n  fix: %s\n", w.message.c_str(), w.fix.c_str());
+    if (report.errors.empty())
+      std::printf("%s: %zu sequences, %d transitions (%d pairs): %zu warning%s\n", report.file.c_str(),
+                  report.sequences.size(), report.transitions, report.pairs, report.warnings.size(),
+                  report.warnings.size() == 1 ? "" : "s");
+  }
+  return report.exit_code();
+}
+
+}  // namespace
+}  // namespace tune
+
+int tune_main(int argc, char** argv, int first) {
+  tune::Argv rewritten(argc, argv);
+  argc = rewritten.argc();
+  argv = rewritten.argv();
+  if (first >= argc) {
+    std::fputs(tune::kUsage, stderr);
+    return 1;
+  }
+  const std::string sub = argv[first];
+  if (sub == "analyze") return tune::analyze_main(argc, argv, first + 1);
+  if (sub == "plan") return tune::plan_main(argc, argv, first + 1);
+  if (sub == "reduce") return tune::reduce_main(argc, argv, first + 1);
+  if (sub == "check") return tune::check_main(argc, argv, first + 1);
+  if (sub == "plot") return tune::plot_main(argc, argv, first + 1);
+  if (sub == "help" || sub == "--help" || sub == "-h") {
+    std::fputs(tune::kUsage, stdout);
+    return 0;
+  }
+  std::fprintf(stderr, "guff tune: unknown command '%s'\n%s", sub.c_str(), tune::kUsage);
+  return 1;
+}
+
+}  // namespace guff::cli
