@@ -29,6 +29,7 @@ TEST(MathQuat, Md5RoundTripKeepsTheRotation) {
   for (int i = 0; i < 1000; ++i) {
     const Quat q = random_unit(rng);
     const Quat back = quat_from_md5(md5_from_quat(q));
+    // w comes back from sqrt(1 - x^2 - y^2 - z^2), which loses digits when |w| is small.
     EXPECT_LT(rotation_angle_between(q, back), 1e-3f) << i;
     EXPECT_LE(back.w, 0.0f);
   }
@@ -62,7 +63,7 @@ TEST(MathTransform, ComposeAndInverse) {
     EXPECT_NEAR(glm::length(transform_point(compose(a, b), p) - direct), 0.0f, 1e-4f);
     const Transform id = compose(inverse(a), a);
     EXPECT_NEAR(glm::length(id.translation), 0.0f, 1e-5f);
-    EXPECT_LT(rotation_angle_between(id.rotation, Quat(1, 0, 0, 0)), 1e-3f);
+    EXPECT_LT(rotation_angle_between(id.rotation, Quat(1, 0, 0, 0)), 1e-5f);
   }
 }
 
@@ -88,8 +89,8 @@ TEST(MathSlerp, EndpointsShortestPathAndUnitLength) {
     Quat b = random_unit(rng);
     if (glm::dot(a, b) > 0.0f) b = -b;  // force the long way round in the input
     const Quat s0 = slerp(a, b, 0.0f), s1 = slerp(a, b, 1.0f), sh = slerp(a, b, 0.5f);
-    EXPECT_LT(rotation_angle_between(s0, a), 1e-3f);
-    EXPECT_LT(rotation_angle_between(s1, b), 1e-3f);
+    EXPECT_LT(rotation_angle_between(s0, a), 1e-5f);
+    EXPECT_LT(rotation_angle_between(s1, b), 1e-5f);
     EXPECT_NEAR(glm::length(sh), 1.0f, 1e-5f);
     // Shortest path: the midpoint is half the angle from each end.
     const float total = rotation_angle_between(a, b);

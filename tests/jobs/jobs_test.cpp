@@ -40,7 +40,7 @@ TEST_F(JobsTest, SampleAtKeyframesGivesTheKeyframes) {
     ASSERT_TRUE((SampleJob{clip_.get(), static_cast<float>(f), local_}.run()));
     for (int j = 0; j < 4; ++j) {
       EXPECT_EQ(local_[size_t(j)].translation, clip_->keyframe(f)[size_t(j)].translation) << f << " " << j;
-      EXPECT_LT(rotation_angle_between(local_[size_t(j)].rotation, clip_->keyframe(f)[size_t(j)].rotation), 1e-3f);
+      EXPECT_LT(rotation_angle_between(local_[size_t(j)].rotation, clip_->keyframe(f)[size_t(j)].rotation), 1e-6f);
     }
   }
 }
@@ -52,7 +52,7 @@ TEST_F(JobsTest, SampleBetweenKeyframesLerpsAndSlerps) {
   for (size_t j = 0; j < 4; ++j) {
     EXPECT_NEAR(glm::length(local_[j].translation - glm::mix(a[j].translation, b[j].translation, 0.25f)), 0.0f, 1e-5f);
     const Quat ref = slerp_reference(a[j].rotation, b[j].rotation, 0.25);
-    EXPECT_LT(rotation_angle_between(local_[j].rotation, ref), 1e-3f);
+    EXPECT_LT(rotation_angle_between(local_[j].rotation, ref), 1e-5f);
   }
   // The root moves 2 units per frame: at 2.25 it is at 4.5.
   EXPECT_NEAR(local_[0].translation.x, 4.5f, 1e-5f);
@@ -93,7 +93,7 @@ TEST_F(JobsTest, BlendEndpointsMidpointAndAliasing) {
   ASSERT_TRUE((BlendJob{other_, local_, 0.5f, rev}.run()));
   for (size_t j = 0; j < 4; ++j) {
     EXPECT_NEAR(glm::length(out[j].translation - rev[j].translation), 0.0f, 1e-5f);  // symmetric
-    EXPECT_LT(rotation_angle_between(out[j].rotation, rev[j].rotation), 1e-3f);
+    EXPECT_LT(rotation_angle_between(out[j].rotation, rev[j].rotation), 1e-5f);
     // Halfway in angle between the two rotations.
     const float whole = rotation_angle_between(local_[j].rotation, other_[j].rotation);
     EXPECT_NEAR(rotation_angle_between(local_[j].rotation, out[j].rotation), 0.5f * whole, 2e-3f);
@@ -121,7 +121,7 @@ TEST_F(JobsTest, LocalToModelReproducesTheBindPose) {
   ASSERT_TRUE(job.run());
   for (size_t j = 0; j < 4; ++j) {
     EXPECT_NEAR(glm::length(model_pose_[j].translation - model_.skeleton->bind_model()[j].translation), 0.0f, 1e-4f);
-    EXPECT_LT(rotation_angle_between(model_pose_[j].rotation, model_.skeleton->bind_model()[j].rotation), 1e-3f);
+    EXPECT_LT(rotation_angle_between(model_pose_[j].rotation, model_.skeleton->bind_model()[j].rotation), 1e-5f);
   }
   // A root transform moves everything rigidly.
   job.root = Transform{Vec3(100, 0, 0), Quat(1, 0, 0, 0)};

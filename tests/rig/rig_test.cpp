@@ -20,10 +20,10 @@ TEST(RigSkeleton, BuildsLocalBindPoseFromModelSpace) {
   EXPECT_EQ(sk.find("j2"), 2);
   EXPECT_EQ(sk.find("J2"), -1);
   for (int j = 1; j < 4; ++j) {
-    // Each joint sits 10 units along its parent's X axis, turned 0.1 rad about Z.
+    // Joint j sits 10 units along its parent's X axis, turned 0.1 j rad about Z.
     const Transform& l = sk.bind_local()[size_t(j)];
     EXPECT_NEAR(glm::length(l.translation - Vec3(10, 0, 0)), 0.0f, 1e-4f) << j;
-    EXPECT_NEAR(rotation_angle_between(l.rotation, test::axis_angle(Vec3(0, 0, 1), 0.1f)), 0.0f, 1e-3f);
+    EXPECT_NEAR(rotation_angle_between(l.rotation, test::axis_angle(Vec3(0, 0, 1), 0.1f * float(j))), 0.0f, 1e-5f);
     const Transform back = compose(sk.bind_model()[size_t(sk.parents()[size_t(j)])], l);
     EXPECT_NEAR(glm::length(back.translation - sk.bind_model()[size_t(j)].translation), 0.0f, 1e-4f);
   }
@@ -97,7 +97,7 @@ TEST(RigClip, RebasesTheRootAndKeepsKeyframes) {
   for (int f = 0; f < 5; ++f) {
     EXPECT_NEAR(glm::length(c.keyframe(f)[0].translation - Vec3(2.0f * float(f), 0, 0)), 0.0f, 1e-5f) << f;
     EXPECT_NEAR(rotation_angle_between(c.keyframe(f)[2].rotation, test::axis_angle(Vec3(0, 0, 1), 0.2f + 0.3f * float(f))),
-                0.0f, 1e-3f);
+                0.0f, 1e-5f);
   }
   EXPECT_NEAR(glm::length(c.total_delta() - Vec3(8, 0, 0)), 0.0f, 1e-5f);
   EXPECT_EQ(c.joint_flags()[1], 63);

@@ -35,12 +35,12 @@ md5::MeshFile make_chain_mesh(int joints) {
       ++k;
     }
   }
-  // Faces as quads (a, b, c, d counter-clockwise seen from outside), split into triangles whose
-  // corners are then written clockwise (Doom's front face).
+  // Faces as quads whose corners run clockwise seen from outside (Doom's front face, right-handed
+  // Z up), split into two triangles that keep that order.
   const int quads[6][4] = {{0, 2, 6, 4}, {1, 5, 7, 3}, {0, 4, 5, 1}, {2, 3, 7, 6}, {0, 1, 3, 2}, {4, 6, 7, 5}};
   for (const auto& q : quads) {
-    part.triangles.push_back({q[0], q[2], q[1]});
-    part.triangles.push_back({q[0], q[3], q[2]});
+    part.triangles.push_back({q[0], q[1], q[2]});
+    part.triangles.push_back({q[0], q[2], q[3]});
   }
   m.meshes.push_back(std::move(part));
   return m;

@@ -31,8 +31,18 @@ Quat slerp_reference(const Quat& a, const Quat& b, double t) {
 }
 
 float rotation_angle_between(const Quat& a, const Quat& b) {
-  const double dot = std::fabs(dot4(a, b));
-  return static_cast<float>(2.0 * std::acos(std::min(dot, 1.0)));
+  // With b on a's side (a.b >= 0) and h the 4-D angle between them, |a - b| = 2 sin(h/2) and
+  // |a + b| = 2 cos(h/2); the rotation angle is 2h. atan2 keeps full precision for tiny angles,
+  // where acos(a.b) loses half the digits.
+  const double s = dot4(a, b) < 0.0 ? -1.0 : 1.0;
+  double diff = 0.0, sum = 0.0;
+  const float ca[4] = {a.w, a.x, a.y, a.z}, cb[4] = {b.w, b.x, b.y, b.z};
+  for (int i = 0; i < 4; ++i) {
+    const double x = static_cast<double>(ca[i]), y = s * static_cast<double>(cb[i]);
+    diff += (x - y) * (x - y);
+    sum += (x + y) * (x + y);
+  }
+  return static_cast<float>(4.0 * std::atan2(std::sqrt(diff), std::sqrt(sum)));
 }
 
 }  // namespace guff

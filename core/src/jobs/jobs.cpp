@@ -2,13 +2,11 @@
 
 #include <cmath>
 
+#include "jobs/kernels.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
 
-#if defined(__SSE2__)
-#include <immintrin.h>
-#endif
 
 namespace guff {
 
@@ -29,11 +27,7 @@ bool SampleJob::run() const {
   const float t = nf > 1 ? p - static_cast<float>(k) : 0.0f;
   const Transform* a = clip->keyframe(k).data();
   const Transform* b = nf > 1 ? clip->keyframe(k + 1).data() : a;
-  Transform* out = output.data();
-  for (int j = 0; j < nj; ++j) {
-    out[j].translation = a[j].translation + (b[j].translation - a[j].translation) * t;
-    out[j].rotation = slerp(a[j].rotation, b[j].rotation, t);
-  }
+  kernels::interpolate(a, b, t, output.data(), size_t(nj));
   return true;
 }
 
@@ -45,16 +39,7 @@ bool BlendJob::validate() const {
 
 bool BlendJob::run() const {
   if (!validate()) return false;
-  const size_t n = a.size();
-  const float t = weight;
-  for (size_t j = 0; j < n; ++j) {
-    const Transform& x = a[j];
-    const Transform& y = b[j];
-    Transform r;
-    r.translation = x.translation + (y.translation - x.translation) * t;
-    r.rotation = slerp(x.rotation, y.rotation, t);
-    output[j] = r;
-  }
+  kernels::interpolate(a.data(), b.data(), weight, output.data(), a.size());
   return true;
 }
 
@@ -113,40 +98,6 @@ bool SkinJob::validate() const {
 
 namespace {
 
-void skin_positions(const Mesh& mesh, const JointMatrix* palette, Vec3* out) {
-  const uint32_t* offsets = mesh.influence_offsets().data();
-  const SkinInfluence* inf = mesh.influences().data();
-  const int nv = mesh.num_vertices();
-#if defined(__SSE2__)
-  for (int v = 0; v < nv; ++v) {
-    __m128 acc = _mm_setzero_ps();
-    for (uint32_t k = offsets[v], e = offsets[v + 1]; k < e; ++k) {
-      const float(&c)[4][4] = palette[inf[k].joint].cols;
-      const __m128 o = _mm_loadu_ps(&inf[k].weighted_offset.x);
-      acc = _mm_add_ps(acc, _mm_mul_ps(_mm_load_ps(c[0]), _mm_shuffle_ps(o, o, _MM_SHUFFLE(0, 0, 0, 0))));
-      acc = _mm_add_ps(acc, _mm_mul_ps(_mm_load_ps(c[1]), _mm_shuffle_ps(o, o, _MM_SHUFFLE(1, 1, 1, 1))));
-      acc = _mm_add_ps(acc, _mm_mul_ps(_mm_load_ps(c[2]), _mm_shuffle_ps(o, o, _MM_SHUFFLE(2, 2, 2, 2))));
-      acc = _mm_add_ps(acc, _mm_mul_ps(_mm_load_ps(c[3]), _mm_shuffle_ps(o, o, _MM_SHUFFLE(3, 3, 3, 3))));
-    }
-    alignas(16) float r[4];
-    _mm_store_ps(r, acc);
-    out[v] = Vec3(r[0], r[1], r[2]);
-  }
-#else
-  for (int v = 0; v < nv; ++v) {
-    float x = 0.0f, y = 0.0f, z = 0.0f;
-    for (uint32_t k = offsets[v], e = offsets[v + 1]; k < e; ++k) {
-      const float(&c)[4][4] = palette[inf[k].joint].cols;
-      const Vec4& o = inf[k].weighted_offset;
-      x += c[0][0] * o.x + c[1][0] * o.y + c[2][0] * o.z + c[3][0] * o.w;
-      y += c[0][1] * o.x + c[1][1] * o.y + c[2][1] * o.z + c[3][1] * o.w;
-      z += c[0][2] * o.x + c[1][2] * o.y + c[2][2] * o.z + c[3][2] * o.w;
-    }
-    out[v] = Vec3(x, y, z);
-  }
-#endif
-}
-
 void skin_normals(const Mesh& mesh, const Vec3* positions, Vec3* normals) {
   const int nv = mesh.num_vertices();
   for (int v = 0; v < nv; ++v) normals[v] = Vec3(0.0f);
@@ -170,7 +121,7 @@ void skin_normals(const Mesh& mesh, const Vec3* positions, Vec3* normals) {
 bool SkinJob::run() const {
   if (!validate()) return false;
   to_matrices(model.first(size_t(mesh->num_joints())), palette);
-  skin_positions(*mesh, palette.data(), positions.data());
+  kernels::skin_positions(*mesh, palette.data(), positions.data());
   if (!normals.empty()) skin_normals(*mesh, positions.data(), normals.data());
   return true;
 }

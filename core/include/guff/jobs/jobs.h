@@ -54,7 +54,7 @@ struct LocalToModelJob {
 
 // A joint's model-space transform as a column-major affine matrix: cols[0..2] are the rotated
 // axes, cols[3] the translation (w components are 0). One cache line per joint.
-struct alignas(16) JointMatrix {
+struct alignas(64) JointMatrix {
   float cols[4][4];
 };
 
