@@ -1,5 +1,7 @@
 // The sample soldier: assembly (rig -> mesh -> clips) and writing to disk.
 
+#include "fp_strict.h"  // first: see there
+
 #include "guff/sample/soldier.h"
 
 #include <filesystem>

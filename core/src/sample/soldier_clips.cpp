@@ -9,6 +9,8 @@
 // rotation about +Z (yaw) turns +X towards +Y (to the character's left); a positive rotation about
 // +X rolls +Y towards +Z.
 
+#include "fp_strict.h"  // first: see there
+
 #include <algorithm>
 #include <array>
 #include <bit>

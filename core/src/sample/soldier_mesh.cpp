@@ -4,6 +4,8 @@
 // ring is weighted to the nearby bones with a compact kernel, so vertices near a joint blend two to
 // four joints while the middle of a long bone follows one.
 
+#include "fp_strict.h"  // first: see there
+
 #include <algorithm>
 #include <array>
 #include <cassert>

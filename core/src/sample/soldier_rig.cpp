@@ -4,6 +4,8 @@
 // child it aims at) and local +Z is the chosen "up" hint made perpendicular. That gives real,
 // varied bind-pose quaternions, like an exported character, instead of identity everywhere.
 
+#include "fp_strict.h"  // first: see there
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
