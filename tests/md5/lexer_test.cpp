@@ -304,5 +304,60 @@ TEST(LexerTest, EndRepeats) {
   EXPECT_EQ(lx.remaining(), 0u);
 }
 
+// ---- Reader ------------------------------------------------------------------------------------
+
+TEST(LexerReader, CountsAreCappedEvenWhenTheTextCouldHoldThem) {
+  // With a minimum item size of 0 only the cap can stop this count.
+  Reader r("numx 16777217", "f", false);
+  int n = 0;
+  ASSERT_TRUE(r.keyword("numx", "'numx'"));
+  EXPECT_FALSE(r.count(n, "numx", "integer count", 0, 0));
+  const Error e = r.take_error();
+  EXPECT_EQ(e.line, 1);
+  EXPECT_EQ(e.column, 6);
+  EXPECT_EQ(e.message, "numx 16777217 is more than Guff's limit of 16777216");
+  Reader ok("16777216", "f", false);
+  EXPECT_TRUE(ok.count(n, "numx", "integer count", 0, 0));
+  EXPECT_EQ(n, 16777216);
+}
+
+TEST(LexerReader, FirstErrorWins) {
+  Reader r("a b", "f", false);
+  EXPECT_FALSE(r.keyword("x", "'x'"));
+  EXPECT_FALSE(r.keyword("b", "'b'"));  // still failed, message unchanged
+  const Error e = r.take_error();
+  EXPECT_EQ(e.message, "expected 'x', found 'a'");
+}
+
+TEST(LexerReader, LexicalErrorsCarryTheExpectation) {
+  Reader r("\n  \"abc\n", "f", false);
+  std::string s;
+  EXPECT_FALSE(r.name(s, "joint name"));
+  const Error e = r.take_error();
+  EXPECT_EQ(e.line, 2);
+  EXPECT_EQ(e.column, 3);
+  EXPECT_EQ(e.message,
+            "newline inside a quoted string (strings must close on their line), expected joint name");
+}
+
+TEST(LexerReader, MinusThenNumberAcrossComments) {
+  Reader r("- /* c */ 5 -\n0.0", "f", false);
+  int i = 0;
+  float f = 1.0f;
+  ASSERT_TRUE(r.integer(i, "int"));
+  EXPECT_EQ(i, -5);
+  ASSERT_TRUE(r.number(f, "float"));
+  EXPECT_TRUE(std::signbit(f));
+  EXPECT_EQ(r.last().line, 1);  // the '-' is where the value starts
+  EXPECT_EQ(r.last().column, 13);
+}
+
+TEST(LexerReader, MinusWithoutNumber) {
+  Reader r("- x", "f", false);
+  int i = 0;
+  EXPECT_FALSE(r.integer(i, "integer parent index"));
+  EXPECT_EQ(r.take_error().message, "expected integer parent index, found 'x'");
+}
+
 }  // namespace
 }  // namespace guff::md5::detail

@@ -304,6 +304,12 @@ TEST(Md5MeshParse, CommentGluedTokenIsRejected) {
                         "a token directly after '*/'");
 }
 
+TEST(Md5MeshParse, Utf8ByteOrderMarkIsWhitespace) {
+  const auto r = parse("\xEF\xBB\xBF" + kMesh);
+  ASSERT_TRUE(r.ok()) << r.error().to_string();
+  EXPECT_TRUE(test::same_mesh(*r, *parse(kMesh)));
+}
+
 TEST(Md5MeshParse, LayoutIsFree) {
   const std::string odd =
       "MD5Version 10 commandline \"a\" numJoints 1 numMeshes 1 joints { root -1 (0 0 0)(0 0 0) }"
