@@ -231,14 +231,25 @@ static_assert(sizeof(Transform) == 7 * sizeof(float), "Transform must be 7 packe
   const int nv = mesh.num_vertices();
   const __m256i spread_xy = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
   const __m256i spread_zw = _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3);
+  const auto add = [&](uint32_t k, __m256& a0, __m256& a1) {
+    const float* c = &palette[inf[k].joint].cols[0][0];
+    const __m256 o = _mm256_castps128_ps256(_mm_load_ps(&inf[k].weighted_offset.x));
+    a0 = _mm256_fmadd_ps(_mm256_load_ps(c), _mm256_permutevar8x32_ps(o, spread_xy), a0);
+    a1 = _mm256_fmadd_ps(_mm256_load_ps(c + 8), _mm256_permutevar8x32_ps(o, spread_zw), a1);
+  };
   for (int v = 0; v < nv; ++v) {
+    // Two influences per step into separate accumulator pairs: shorter FMA dependency chains.
     __m256 acc0 = _mm256_setzero_ps(), acc1 = _mm256_setzero_ps();
-    for (uint32_t k = offsets[v], e = offsets[v + 1]; k < e; ++k) {
-      const float* c = &palette[inf[k].joint].cols[0][0];
-      const __m256 o = _mm256_castps128_ps256(_mm_loadu_ps(&inf[k].weighted_offset.x));
-      acc0 = _mm256_fmadd_ps(_mm256_load_ps(c), _mm256_permutevar8x32_ps(o, spread_xy), acc0);
-      acc1 = _mm256_fmadd_ps(_mm256_load_ps(c + 8), _mm256_permutevar8x32_ps(o, spread_zw), acc1);
+    __m256 acc2 = _mm256_setzero_ps(), acc3 = _mm256_setzero_ps();
+    uint32_t k = offsets[v];
+    const uint32_t e = offsets[v + 1];
+    for (; k + 2 <= e; k += 2) {
+      add(k, acc0, acc1);
+      add(k + 1, acc2, acc3);
     }
+    if (k < e) add(k, acc0, acc1);
+    acc0 = _mm256_add_ps(acc0, acc2);
+    acc1 = _mm256_add_ps(acc1, acc3);
     const __m256 s = _mm256_add_ps(acc0, acc1);
     const __m128 r = _mm_add_ps(_mm256_castps256_ps128(s), _mm256_extractf128_ps(s, 1));
     alignas(16) float f[4];

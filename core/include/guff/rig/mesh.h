@@ -29,7 +29,7 @@ struct MeshSection {       // one "mesh { }" block of the md5mesh
 // One skinning influence, pre-multiplied as Doom does: (bias * offset, bias). The skinned
 // position of a vertex is sum over its influences of M_joint * (offset_times_bias, bias), where
 // M_joint is the joint's model-space transform as a 3x4 matrix.
-struct SkinInfluence {
+struct alignas(32) SkinInfluence {
   Vec4 weighted_offset{0.0f};  // xyz = bias * offset, w = bias
   int joint = 0;
 };
