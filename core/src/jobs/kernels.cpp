@@ -225,18 +225,22 @@ static_assert(sizeof(Transform) == 7 * sizeof(float), "Transform must be 7 packe
 // Skinning with 256-bit registers: a joint's columns (c0 c1) and (c2 c3) are two 8-float loads;
 // the influence's (ox oy) and (oz ow) are spread over matching halves by one permute each; two FMAs
 // per influence, halves summed once per vertex.
+[[gnu::target("avx2,fma"), gnu::always_inline]] inline void skin_add_influence(const JointMatrix* palette,
+                                                                              const SkinInfluence& in,
+                                                                              __m256i spread_xy, __m256i spread_zw,
+                                                                              __m256& a0, __m256& a1) {
+  const float* c = &palette[in.joint].cols[0][0];
+  const __m256 o = _mm256_castps128_ps256(_mm_load_ps(&in.weighted_offset.x));
+  a0 = _mm256_fmadd_ps(_mm256_load_ps(c), _mm256_permutevar8x32_ps(o, spread_xy), a0);
+  a1 = _mm256_fmadd_ps(_mm256_load_ps(c + 8), _mm256_permutevar8x32_ps(o, spread_zw), a1);
+}
+
 [[gnu::target("avx2,fma")]] void skin_avx2(const Mesh& mesh, const JointMatrix* palette, Vec3* out) {
   const uint32_t* offsets = mesh.influence_offsets().data();
   const SkinInfluence* inf = mesh.influences().data();
   const int nv = mesh.num_vertices();
   const __m256i spread_xy = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
   const __m256i spread_zw = _mm256_setr_epi32(2, 2, 2, 2, 3, 3, 3, 3);
-  const auto add = [&](uint32_t k, __m256& a0, __m256& a1) {
-    const float* c = &palette[inf[k].joint].cols[0][0];
-    const __m256 o = _mm256_castps128_ps256(_mm_load_ps(&inf[k].weighted_offset.x));
-    a0 = _mm256_fmadd_ps(_mm256_load_ps(c), _mm256_permutevar8x32_ps(o, spread_xy), a0);
-    a1 = _mm256_fmadd_ps(_mm256_load_ps(c + 8), _mm256_permutevar8x32_ps(o, spread_zw), a1);
-  };
   for (int v = 0; v < nv; ++v) {
     // Two influences per step into separate accumulator pairs: shorter FMA dependency chains.
     __m256 acc0 = _mm256_setzero_ps(), acc1 = _mm256_setzero_ps();
@@ -244,10 +248,10 @@ static_assert(sizeof(Transform) == 7 * sizeof(float), "Transform must be 7 packe
     uint32_t k = offsets[v];
     const uint32_t e = offsets[v + 1];
     for (; k + 2 <= e; k += 2) {
-      add(k, acc0, acc1);
-      add(k + 1, acc2, acc3);
+      skin_add_influence(palette, inf[k], spread_xy, spread_zw, acc0, acc1);
+      skin_add_influence(palette, inf[k + 1], spread_xy, spread_zw, acc2, acc3);
     }
-    if (k < e) add(k, acc0, acc1);
+    if (k < e) skin_add_influence(palette, inf[k], spread_xy, spread_zw, acc0, acc1);
     acc0 = _mm256_add_ps(acc0, acc2);
     acc1 = _mm256_add_ps(acc1, acc3);
     const __m256 s = _mm256_add_ps(acc0, acc1);
