@@ -8,12 +8,14 @@
 
 namespace guff::bench {
 void register_job_benchmarks(std::vector<Workload>& storage);
+void register_tuning_benchmarks();
 }
 
 int main(int argc, char** argv) {
   std::vector<guff::bench::Workload> workloads;
   workloads.reserve(8);  // register_job_benchmarks keeps pointers into this vector
   guff::bench::register_job_benchmarks(workloads);
+  guff::bench::register_tuning_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
