@@ -8,6 +8,7 @@
 
 namespace guff::bench {
 void register_job_benchmarks(std::vector<Workload>& storage);
+void register_parse_benchmarks();
 void register_tuning_benchmarks();
 }
 
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   std::vector<guff::bench::Workload> workloads;
   workloads.reserve(8);  // register_job_benchmarks keeps pointers into this vector
   guff::bench::register_job_benchmarks(workloads);
+  guff::bench::register_parse_benchmarks();
   guff::bench::register_tuning_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;

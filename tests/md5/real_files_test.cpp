@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <string>
@@ -256,30 +255,6 @@ TEST(Md5FuzzSeeds, AllParse) {
     }
   }
   EXPECT_GE(files, 4);
-}
-
-template <typename F>
-double best_ms(int runs, F&& f) {
-  double best = 1e9;
-  for (int i = 0; i < runs; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    const auto t1 = std::chrono::steady_clock::now();
-    best = std::min(best, std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  return best;
-}
-
-TEST(Md5RealFiles, ParseSpeed) {
-  GUFF_REQUIRE_MD5_DATA();
-  const std::string anim = guff::test::read_file(data("Bob.md5anim"));
-  const std::string mesh = guff::test::read_file(data("BoarMan.md5mesh"));
-  const double anim_ms = best_ms(5, [&] { ASSERT_TRUE(parse_anim(anim, "Bob.md5anim").ok()); });
-  const double mesh_ms = best_ms(5, [&] { ASSERT_TRUE(parse_mesh(mesh, "BoarMan.md5mesh").ok()); });
-  std::printf("[ speed    ] Bob.md5anim %.2f ms, BoarMan.md5mesh %.2f ms\n", anim_ms, mesh_ms);
-  // Generous so a Debug or sanitizer build passes; Release is a few ms.
-  EXPECT_LT(anim_ms, 250.0);
-  EXPECT_LT(mesh_ms, 250.0);
 }
 
 }  // namespace

@@ -59,10 +59,12 @@ bool LocalToModelJob::run() const {
   if (!validate()) return false;
   const int n = skeleton->num_joints();
   const int* parents = skeleton->parents().data();
+  const int* order = skeleton->breadth_first_order().data();
   const Transform* l = local.data();
   Transform* m = model.data();
   m[0] = compose(root, l[0]);
-  for (int i = 1; i < n; ++i) {
+  for (int k = 1; k < n; ++k) {
+    const int i = order[k];
     const Transform& p = m[parents[i]];
     m[i].translation = p.translation + rotate(p.rotation, l[i].translation);
     m[i].rotation = p.rotation * l[i].rotation;

@@ -1,5 +1,7 @@
 #include "guff/rig/skeleton.h"
 
+#include <algorithm>
+
 namespace guff {
 
 Result<std::shared_ptr<const Skeleton>> Skeleton::build(const md5::MeshFile& mesh, std::string_view file_name) {
@@ -28,6 +30,12 @@ Result<std::shared_ptr<const Skeleton>> Skeleton::build(const md5::MeshFile& mes
     s->bind_local_[i] = i == 0 ? s->bind_model_[0]
                                : compose(inverse(s->bind_model_[size_t(j.parent)]), s->bind_model_[i]);
   }
+  std::vector<int> depth(n, 0);
+  for (size_t i = 1; i < n; ++i) depth[i] = depth[size_t(s->parents_[i])] + 1;
+  s->breadth_first_.resize(n);
+  for (size_t i = 0; i < n; ++i) s->breadth_first_[i] = static_cast<int>(i);
+  std::stable_sort(s->breadth_first_.begin(), s->breadth_first_.end(),
+                   [&](int a, int b) { return depth[size_t(a)] < depth[size_t(b)]; });
   return std::shared_ptr<const Skeleton>(std::move(s));
 }
 

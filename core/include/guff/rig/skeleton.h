@@ -27,6 +27,11 @@ class Skeleton {
   // The bind pose in model space (as the md5mesh stores it) and parent-relative.
   std::span<const Transform> bind_model() const { return bind_model_; }
   std::span<const Transform> bind_local() const { return bind_local_; }
+  // Every joint once, ordered by depth in the hierarchy (root first, then its children, then
+  // theirs...; file order within a depth). Parents still come before children, and consecutive
+  // joints are mostly independent, so a pass in this order keeps several joints in flight where
+  // file (depth-first) order makes one long dependency chain.
+  std::span<const int> breadth_first_order() const { return breadth_first_; }
   // Index of the joint with this name (case-sensitive), or -1.
   int find(std::string_view name) const;
 
@@ -36,6 +41,7 @@ class Skeleton {
   std::vector<std::string> names_;
   std::vector<Transform> bind_model_;
   std::vector<Transform> bind_local_;
+  std::vector<int> breadth_first_;
 };
 
 }  // namespace guff
