@@ -106,8 +106,8 @@ class Chart {
         svg += "\"/>\n";
       }
     }
-    // Legend (top right, inside the plot).
-    const double lx = x_ + w_ - 190, ly = y_ + 8;
+    // Legend (top centre, inside the plot: slow in / slow out keeps the middle of fig. 10 low).
+    const double lx = x_ + w_ / 2 - 91, ly = y_ + 8;
     svg += "<rect x=\"" + fmt(lx) + "\" y=\"" + fmt(ly) + "\" width=\"182\" height=\"" +
            fmt(10.0 + 18.0 * static_cast<double>(series.size())) + "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#999\"/>\n";
     for (size_t k = 0; k < series.size(); ++k) {

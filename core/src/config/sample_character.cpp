@@ -151,9 +151,9 @@ Result<v1::Character> make_sample_character(const sample::SampleCharacter& soldi
   fsm->set_fps_ref(60.0);
   fsm->set_initial_state("idle");
   c.mutable_analysis()->set_max_jump_risk(0.2);
-  // A shot while aiming (alert, attack) flinches from a raised rifle into pain's rest pose: a real
-  // pose gap of ~0.16 of the soldier's height that the default threshold (0.15) reports. The
-  // designer accepts it for this character (a hit is meant to look abrupt) by a threshold of 0.18.
+  // A shot while attacking flinches from the raised rifle into pain's rest pose: a real pose gap of
+  // ~0.16 of the soldier's height that the default threshold (0.15) reports (tested). The designer
+  // accepts it for this character (a hit is meant to look abrupt) with a threshold of 0.18.
   const double size = static_cast<double>(model->mesh->bind_bounds().size().z);
   c.mutable_analysis()->set_rubber_threshold(0.18 * size);
   const auto errors = validate_character(c);
