@@ -29,6 +29,18 @@ TEST(RigSkeleton, BuildsLocalBindPoseFromModelSpace) {
   }
 }
 
+TEST(RigSkeleton, BreadthFirstOrderVisitsEveryJointOnceParentsFirst) {
+  // A tree: 0 -> 1 -> 2 -> 3 and 0 -> 4 -> 5 (file order depth-first).
+  auto file = make_chain_mesh(6);
+  file.joints[4].parent = 0;
+  file.joints[4].position = file.joints[1].position;
+  file.joints[5].parent = 4;
+  auto s = Skeleton::build(file);
+  ASSERT_TRUE(s) << s.error().to_string();
+  const auto order = (*s)->breadth_first_order();
+  EXPECT_EQ(std::vector<int>(order.begin(), order.end()), (std::vector<int>{0, 1, 4, 2, 5, 3}));
+}
+
 TEST(RigSkeleton, RejectsNoJointsSecondRootAndChildBeforeParent) {
   md5::MeshFile empty;
   auto e = Skeleton::build(empty, "empty.md5mesh");
