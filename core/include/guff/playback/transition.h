@@ -74,6 +74,8 @@ struct AnimatorStep {
   Vec3 folded_offset{0.0f};  // positioning offset to move into the world position (blend ended)
   bool blend_finished = false;
   bool blend_cut = false;    // the current ended without cycling before the blend did ("jump")
+  bool active_wrapped = false;  // the active sequence wrapped or reached its end in this step
+  bool active_held = false;     // the active sequence sits at its end (played once, holding)
   // The active sequence's clock over this step as a linear frame count (wraps unrolled):
   // it went from active_from to active_to; a held sequence has active_from == active_to == L.
   int32_t active_sequence = -1;
@@ -85,7 +87,10 @@ struct Animator {
   Player current;
   Player following;
   Blend blend;
-  Vec3 centre{0.0f};  // pose-space centre (X, Y; z = 0) of the last evaluated pose
+  // The frozen side of an interrupted blend: its bounds and horizontal centre (the pose itself is
+  // the caller's frozen buffer).
+  Aabb frozen_bounds;
+  Vec3 frozen_centre{0.0f};
 
   // The player whose sequence the FSM state plays: following during a blend, else current.
   const Player& active() const { return blend.active ? following : current; }
@@ -112,8 +117,8 @@ struct Animator {
                 std::span<Transform> out, double back = 0.0) const;
 
   // The model-space bounds of the current pose (union of both sides while blending, the
-  // following's offset applied; the frozen side uses `frozen_bounds`).
-  Aabb bounds(std::span<const Sequence> seqs, const Aabb& frozen_bounds) const;
+  // following's offset applied).
+  Aabb bounds(std::span<const Sequence> seqs) const;
   // The pose-space horizontal centre of the pose now, as positioning uses it.
   Vec3 pose_centre(std::span<const Sequence> seqs) const;
 };
