@@ -1,0 +1,57 @@
+#pragma once
+// GuffServer: the guffd service. One boost::asio::io_context thread owns the World, the tick
+// timer and the signals; gRPC callback reactions (on gRPC's own threads) never touch the World:
+// they validate, then post work to the io_context and finish from there. After each tick the io
+// thread encodes every watched character once per (format, observed clock) and fans the shared
+// encodings out to each due stream; each stream has one write in flight and a single latest-wins
+// pending frame, so memory stays bounded whatever a client does.
+//
+// Lifecycle: start() binds and starts serving (returns the bound port); run() blocks until
+// SIGINT/SIGTERM or request_shutdown(), then ends every stream with UNAVAILABLE, writes the
+// snapshot when configured, shuts gRPC down (with a deadline) from the calling thread, which is
+// neither a gRPC reaction thread nor the io thread, and returns.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "guff/core/result.h"
+
+namespace guff::server {
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:7777";  // HOST:PORT; port 0 picks a free one
+  double tick_rate = 60.0;                // world ticks per second
+  double max_fps = 120.0;                 // streams reporting more are served at this rate
+  int max_streams = 256;
+  int max_characters = 20000;
+  int world_threads = 1;
+  bool demo = false;                      // a dozen soldiers and a wandering, shooting enemy
+  int demo_soldiers = 12;
+  std::vector<std::string> tokens;        // empty: no authentication
+  std::string tls_cert, tls_key;          // PEM files; both or neither
+  std::string snapshot_out;               // written at shutdown when not empty
+  std::string snapshot_in;                // loaded at start when not empty
+};
+
+class GuffServer {
+ public:
+  explicit GuffServer(ServerOptions options);
+  ~GuffServer();
+  GuffServer(const GuffServer&) = delete;
+  GuffServer& operator=(const GuffServer&) = delete;
+
+  // Builds the world, binds and starts serving; the bound port, or what went wrong.
+  Result<int> start();
+  // Blocks until a signal or request_shutdown(), then shuts down cleanly (see above).
+  void run();
+  // Thread-safe; run() returns soon after.
+  void request_shutdown();
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace guff::server
