@@ -37,7 +37,9 @@ bool intersects_ray(const Obb& box, const Vec3& origin, const Vec3& dir, float r
   // Slabs (Moeller & Haines): the ray is inside the box for s in [near, far].
   float near = 0.0f, far = range;
   for (int i = 0; i < 3; ++i) {
-    const float h = box.half[i];
+    // Touching counts: the extent gets the float rounding of the rotation into the box's frame
+    // (a few ulps), so a ray along a face or an edge of a turned box still grazes it.
+    const float h = box.half[i] + 1e-5f * (1.0f + box.half[i] + std::fabs(o[i]));
     if (std::fabs(d[i]) < 1e-12f) {
       if (o[i] < -h || o[i] > h) return false;  // parallel and outside this slab
       continue;
