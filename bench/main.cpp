@@ -10,6 +10,7 @@ namespace guff::bench {
 void register_job_benchmarks(std::vector<Workload>& storage);
 void register_parse_benchmarks();
 void register_tuning_benchmarks();
+void register_world_benchmarks();
 }
 
 int main(int argc, char** argv) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   guff::bench::register_job_benchmarks(workloads);
   guff::bench::register_parse_benchmarks();
   guff::bench::register_tuning_benchmarks();
+  guff::bench::register_world_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
