@@ -180,9 +180,13 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
     std::lock_guard lock(mu_);
     in_flight_.reset();
     writing_ = false;
-    if (!ok) {  // the client went away; OnDone follows
+    if (!ok) {  // the client went away or the server is cancelling the call
       pending_.reset();
-      finish_locked(grpc::Status::CANCELLED);
+      if (!finishing_) {
+        finishing_ = true;
+        final_status_ = grpc::Status::CANCELLED;
+      }
+      start_finish_locked();
       return;
     }
     if (finishing_) {

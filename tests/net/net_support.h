@@ -1,0 +1,137 @@
+#pragma once
+// Helpers for the end-to-end tests: the real guffd binary on a free loopback port, real gRPC
+// stubs with a deadline on every call. Header-only (tests/CMakeLists.txt globs *_test.cpp).
+
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "guff/v1/guff.grpc.pb.h"
+#include "support/test_support.h"
+
+namespace guff::test {
+
+// A guffd child process. The destructor kills it (SIGKILL) if a test did not stop it.
+class Guffd {
+ public:
+  explicit Guffd(std::vector<std::string> args) {
+    int out[2];
+    if (pipe(out) != 0) return;
+    const std::string bin = bin_path("guffd");
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], 1);
+      close(out[0]);
+      close(out[1]);
+      std::vector<std::string> all = {bin, "--listen", "127.0.0.1:0"};
+      all.insert(all.end(), args.begin(), args.end());
+      std::vector<char*> argv;
+      for (std::string& a : all) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(bin.c_str(), argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    out_fd_ = out[0];
+    // "listening on HOST:PORT" within 20 s (ASan builds start slowly).
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (port_ == 0 && std::chrono::steady_clock::now() < deadline) {
+      pollfd p{out_fd_, POLLIN, 0};
+      if (poll(&p, 1, 100) <= 0) continue;
+      char buf[256];
+      const ssize_t n = read(out_fd_, buf, sizeof buf);
+      if (n <= 0) break;
+      stdout_.append(buf, static_cast<size_t>(n));
+      const auto at = stdout_.find("listening on ");
+      const auto eol = stdout_.find('\n', at == std::string::npos ? 0 : at);
+      if (at != std::string::npos && eol != std::string::npos) {
+        const std::string addr = stdout_.substr(at + 13, eol - at - 13);
+        port_ = std::stoi(addr.substr(addr.rfind(':') + 1));
+      }
+    }
+  }
+  ~Guffd() {
+    if (pid_ > 0 && !exited_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (out_fd_ >= 0) close(out_fd_);
+  }
+  Guffd(const Guffd&) = delete;
+  Guffd& operator=(const Guffd&) = delete;
+
+  int port() const { return port_; }
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  pid_t pid() const { return pid_; }
+
+  // Sends `sig` and waits up to `seconds` for the exit; the exit status, or -1 on timeout.
+  int stop(int sig = SIGTERM, double seconds = 10.0) {
+    kill(pid_, sig);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < deadline) {
+      int status = 0;
+      if (waitpid(pid_, &status, WNOHANG) == pid_) {
+        exited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return -1;
+  }
+
+  // Resident memory of the server in KiB (from /proc), for the bounded-memory tests.
+  long rss_kib() const {
+    const std::string s = read_proc("/proc/" + std::to_string(pid_) + "/status");
+    const auto at = s.find("VmRSS:");
+    return at == std::string::npos ? -1 : std::stol(s.substr(at + 6));
+  }
+
+  std::unique_ptr<guff::v1::Guff::Stub> stub() const {
+    return guff::v1::Guff::NewStub(grpc::CreateChannel(address(), grpc::InsecureChannelCredentials()));
+  }
+
+ private:
+  static std::string read_proc(const std::string& path) {
+    FILE* f = std::fopen(path.c_str(), "r");
+    if (!f) return {};
+    std::string s;
+    char buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) s.append(buf, n);
+    std::fclose(f);
+    return s;
+  }
+
+  pid_t pid_ = -1;
+  int out_fd_ = -1;
+  int port_ = 0;
+  bool exited_ = false;
+  std::string stdout_;
+};
+
+// A client context with a deadline and, when given, the bearer token.
+inline std::unique_ptr<grpc::ClientContext> context(double seconds = 5.0, const std::string& token = "") {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                          std::chrono::duration<double>(seconds)));
+  if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
+  return ctx;
+}
+
+inline guff::v1::ClientReport report(double fps, guff::v1::PoseFormat format = guff::v1::POSE_NONE) {
+  guff::v1::ClientReport r;
+  r.set_fps(fps);
+  r.set_format(format);
+  return r;
+}
+
+}  // namespace guff::test
