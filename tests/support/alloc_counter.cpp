@@ -3,17 +3,44 @@
 #include <cstdlib>
 #include <new>
 
+#if defined(__SANITIZE_ADDRESS__)
+#define GUFF_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define GUFF_ASAN 1
+#endif
+#endif
+
 namespace {
 thread_local size_t t_allocations = 0;
 thread_local int t_active = 0;
 
-void* counted_alloc(std::size_t n) {
+void count_one() {
   if (t_active > 0) ++t_allocations;
+}
+}  // namespace
+
+#if defined(GUFF_ASAN)
+// Under AddressSanitizer the runtime owns operator new/delete (replacing them would mix its
+// allocator with ours); it calls these hooks on every allocation instead, operator new included.
+#include <sanitizer/allocator_interface.h>
+
+namespace {
+void malloc_hook(const volatile void*, size_t) { count_one(); }
+void free_hook(const volatile void*) {}
+[[maybe_unused]] const int kInstalled = __sanitizer_install_malloc_and_free_hooks(malloc_hook, free_hook);
+}  // namespace
+
+#else
+// Everywhere else the test binary replaces the global allocation functions.
+namespace {
+void* counted_alloc(std::size_t n) {
+  count_one();
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
 void* counted_aligned(std::size_t n, std::align_val_t al) {
-  if (t_active > 0) ++t_allocations;
+  count_one();
   const std::size_t a = static_cast<std::size_t>(al);
   if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
   throw std::bad_alloc();
@@ -32,6 +59,7 @@ void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#endif
 
 namespace guff::test {
 AllocationCounter::AllocationCounter() : start_(t_allocations) { ++t_active; }
