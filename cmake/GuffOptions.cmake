@@ -4,9 +4,10 @@ target_compile_features(guff_options INTERFACE cxx_std_20)
 target_compile_options(guff_options INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual
-  -Wnull-dereference -Wformat=2 -Wimplicit-fallthrough)
+  -Wformat=2 -Wimplicit-fallthrough)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  # GCC 12 reports false -Wrestrict overlaps inside std::string at -O3 (GCC bug 105329).
+  # (-Wnull-dereference is left out: at -O3 GCC reports inlined paths inside Boost.Asio's scheduler.)
+# GCC 12 reports false -Wrestrict overlaps inside std::string at -O3 (GCC bug 105329).
   target_compile_options(guff_options INTERFACE -Wno-restrict)
 endif()
 if(GUFF_WERROR)
