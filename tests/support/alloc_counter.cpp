@@ -23,7 +23,10 @@ void count_one() {
 #if defined(GUFF_ASAN)
 // Under AddressSanitizer the runtime owns operator new/delete (replacing them would mix its
 // allocator with ours); it calls these hooks on every allocation instead, operator new included.
-#include <sanitizer/allocator_interface.h>
+// Declared here because GCC does not ship <sanitizer/allocator_interface.h>; both GCC's and clang's
+// ASan runtimes export it.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, size_t),
+                                                         void (*free_hook)(const volatile void*));
 
 namespace {
 void malloc_hook(const volatile void*, size_t) { count_one(); }
