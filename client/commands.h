@@ -9,4 +9,13 @@ int sample_main(int argc, char** argv, int first);
 // guff tune analyze|plan|reduce|check|plot (check exits 0 clean, 2 warnings, 1 errors).
 int tune_main(int argc, char** argv, int first);
 
+// Online commands (guffd over gRPC; client/online.cpp). Common flags: --server HOST:PORT
+// (default 127.0.0.1:7777), --token TOKEN.
+int spawn_main(int argc, char** argv, int first);
+int despawn_main(int argc, char** argv, int first);
+int event_main(int argc, char** argv, int first);
+int snapshot_main(int argc, char** argv, int first);
+int watch_main(int argc, char** argv, int first);
+int load_main(int argc, char** argv, int first);
+
 }  // namespace guff::cli

@@ -23,6 +23,16 @@ offline commands (no server needed):
   tune plot MESH ANIM -o PLOT.svg        the paper's figures 9 and 10
                       ('guff tune help' lists every flag)
 
+online commands (a running guffd; --server HOST:PORT, default 127.0.0.1:7777; --token T):
+  spawn [--type soldier] [--x X --y Y --z Z] [--heading RAD] [--state S] [--json]   prints the id
+  despawn ID
+  event ID EVENT | event ID --state STATE | event ID --damage HITS
+  snapshot [--json]   every character's state, sequence, frame, life, position
+  watch [--fps N] [--format none|local|model|quantized|vertices|vertices16] [--ids 1,2]
+        [--seconds S] [--json]   live view (or one JSON line per frame)
+  load --clients C --characters N --fps F --seconds S [--format F] [--json]
+                      load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max
+
   help                this text
 
 Exit codes: 0 success, 1 error (the message is on stderr).
@@ -40,6 +50,12 @@ int main(int argc, char** argv) {
   if (command == "inspect") return guff::cli::inspect_main(argc, argv, 2);
   if (command == "sample") return guff::cli::sample_main(argc, argv, 2);
   if (command == "tune") return guff::cli::tune_main(argc, argv, 2);
+  if (command == "spawn") return guff::cli::spawn_main(argc, argv, 2);
+  if (command == "despawn") return guff::cli::despawn_main(argc, argv, 2);
+  if (command == "event") return guff::cli::event_main(argc, argv, 2);
+  if (command == "snapshot") return guff::cli::snapshot_main(argc, argv, 2);
+  if (command == "watch") return guff::cli::watch_main(argc, argv, 2);
+  if (command == "load") return guff::cli::load_main(argc, argv, 2);
   std::fprintf(stderr, "guff: unknown command '%s' (try 'guff help')\n", command.c_str());
   return 1;
 }

@@ -1,0 +1,415 @@
+// guff spawn|despawn|event|snapshot|watch|load: the online subcommands, thin gRPC clients of guffd.
+#include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "args.h"
+#include "commands.h"
+#include "guff/core/json.h"
+#include "guff/v1/guff.grpc.pb.h"
+
+namespace guff::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Connection {
+  std::string server = "127.0.0.1:7777";
+  std::string token;
+  std::unique_ptr<guff::v1::Guff::Stub> stub;
+
+  std::unique_ptr<grpc::ClientContext> context(double seconds) const {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(std::chrono::system_clock::now() +
+                      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds)));
+    if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
+    return ctx;
+  }
+};
+
+const std::set<std::string> kCommonValues = {"server", "token", "timeout"};
+
+std::set<std::string> with_common(std::set<std::string> flags) {
+  flags.insert(kCommonValues.begin(), kCommonValues.end());
+  return flags;
+}
+
+Connection connect(const Args& args) {
+  Connection c;
+  c.server = args.get("server").value_or(c.server);
+  c.token = args.get("token").value_or("");
+  c.stub = guff::v1::Guff::NewStub(grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials()));
+  return c;
+}
+
+int fail_status(const char* what, const grpc::Status& s) {
+  std::fprintf(stderr, "guff %s: %s (%d): %s\n", what, s.error_code() == grpc::StatusCode::UNAVAILABLE ? "unavailable" : "error",
+               static_cast<int>(s.error_code()), s.error_message().c_str());
+  return 1;
+}
+
+bool number(const Args& args, const std::string& flag, double& out) {
+  const auto v = args.get(flag);
+  if (!v) return true;
+  try {
+    size_t used = 0;
+    out = std::stod(*v, &used);
+    if (used == v->size()) return true;
+  } catch (...) {
+  }
+  std::fprintf(stderr, "guff: --%s needs a number, got '%s'\n", flag.c_str(), v->c_str());
+  return false;
+}
+
+bool parse_u32(const std::string& s, uint32_t& out) {
+  try {
+    size_t used = 0;
+    const unsigned long v = std::stoul(s, &used);
+    if (used != s.size() || v > 0xffffffffUL) return false;
+    out = static_cast<uint32_t>(v);
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
+bool parse_format(const std::string& s, guff::v1::PoseFormat& f) {
+  if (s == "none") f = guff::v1::POSE_NONE;
+  else if (s == "local") f = guff::v1::POSE_LOCAL_F32;
+  else if (s == "model") f = guff::v1::POSE_MODEL_F32;
+  else if (s == "quantized") f = guff::v1::POSE_JOINTS_QUANTIZED;
+  else if (s == "vertices") f = guff::v1::POSE_VERTICES_F32;
+  else if (s == "vertices16") f = guff::v1::POSE_VERTICES_Q16;
+  else return false;
+  return true;
+}
+
+int64_t unix_ns_now() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+double percentile(std::vector<double>& v, double p) {
+  if (v.empty()) return 0.0;
+  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+int spawn_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, with_common({"type", "x", "y", "z", "heading", "state"}), {"json"});
+  if (!args.ok()) return std::fprintf(stderr, "guff spawn: %s\n", args.error().c_str()), 1;
+  double x = 0, y = 0, z = 0, heading = 0;
+  if (!number(args, "x", x) || !number(args, "y", y) || !number(args, "z", z) || !number(args, "heading", heading))
+    return 1;
+  Connection c = connect(args);
+  guff::v1::SpawnRequest req;
+  req.set_type(args.get("type").value_or("soldier"));
+  req.mutable_position()->set_x(static_cast<float>(x));
+  req.mutable_position()->set_y(static_cast<float>(y));
+  req.mutable_position()->set_z(static_cast<float>(z));
+  req.set_heading(static_cast<float>(heading));
+  req.set_state(args.get("state").value_or(""));
+  guff::v1::SpawnReply reply;
+  const grpc::Status s = c.stub->Spawn(c.context(10).get(), req, &reply);
+  if (!s.ok()) return fail_status("spawn", s);
+  if (args.has("json")) std::printf("{\"id\": %u}\n", reply.id());
+  else std::printf("%u\n", reply.id());
+  return 0;
+}
+
+int despawn_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, with_common({}), {"json"});
+  uint32_t id = 0;
+  if (!args.ok() || args.positional().size() != 1 || !parse_u32(args.positional()[0], id))
+    return std::fprintf(stderr, "usage: guff despawn ID [--server HOST:PORT] [--token T]\n"), 1;
+  Connection c = connect(args);
+  guff::v1::DespawnRequest req;
+  req.set_id(id);
+  guff::v1::DespawnReply reply;
+  const grpc::Status s = c.stub->Despawn(c.context(10).get(), req, &reply);
+  if (!s.ok()) return fail_status("despawn", s);
+  if (args.has("json")) std::printf("{\"despawned\": %u}\n", id);
+  return 0;
+}
+
+int event_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, with_common({"state", "damage"}), {"json"});
+  uint32_t id = 0;
+  const auto& pos = args.positional();
+  const bool shape_ok = args.ok() && !pos.empty() && parse_u32(pos[0], id) &&
+                        ((pos.size() == 2) + args.has("state") + args.has("damage")) == 1;
+  if (!shape_ok)
+    return std::fprintf(stderr, "usage: guff event ID EVENT | guff event ID --state STATE | guff event ID --damage HITS\n"), 1;
+  Connection c = connect(args);
+  guff::v1::CommandRequest req;
+  if (pos.size() == 2) {
+    req.mutable_event()->set_id(id);
+    req.mutable_event()->set_event(pos[1]);
+  } else if (auto st = args.get("state")) {
+    req.mutable_force_state()->set_id(id);
+    req.mutable_force_state()->set_state(*st);
+  } else {
+    uint32_t hits = 0;
+    if (!parse_u32(*args.get("damage"), hits)) return std::fprintf(stderr, "guff event: --damage needs a count\n"), 1;
+    req.mutable_damage()->set_id(id);
+    req.mutable_damage()->set_hits(hits);
+  }
+  guff::v1::CommandReply reply;
+  const grpc::Status s = c.stub->Command(c.context(10).get(), req, &reply);
+  if (!s.ok()) return fail_status("event", s);
+  if (args.has("json")) std::printf("{\"ok\": true}\n");
+  return 0;
+}
+
+int snapshot_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, with_common({}), {"json"});
+  if (!args.ok()) return std::fprintf(stderr, "guff snapshot: %s\n", args.error().c_str()), 1;
+  Connection c = connect(args);
+  guff::v1::Snapshot snap;
+  const grpc::Status s = c.stub->GetSnapshot(c.context(10).get(), {}, &snap);
+  if (!s.ok()) return fail_status("snapshot", s);
+  if (args.has("json")) {
+    std::string out = "{\"tick\": " + std::to_string(snap.tick()) + ", \"time\": " + std::to_string(snap.time()) +
+                      ", \"characters\": [";
+    for (int i = 0; i < snap.characters_size(); ++i) {
+      const auto& ch = snap.characters(i);
+      char buf[256];
+      out += i ? ", " : "";
+      out += "{\"id\": " + std::to_string(ch.id()) + ", \"type\": ";
+      append_json_string(out, ch.type());
+      out += ", \"state\": ";
+      append_json_string(out, ch.state());
+      out += ", \"sequence\": ";
+      append_json_string(out, ch.sequence());
+      std::snprintf(buf, sizeof buf, ", \"frame\": %.3f, \"life\": %d, \"position\": [%.3f, %.3f, %.3f]}", ch.frame(),
+                    ch.life(), static_cast<double>(ch.position().x()), static_cast<double>(ch.position().y()),
+                    static_cast<double>(ch.position().z()));
+      out += buf;
+    }
+    out += "], \"entities\": " + std::to_string(snap.entities_size()) + "}\n";
+    std::fputs(out.c_str(), stdout);
+  } else {
+    std::printf("tick %llu, time %.2f s, %d characters, %d entities\n", static_cast<unsigned long long>(snap.tick()),
+                snap.time(), snap.characters_size(), snap.entities_size());
+    for (const auto& ch : snap.characters())
+      std::printf("  %5u %-10s %-8s %-12s frame %7.2f life %d\n", ch.id(), ch.type().c_str(), ch.state().c_str(),
+                  ch.sequence().c_str(), ch.frame(), ch.life());
+  }
+  return 0;
+}
+
+int watch_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, with_common({"fps", "format", "ids", "seconds"}), {"json"});
+  if (!args.ok()) return std::fprintf(stderr, "guff watch: %s\n", args.error().c_str()), 1;
+  double fps = 30, seconds = 0;
+  if (!number(args, "fps", fps) || !number(args, "seconds", seconds)) return 1;
+  guff::v1::PoseFormat format = guff::v1::POSE_NONE;
+  if (auto f = args.get("format"); f && !parse_format(*f, format))
+    return std::fprintf(stderr, "guff watch: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
+  Connection c = connect(args);
+  guff::v1::ListTypesReply types;
+  if (grpc::Status s = c.stub->ListTypes(c.context(10).get(), {}, &types); !s.ok()) return fail_status("watch", s);
+  guff::v1::ClientReport report;
+  report.set_fps(fps);
+  report.set_format(format);
+  if (auto ids = args.get("ids")) {
+    size_t at = 0;
+    while (at <= ids->size()) {
+      const size_t comma = std::min(ids->find(',', at), ids->size());
+      uint32_t id = 0;
+      if (!parse_u32(ids->substr(at, comma - at), id)) return std::fprintf(stderr, "guff watch: bad --ids\n"), 1;
+      report.mutable_interest()->mutable_ids()->add_ids(id);
+      at = comma + 1;
+    }
+  }
+  grpc::ClientContext ctx;
+  if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
+  if (seconds > 0)
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds + 10)));
+  auto stream = c.stub->Stream(&ctx);
+  stream->Write(report);
+  const bool json = args.has("json");
+  const auto start = Clock::now();
+  auto window = start;
+  int window_frames = 0;
+  size_t window_bytes = 0;
+  double shown_fps = 0, shown_bps = 0, latency_ms = 0;
+  guff::v1::Frame f;
+  std::string line;
+  while (stream->Read(&f)) {
+    const double lat = static_cast<double>(unix_ns_now() - f.sampled_unix_ns()) * 1e-6;
+    ++window_frames;
+    window_bytes += f.ByteSizeLong();
+    const auto now = Clock::now();
+    const double age = std::chrono::duration<double>(now - window).count();
+    if (age >= 1.0) {
+      shown_fps = window_frames / age;
+      shown_bps = static_cast<double>(window_bytes) / age;
+      window = now;
+      window_frames = 0;
+      window_bytes = 0;
+    }
+    latency_ms = lat;
+    if (json) {
+      line = "{\"tick\": " + std::to_string(f.tick()) + ", \"server_time\": " + std::to_string(f.server_time()) +
+             ", \"latency_ms\": " + std::to_string(lat) + ", \"drops\": " + std::to_string(f.drops()) +
+             ", \"bytes\": " + std::to_string(f.ByteSizeLong()) + ", \"characters\": [";
+      for (int i = 0; i < f.characters_size(); ++i) {
+        const auto& ch = f.characters(i);
+        const auto& type = types.types(static_cast<int>(ch.type_index()));
+        line += i ? ", " : "";
+        line += "{\"id\": " + std::to_string(ch.id()) + ", \"state\": ";
+        append_json_string(line, type.states(static_cast<int>(ch.state_index())));
+        line += ", \"sequence\": ";
+        append_json_string(line, type.sequences(static_cast<int>(ch.sequence_index())));
+        char buf[200];
+        std::snprintf(buf, sizeof buf, ", \"frame\": %.3f, \"clock\": %.3f, \"position\": [%.2f, %.2f, %.2f], \"pose_bytes\": %zu}",
+                      ch.frame(), ch.clock(), static_cast<double>(ch.position().x()),
+                      static_cast<double>(ch.position().y()), static_cast<double>(ch.position().z()), ch.pose().size());
+        line += buf;
+      }
+      line += "]}\n";
+      std::fputs(line.c_str(), stdout);
+      std::fflush(stdout);
+    } else {
+      // A live view: redraw in place (ANSI home + clear).
+      std::printf("\x1b[H\x1b[2Jguff watch %s  tick %llu  %.1f fps  %.1f KiB/s  latency %.2f ms  drops %llu\n\n",
+                  c.server.c_str(), static_cast<unsigned long long>(f.tick()), shown_fps, shown_bps / 1024.0,
+                  latency_ms, static_cast<unsigned long long>(f.drops()));
+      std::printf("  %5s %-8s %-12s %8s %22s\n", "id", "state", "sequence", "frame", "position");
+      for (const auto& ch : f.characters()) {
+        const auto& type = types.types(static_cast<int>(ch.type_index()));
+        std::printf("  %5u %-8s %-12s %8.2f  (%6.0f, %6.0f, %4.0f)\n", ch.id(),
+                    type.states(static_cast<int>(ch.state_index())).c_str(),
+                    type.sequences(static_cast<int>(ch.sequence_index())).c_str(), ch.frame(),
+                    static_cast<double>(ch.position().x()), static_cast<double>(ch.position().y()),
+                    static_cast<double>(ch.position().z()));
+      }
+      std::fflush(stdout);
+    }
+    if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds) {
+      ctx.TryCancel();
+      break;
+    }
+  }
+  const grpc::Status s = stream->Finish();
+  if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED) return fail_status("watch", s);
+  return 0;
+}
+
+int load_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, with_common({"clients", "characters", "fps", "seconds", "format"}), {"json", "any-host"});
+  if (!args.ok()) return std::fprintf(stderr, "guff load: %s\n", args.error().c_str()), 1;
+  double clients = 4, characters = 0, fps = 30, seconds = 5;
+  if (!number(args, "clients", clients) || !number(args, "characters", characters) || !number(args, "fps", fps) ||
+      !number(args, "seconds", seconds))
+    return 1;
+  // Bounded in time and count, loopback unless asked otherwise.
+  if (clients < 1 || clients > 1000 || characters < 0 || characters > 20000 || seconds <= 0 || seconds > 600 ||
+      !(fps > 0 && fps <= 1000))
+    return std::fprintf(stderr, "guff load: --clients 1..1000, --characters 0..20000, --seconds (0, 600], --fps (0, 1000]\n"), 1;
+  guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
+  if (auto f = args.get("format"); f && !parse_format(*f, format))
+    return std::fprintf(stderr, "guff load: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
+  Connection c = connect(args);
+  const std::string host = c.server.substr(0, c.server.rfind(':'));
+  if (!args.has("any-host") && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
+    return std::fprintf(stderr, "guff load: refusing a non-loopback server without --any-host\n"), 1;
+  const bool json = args.has("json");
+  std::vector<uint32_t> spawned;
+  for (int i = 0; i < static_cast<int>(characters); ++i) {
+    guff::v1::SpawnRequest req;
+    req.set_type("soldier");
+    req.mutable_position()->set_x(static_cast<float>((i % 100) * 150));
+    req.mutable_position()->set_y(static_cast<float>((i / 100) * 150));
+    req.set_state(i % 2 ? "idle" : "patrol");
+    guff::v1::SpawnReply reply;
+    const grpc::Status s = c.stub->Spawn(c.context(10).get(), req, &reply);
+    if (!s.ok()) return fail_status("load (spawn)", s);
+    spawned.push_back(reply.id());
+  }
+  std::mutex mu;
+  std::vector<double> latencies;
+  std::atomic<uint64_t> frames{0}, bytes{0}, errors{0};
+  std::atomic<uint64_t> drops{0};
+  std::vector<std::thread> threads;
+  std::atomic<bool> measuring{false};
+  for (int i = 0; i < static_cast<int>(clients); ++i) {
+    threads.emplace_back([&, i] {
+      auto channel = grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials());
+      auto stub = guff::v1::Guff::NewStub(channel);
+      grpc::ClientContext ctx;
+      if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(static_cast<long>(seconds) + 30));
+      auto stream = stub->Stream(&ctx);
+      guff::v1::ClientReport r;
+      r.set_fps(fps);
+      r.set_format(format);
+      stream->Write(r);
+      std::vector<double> mine;
+      guff::v1::Frame f;
+      uint64_t last_drops = 0;
+      const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds + 1.0));
+      while (Clock::now() < end && stream->Read(&f)) {
+        last_drops = f.drops();
+        if (!measuring.load()) continue;  // the first second is warm-up
+        frames.fetch_add(1);
+        bytes.fetch_add(f.ByteSizeLong());
+        mine.push_back(static_cast<double>(unix_ns_now() - f.sampled_unix_ns()) * 1e-6);
+      }
+      ctx.TryCancel();
+      const grpc::Status s = stream->Finish();
+      if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED) errors.fetch_add(1);
+      drops.fetch_add(last_drops);
+      std::lock_guard lock(mu);
+      latencies.insert(latencies.end(), mine.begin(), mine.end());
+      (void)i;
+    });
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  measuring = true;
+  const auto t0 = Clock::now();
+  while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    if (!json)
+      std::fprintf(stderr, "\rguff load: %.1f s, %llu frames", std::chrono::duration<double>(Clock::now() - t0).count(),
+                   static_cast<unsigned long long>(frames.load()));
+  }
+  const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+  for (auto& t : threads) t.join();
+  if (!json) std::fputc('\n', stderr);
+  for (uint32_t id : spawned) {
+    guff::v1::DespawnRequest req;
+    req.set_id(id);
+    guff::v1::DespawnReply reply;
+    (void)c.stub->Despawn(c.context(10).get(), req, &reply);
+  }
+  const double fps_total = static_cast<double>(frames.load()) / elapsed;
+  const double mx = latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end());
+  const double p50 = percentile(latencies, 0.5), p90 = percentile(latencies, 0.9), p99 = percentile(latencies, 0.99);
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "{\"clients\": %d, \"characters\": %d, \"fps\": %g, \"seconds\": %.2f, \"frames\": %llu, "
+                "\"frames_per_second\": %.2f, \"drops\": %llu, \"errors\": %llu, \"bytes_per_second\": %.0f, "
+                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}}\n",
+                static_cast<int>(clients), static_cast<int>(characters), fps, elapsed,
+                static_cast<unsigned long long>(frames.load()), fps_total, static_cast<unsigned long long>(drops.load()),
+                static_cast<unsigned long long>(errors.load()), static_cast<double>(bytes.load()) / elapsed, p50, p90,
+                p99, mx);
+  std::fputs(buf, stdout);
+  return errors.load() == 0 ? 0 : 1;
+}
+
+}  // namespace guff::cli
