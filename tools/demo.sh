@@ -1,15 +1,25 @@
 #!/usr/bin/env bash
-# The demo of the README: installs what the build needs, builds the release preset, writes the
-# built-in sample soldier, inspects it and checks its character configuration (the networked
-# demo replaces this once guffd exists).
+# The demo of the README: installs what the build needs, builds the release preset, starts
+# `guffd --demo` (a dozen sample soldiers and a wandering enemy that shoots) on loopback, and shows
+# them live with `guff watch` until Ctrl-C (or for DEMO_SECONDS seconds). guffd stops with it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install-deps.sh
 cmake --preset release >/dev/null
 cmake --build --preset release
 bin=build/release/bin
-"$bin/guff" sample build/release/sample --quiet
-echo
-"$bin/guff" inspect build/release/sample/soldier.md5mesh --anim build/release/sample/walk.md5anim --frames 0,6,12
-echo
-"$bin/guff" tune check build/release/sample/soldier.character.json
+listen="${GUFF_DEMO_LISTEN:-127.0.0.1:7777}"
+log=$(mktemp)
+"$bin/guffd" --demo --listen "$listen" >"$log" 2>&1 &
+guffd_pid=$!
+trap 'kill -TERM "$guffd_pid" 2>/dev/null; wait "$guffd_pid" 2>/dev/null; rm -f "$log"' EXIT
+for _ in $(seq 1 300); do
+  grep -q "listening on" "$log" && break
+  kill -0 "$guffd_pid" 2>/dev/null || { cat "$log"; echo "guffd did not start" >&2; exit 1; }
+  sleep 0.1
+done
+grep -q "listening on" "$log" || { cat "$log"; echo "guffd did not start in 30 s" >&2; exit 1; }
+cat "$log"
+watch_args=(--server "$listen")
+[ -n "${DEMO_SECONDS:-}" ] && watch_args+=(--seconds "$DEMO_SECONDS")
+"$bin/guff" watch "${watch_args[@]}"
