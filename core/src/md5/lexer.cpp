@@ -522,4 +522,24 @@ bool Reader::count(int& out, std::string_view keyword_name, std::string_view wha
   return true;
 }
 
+bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent) {
+  int p = 0;
+  if (!r.name(name, "joint name") || !r.integer(p, "integer parent index after the joint name")) return false;
+  // Doom's md5mesh loader only checks parent < numJoints - 1; every later stage assumes
+  // parent < own index and a single root at 0, so Guff checks that for both file types.
+  if (i == 0 && p >= 0) {
+    return r.fail_last("joint 0 must be the root (parent < 0), but its parent is " + std::to_string(p));
+  }
+  if (i > 0 && p < 0) {
+    return r.fail_last("only joint 0 may be a root, but joint " + std::to_string(i) + " has parent " +
+                       std::to_string(p));
+  }
+  if (i > 0 && p >= i) {
+    return r.fail_last("parent " + std::to_string(p) + " of joint " + std::to_string(i) +
+                       " must be an earlier joint (0.." + std::to_string(i - 1) + ")");
+  }
+  parent = p < 0 ? -1 : p;
+  return true;
+}
+
 }  // namespace guff::md5::detail

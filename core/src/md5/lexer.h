@@ -161,4 +161,9 @@ class Reader {
   Error error_;
 };
 
+// Reads "NAME PARENT" of joint i of a joints/hierarchy section and checks what both file types
+// require of the hierarchy: joint 0 is the only root and every other parent is an earlier joint.
+// A negative parent is stored as -1.
+bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent);
+
 }  // namespace guff::md5::detail

@@ -42,24 +42,7 @@ bool parse_hierarchy(Reader& r, AnimFile& a) {
   for (int i = 0; i < nj; ++i) {
     r.ctx = {"joint", i, nj, -1};
     AnimJoint& j = a.hierarchy[static_cast<std::size_t>(i)];
-    int parent = 0;
-    if (!r.name(j.name, "joint name") ||
-        !r.integer(parent, "integer parent index after the joint name")) {
-      return false;
-    }
-    if (i == 0 && parent >= 0) {
-      return r.fail_last("joint 0 must be the root (parent < 0), but its parent is " +
-                         std::to_string(parent));
-    }
-    if (i > 0 && parent < 0) {
-      return r.fail_last("only joint 0 may be a root, but joint " + std::to_string(i) +
-                         " has parent " + std::to_string(parent));
-    }
-    if (i > 0 && parent >= i) {
-      return r.fail_last("parent " + std::to_string(parent) + " of joint " + std::to_string(i) +
-                         " must be an earlier joint (0.." + std::to_string(i - 1) + ")");
-    }
-    j.parent = parent < 0 ? -1 : parent;
+    if (!detail::read_joint_name_and_parent(r, i, j.name, j.parent)) return false;
     if (!r.integer(j.flags, "integer component flags after the parent index")) return false;
     if (j.flags < 0 || j.flags > 63) {
       return r.fail_last("joint " + std::to_string(i) + ": flags " + std::to_string(j.flags) +

@@ -48,26 +48,7 @@ bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
   for (int i = 0; i < num_joints; ++i) {
     r.ctx = {"joint", i, num_joints, -1};
     MeshJoint& j = joints[static_cast<std::size_t>(i)];
-    int parent = 0;
-    if (!r.name(j.name, "joint name") ||
-        !r.integer(parent, "integer parent index after the joint name")) {
-      return false;
-    }
-    // Doom only checks parent < numJoints - 1; every later stage assumes parent < own index
-    // and a single root at 0, so Guff checks that here.
-    if (i == 0 && parent >= 0) {
-      return r.fail_last("joint 0 must be the root (parent < 0), but its parent is " +
-                         std::to_string(parent));
-    }
-    if (i > 0 && parent < 0) {
-      return r.fail_last("only joint 0 may be a root, but joint " + std::to_string(i) +
-                         " has parent " + std::to_string(parent));
-    }
-    if (i > 0 && parent >= i) {
-      return r.fail_last("parent " + std::to_string(parent) + " of joint " + std::to_string(i) +
-                         " must be an earlier joint (0.." + std::to_string(i - 1) + ")");
-    }
-    j.parent = parent < 0 ? -1 : parent;
+    if (!detail::read_joint_name_and_parent(r, i, j.name, j.parent)) return false;
     if (!r.vec(j.position, "after joint parent index", "joint position") ||
         !r.vec(j.orientation, "after joint position", "joint orientation")) {
       return false;
