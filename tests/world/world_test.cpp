@@ -88,7 +88,7 @@ TEST(WorldTick, NoAllocationPerTickOnAnyThread) {
   b.w.run_on_each_thread(
       [](int t, void* p) {
         auto* kk = static_cast<Counters*>(p);
-        auto* leak = new int(t);
+        int* volatile leak = new int(t);  // volatile: -O3 may not elide the allocation
         kk->counts[size_t(t)] = kk->c[size_t(t)]->count();
         delete leak;
       },
