@@ -118,7 +118,23 @@ TEST(SnapshotWorld, RestoreGivesIdenticalPosesOnTheNextTicks) {
       ASSERT_EQ(std::memcmp(&x.world, &y.world, sizeof x.world), 0);
     }
   }
-  EXPECT_EQ(a.w.save_snapshot_bytes(), b.w.save_snapshot_bytes());
+  // The restored world's own snapshot restores too: a third world loaded from b's bytes ticks on
+  // exactly like a. (The raw bytes of two snapshots are not compared: the trivially copyable
+  // records are written with their padding, whose bytes are unspecified — see the issue note.)
+  Busy c(1, 3);
+  ASSERT_TRUE(c.w.load_snapshot_bytes(b.w.save_snapshot_bytes()).ok());
+  c.ids = a.ids;
+  c.e1 = a.e1;
+  c.e2 = a.e2;
+  for (int tick = 221; tick <= 240; ++tick) {
+    a.step(tick);
+    c.step(tick);
+    for (size_t i = 0; i < a.ids.size(); ++i) {
+      const auto x = a.w.view(a.ids[i]), y = c.w.view(c.ids[i]);
+      ASSERT_EQ(x.state, y.state) << tick;
+      ASSERT_EQ(std::memcmp(x.local.data(), y.local.data(), x.local.size_bytes()), 0) << tick << " " << i;
+    }
+  }
 }
 
 TEST(SnapshotWorld, RejectsDamagedFiles) {
