@@ -522,6 +522,17 @@ bool Reader::count(int& out, std::string_view keyword_name, std::string_view wha
   return true;
 }
 
+bool read_header(Reader& r, std::string& commandline) {
+  int version = 0;
+  if (!r.keyword("MD5Version", "'MD5Version' at the start of the file")) return false;
+  if (!r.integer(version, "integer version number after 'MD5Version'")) return false;
+  if (version != 10) {
+    return r.fail_last("MD5Version " + std::to_string(version) + " is not supported (Guff reads version 10)");
+  }
+  return r.keyword("commandline", "'commandline' after the version") &&
+         r.name(commandline, "commandline string after 'commandline'");
+}
+
 bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent) {
   int p = 0;
   if (!r.name(name, "joint name") || !r.integer(p, "integer parent index after the joint name")) return false;

@@ -161,6 +161,9 @@ class Reader {
   Error error_;
 };
 
+// Reads "MD5Version 10 commandline TOKEN", the header both file types start with.
+bool read_header(Reader& r, std::string& commandline);
+
 // Reads "NAME PARENT" of joint i of a joints/hierarchy section and checks what both file types
 // require of the hierarchy: joint 0 is the only root and every other parent is an earlier joint.
 // A negative parent is stored as -1.

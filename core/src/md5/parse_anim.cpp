@@ -20,17 +20,6 @@ constexpr std::int64_t kMinJointBytes = 7 + 14;  // hierarchy "a 0 0 0" + basefr
 constexpr std::int64_t kMinFrameBytes = 14 + 8;  // bounds "(0 0 0)(0 0 0)" + "frame 0{" "}"
 constexpr std::int64_t kMinComponentBytes = 2;   // a digit and a separator
 
-bool parse_header(Reader& r, std::string& commandline) {
-  int version = 0;
-  if (!r.keyword("MD5Version", "'MD5Version' at the start of the file")) return false;
-  if (!r.integer(version, "integer version number after 'MD5Version'")) return false;
-  if (version != 10) {
-    return r.fail_last("MD5Version " + std::to_string(version) +
-                       " is not supported (Guff reads version 10)");
-  }
-  return r.keyword("commandline", "'commandline' after the version") &&
-         r.name(commandline, "commandline string after 'commandline'");
-}
 
 bool parse_hierarchy(Reader& r, AnimFile& a) {
   const int nj = static_cast<int>(a.hierarchy.size());
@@ -151,7 +140,7 @@ bool parse_frames(Reader& r, AnimFile& a) {
 }
 
 bool parse_anim_file(Reader& r, AnimFile& a) {
-  if (!parse_header(r, a.commandline)) return false;
+  if (!detail::read_header(r, a.commandline)) return false;
   int nj = 0;
   if (!r.keyword("numFrames", "'numFrames' after the commandline") ||
       !r.count(a.num_frames, "numFrames", "integer frame count after 'numFrames'", 1,

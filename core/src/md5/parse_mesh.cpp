@@ -27,17 +27,6 @@ std::string plural(int n, const char* one, const char* many) {
   return std::to_string(n) + ' ' + (n == 1 ? one : many);
 }
 
-bool parse_header(Reader& r, std::string& commandline) {
-  int version = 0;
-  if (!r.keyword("MD5Version", "'MD5Version' at the start of the file")) return false;
-  if (!r.integer(version, "integer version number after 'MD5Version'")) return false;
-  if (version != 10) {
-    return r.fail_last("MD5Version " + std::to_string(version) +
-                       " is not supported (Guff reads version 10)");
-  }
-  return r.keyword("commandline", "'commandline' after the version") &&
-         r.name(commandline, "commandline string after 'commandline'");
-}
 
 bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
   if (!r.keyword("joints", "'joints' after numMeshes") ||
@@ -206,7 +195,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
 }
 
 bool parse_mesh_file(Reader& r, MeshFile& out) {
-  if (!parse_header(r, out.commandline)) return false;
+  if (!detail::read_header(r, out.commandline)) return false;
   int num_joints = 0;
   int num_meshes = 0;
   if (!r.keyword("numJoints", "'numJoints' after the commandline") ||
