@@ -15,94 +15,12 @@
 #include "commands.h"
 #include "guff/core/json.h"
 #include "guff/v1/guff.grpc.pb.h"
+#include "online_common.h"
 
 namespace guff::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-struct Connection {
-  std::string server = "127.0.0.1:7777";
-  std::string token;
-  std::unique_ptr<guff::v1::Guff::Stub> stub;
-
-  std::unique_ptr<grpc::ClientContext> context(double seconds) const {
-    auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() +
-                      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds)));
-    if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
-    return ctx;
-  }
-};
-
-const std::set<std::string> kCommonValues = {"server", "token", "timeout"};
-
-std::set<std::string> with_common(std::set<std::string> flags) {
-  flags.insert(kCommonValues.begin(), kCommonValues.end());
-  return flags;
-}
-
-Connection connect(const Args& args) {
-  Connection c;
-  c.server = args.get("server").value_or(c.server);
-  c.token = args.get("token").value_or("");
-  c.stub = guff::v1::Guff::NewStub(grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials()));
-  return c;
-}
-
-int fail_status(const char* what, const grpc::Status& s) {
-  std::fprintf(stderr, "guff %s: %s (%d): %s\n", what, s.error_code() == grpc::StatusCode::UNAVAILABLE ? "unavailable" : "error",
-               static_cast<int>(s.error_code()), s.error_message().c_str());
-  return 1;
-}
-
-bool number(const Args& args, const std::string& flag, double& out) {
-  const auto v = args.get(flag);
-  if (!v) return true;
-  try {
-    size_t used = 0;
-    out = std::stod(*v, &used);
-    if (used == v->size()) return true;
-  } catch (...) {
-  }
-  std::fprintf(stderr, "guff: --%s needs a number, got '%s'\n", flag.c_str(), v->c_str());
-  return false;
-}
-
-bool parse_u32(const std::string& s, uint32_t& out) {
-  try {
-    size_t used = 0;
-    const unsigned long v = std::stoul(s, &used);
-    if (used != s.size() || v > 0xffffffffUL) return false;
-    out = static_cast<uint32_t>(v);
-    return true;
-  } catch (...) {
-    return false;
-  }
-}
-
-bool parse_format(const std::string& s, guff::v1::PoseFormat& f) {
-  if (s == "none") f = guff::v1::POSE_NONE;
-  else if (s == "local") f = guff::v1::POSE_LOCAL_F32;
-  else if (s == "model") f = guff::v1::POSE_MODEL_F32;
-  else if (s == "quantized") f = guff::v1::POSE_JOINTS_QUANTIZED;
-  else if (s == "vertices") f = guff::v1::POSE_VERTICES_F32;
-  else if (s == "vertices16") f = guff::v1::POSE_VERTICES_Q16;
-  else return false;
-  return true;
-}
-
-int64_t unix_ns_now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-double percentile(std::vector<double>& v, double p) {
-  if (v.empty()) return 0.0;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-  return v[k];
-}
 
 }  // namespace
 
@@ -348,7 +266,7 @@ int load_main(int argc, char** argv, int first) {
   std::atomic<bool> measuring{false};
   for (int i = 0; i < static_cast<int>(clients); ++i) {
     threads.emplace_back([&, i] {
-      auto channel = grpc::CreateChannel(c.server, grpc::InsecureChannelCredentials());
+      auto channel = c.new_channel();
       auto stub = guff::v1::Guff::NewStub(channel);
       grpc::ClientContext ctx;
       if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);

@@ -1,0 +1,44 @@
+#pragma once
+// What every online subcommand shares: the connection (server, token, stub), common flags, and
+// small parsers. client/online.cpp, client/record.cpp and the others use it.
+#include <grpcpp/grpcpp.h>
+
+#include <chrono>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "args.h"
+#include "guff/v1/guff.grpc.pb.h"
+
+namespace guff::cli {
+
+struct Connection {
+  std::string server = "127.0.0.1:7777";
+  std::string token;
+  std::shared_ptr<grpc::Channel> channel;
+  std::unique_ptr<guff::v1::Guff::Stub> stub;
+
+  // A context with a deadline `seconds` from now and the bearer token when one was given.
+  std::unique_ptr<grpc::ClientContext> context(double seconds) const;
+  // A fresh channel to the same server with the same credentials (load opens one per client).
+  std::shared_ptr<grpc::Channel> new_channel() const;
+};
+
+// The flags every online command takes (--server, --token, --timeout) added to `flags`.
+std::set<std::string> with_common(std::set<std::string> flags);
+Connection connect(const Args& args);
+
+// Prints "guff WHAT: error (CODE): message" to stderr; returns 1.
+int fail_status(const char* what, const grpc::Status& s);
+// Reads --flag as a number into `out` when present; false (after a message) when malformed.
+bool number(const Args& args, const std::string& flag, double& out);
+bool parse_u32(const std::string& s, uint32_t& out);
+// none|local|model|quantized|vertices|vertices16
+bool parse_format(const std::string& s, guff::v1::PoseFormat& f);
+int64_t unix_ns_now();
+// The p-quantile (0..1) of v by nth_element (reorders v); 0 when empty.
+double percentile(std::vector<double>& v, double p);
+
+}  // namespace guff::cli
