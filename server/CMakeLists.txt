@@ -3,8 +3,9 @@ add_library(guff_net STATIC ${CMAKE_CURRENT_SOURCE_DIR}/wire.cpp)
 target_include_directories(guff_net PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(guff_net PUBLIC guff_core guff_proto PRIVATE guff_options)
 
-# guff_server: the service (world on an Asio io_context, gRPC callback reactors).
-add_library(guff_server STATIC ${CMAKE_CURRENT_SOURCE_DIR}/guff_server.cpp)
+# guff_server: the service (world on an Asio io_context, gRPC callback reactors) and guffd's
+# settings (config file and flags).
+add_library(guff_server STATIC ${CMAKE_CURRENT_SOURCE_DIR}/guff_server.cpp ${CMAKE_CURRENT_SOURCE_DIR}/guffd_config.cpp)
 target_include_directories(guff_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(guff_server PUBLIC guff_core guff_proto guff_net Boost::headers
   gRPC::grpc++ gRPC::grpc++_reflection PRIVATE guff_options)

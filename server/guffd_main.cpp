@@ -1,25 +1,34 @@
 // guffd: the Guff server. Holds authoritative characters and streams their animation to clients
 // (proto/guff/v1/guff.proto; docs/network.md).
 #include <cstdio>
-#include <fstream>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "args.h"
 #include "guff_server.h"
+#include "guffd_config.h"
 
 namespace {
 
 constexpr const char* kUsage = R"(guffd — the Guff character-animation server
 
-usage: guffd [--listen HOST:PORT] [--tick-rate HZ] [--max-fps FPS] [--max-streams N]
-             [--demo] [--token-file FILE] [--tls-cert PEM --tls-key PEM]
+usage: guffd [--config FILE] [--print-config] [--listen HOST:PORT] [--tick-rate HZ]
+             [--max-fps FPS] [--max-streams N] [--demo | --no-demo] [--demo-soldiers N]
+             [--token-file FILE] [--tls-cert PEM --tls-key PEM]
              [--snapshot-in FILE] [--snapshot-out FILE] [--threads N]
+
+  --config FILE        read the settings from a JSON file (keys as below with '_' for '-',
+                       e.g. {"tick_rate": 30, "token_file": "tokens.txt"}; relative paths
+                       resolve against the file's directory); flags override the file
+  --print-config       print the effective settings as a config file and exit
 
   --listen HOST:PORT   where to serve (default 127.0.0.1:7777; port 0 picks a free port)
   --tick-rate HZ       world ticks per second (default 60)
   --max-fps FPS        the highest rate a stream is served at (default 120)
   --max-streams N      concurrent streams (default 256)
   --demo               a dozen sample soldiers and an enemy that wanders and shoots
+                       (--demo-soldiers N of them, default 12; --no-demo overrides a file)
   --token-file FILE    one token per line; clients send 'authorization: Bearer TOKEN'
   --tls-cert/--tls-key PEM files: serve TLS
   --snapshot-in FILE   load a world snapshot at start; --snapshot-out: write one at shutdown
@@ -28,23 +37,13 @@ usage: guffd [--listen HOST:PORT] [--tick-rate HZ] [--max-fps FPS] [--max-stream
 Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.
 )";
 
-bool parse_number(const std::string& s, double& out) {
-  try {
-    size_t used = 0;
-    out = std::stod(s, &used);
-    return used == s.size();
-  } catch (...) {
-    return false;
-  }
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  guff::cli::Args args(argc, argv, 1,
-                       {"listen", "tick-rate", "max-fps", "max-streams", "token-file", "tls-cert", "tls-key",
-                        "snapshot-in", "snapshot-out", "threads", "demo-soldiers"},
-                       {"demo", "help"});
+  std::set<std::string> value_flags = {"config"}, bool_flags = {"help", "print-config"};
+  for (const std::string& f : guff::server::guffd_value_flags()) value_flags.insert(f);
+  for (const std::string& f : guff::server::guffd_bool_flags()) bool_flags.insert(f);
+  guff::cli::Args args(argc, argv, 1, value_flags, bool_flags);
   if (!args.ok()) {
     std::fprintf(stderr, "guffd: %s\n%s", args.error().c_str(), kUsage);
     return 1;
@@ -57,52 +56,39 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "guffd: unexpected argument '%s'\n", args.positional()[0].c_str());
     return 1;
   }
-  guff::server::ServerOptions o;
-  o.listen = args.get("listen").value_or(o.listen);
-  o.demo = args.has("demo");
-  struct NumberFlag {
-    const char* flag;
-    double* out;
-  };
-  double max_streams = o.max_streams, threads = o.world_threads, demo_soldiers = o.demo_soldiers;
-  for (NumberFlag f : {NumberFlag{"--tick-rate", &o.tick_rate}, NumberFlag{"--max-fps", &o.max_fps},
-                       NumberFlag{"--max-streams", &max_streams}, NumberFlag{"--threads", &threads},
-                       NumberFlag{"--demo-soldiers", &demo_soldiers}}) {
-    if (auto v = args.get(f.flag + 2)) {
-      if (!parse_number(*v, *f.out)) {
-        std::fprintf(stderr, "guffd: %s needs a number, got '%s'\n", f.flag, v->c_str());
-        return 1;
-      }
-    }
-  }
-  if (max_streams < 1 || max_streams > 100000 || threads < 1 || threads > 64 || demo_soldiers < 0 ||
-      demo_soldiers > 10000) {
-    std::fprintf(stderr, "guffd: --max-streams in 1..100000, --threads in 1..64, --demo-soldiers in 0..10000\n");
+  // The file first, then the flags over it, then the checks across settings.
+  guff::server::GuffdConfig config;
+  const std::string config_file = args.get("config").value_or("");
+  auto fail = [](const guff::Error& e) {
+    std::fprintf(stderr, "guffd: %s\n", e.to_string().c_str());
     return 1;
+  };
+  if (!config_file.empty()) {
+    auto loaded = guff::server::load_guffd_config(config_file);
+    if (!loaded.ok()) return fail(loaded.error());
+    config = std::move(*loaded);
   }
-  o.max_streams = static_cast<int>(max_streams);
-  o.world_threads = static_cast<int>(threads);
-  o.demo_soldiers = static_cast<int>(demo_soldiers);
-  o.tls_cert = args.get("tls-cert").value_or("");
-  o.tls_key = args.get("tls-key").value_or("");
-  o.snapshot_in = args.get("snapshot-in").value_or("");
-  o.snapshot_out = args.get("snapshot-out").value_or("");
-  if (auto path = args.get("token-file")) {
-    std::ifstream in(*path);
-    if (!in) {
-      std::fprintf(stderr, "guffd: cannot read the token file '%s'\n", path->c_str());
-      return 1;
-    }
-    std::string line;
-    while (std::getline(in, line)) {
-      while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
-      if (!line.empty() && line[0] != '#') o.tokens.push_back(line);
-    }
-    if (o.tokens.empty()) {
-      std::fprintf(stderr, "guffd: the token file '%s' holds no token\n", path->c_str());
-      return 1;
+  for (const std::string& f : guff::server::guffd_value_flags()) {
+    if (auto v = args.get(f)) {
+      if (auto applied = guff::server::apply_guffd_flag(config, f, *v); !applied.ok()) return fail(applied.error());
     }
   }
+  for (const std::string& f : guff::server::guffd_bool_flags()) {
+    if (!args.has(f)) continue;
+    if (auto applied = guff::server::apply_guffd_flag(config, f, ""); !applied.ok()) return fail(applied.error());
+  }
+  if (auto checked = guff::server::check_guffd_config(config, config_file); !checked.ok()) return fail(checked.error());
+  if (args.has("print-config")) {
+    std::fputs(guff::server::guffd_config_json(config).c_str(), stdout);
+    return 0;
+  }
+  std::vector<std::string> tokens;
+  if (!config.token_file.empty()) {
+    auto read = guff::server::read_token_file(config.token_file);
+    if (!read.ok()) return fail(read.error());
+    tokens = std::move(*read);
+  }
+  guff::server::ServerOptions o = guff::server::to_server_options(config, std::move(tokens));
   const bool open = o.tokens.empty();
   const std::string listen = o.listen;
   guff::server::GuffServer server(std::move(o));

@@ -1,0 +1,74 @@
+#pragma once
+// guffd's settings: one table of every setting, read from a JSON config file (`guffd --config FILE`)
+// and from command-line flags (which override the file), validated the same way from both, and
+// printed back as JSON (`guffd --print-config`).
+//
+// The file is one JSON object whose keys are the settings below (all optional; "format", when
+// present, must be "guff.guffd.config.v1"):
+//
+//   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
+//     "max_streams": 256, "threads": 1, "demo": false, "demo_soldiers": 12,
+//     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
+//     "snapshot_in": null, "snapshot_out": null }
+//
+// Unknown keys, duplicate keys, wrong types and out-of-range values are errors naming the file,
+// line:column and key. Relative paths in a file resolve against the file's directory; relative
+// paths in flags against the working directory; both are made absolute. An empty string or null
+// path means "not set".
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "guff/core/result.h"
+#include "guff_server.h"
+
+namespace guff::server {
+
+inline constexpr const char* kGuffdConfigFormat = "guff.guffd.config.v1";
+
+struct GuffdConfig {
+  std::string listen = ServerOptions{}.listen;
+  double tick_rate = ServerOptions{}.tick_rate;
+  double max_fps = ServerOptions{}.max_fps;
+  int max_streams = ServerOptions{}.max_streams;
+  int threads = ServerOptions{}.world_threads;
+  bool demo = ServerOptions{}.demo;
+  int demo_soldiers = ServerOptions{}.demo_soldiers;
+  std::string token_file;  // one token per line; empty: no authentication
+  std::string tls_cert, tls_key;
+  std::string snapshot_in, snapshot_out;
+
+  bool operator==(const GuffdConfig&) const = default;
+};
+
+// Parses config text over `config` (settings the text leaves out keep their values). `file` names
+// the text in errors; relative paths resolve against `base_dir`.
+Result<GuffdConfig> parse_guffd_config(std::string_view text, const std::string& file, const std::string& base_dir,
+                                       GuffdConfig config = {});
+// Reads and parses FILE (relative paths against its directory).
+Result<GuffdConfig> load_guffd_config(const std::string& path, GuffdConfig config = {});
+
+// The command-line names of the settings (without "--"): those taking a value, and the boolean
+// ones ("demo", and "no-demo" to switch off a file's demo).
+std::vector<std::string> guffd_value_flags();
+std::vector<std::string> guffd_bool_flags();
+// Applies one flag (a name from the lists above; booleans take an empty value) with the same
+// validation as the file.
+Result<bool> apply_guffd_flag(GuffdConfig& config, const std::string& flag, const std::string& value);
+
+// Checks across settings (tls_cert and tls_key go together). `source` names where the settings
+// came from in the message (the config file, or empty).
+Result<bool> check_guffd_config(const GuffdConfig& config, const std::string& source);
+
+// The configuration as a config file ("format" first, then every setting; unset paths as null).
+std::string guffd_config_json(const GuffdConfig& config);
+
+// Reads a token file: one token per line, '#' comments, trailing blanks dropped; an error when it
+// cannot be read or holds no token.
+Result<std::vector<std::string>> read_token_file(const std::string& path);
+
+// The server options of a configuration (and its tokens, read by the caller).
+ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::string> tokens);
+
+}  // namespace guff::server
