@@ -181,24 +181,7 @@ int watch_main(int argc, char** argv, int first) {
     }
     latency_ms = lat;
     if (json) {
-      line = "{\"tick\": " + std::to_string(f.tick()) + ", \"server_time\": " + std::to_string(f.server_time()) +
-             ", \"latency_ms\": " + std::to_string(lat) + ", \"drops\": " + std::to_string(f.drops()) +
-             ", \"bytes\": " + std::to_string(f.ByteSizeLong()) + ", \"characters\": [";
-      for (int i = 0; i < f.characters_size(); ++i) {
-        const auto& ch = f.characters(i);
-        const auto& type = types.types(static_cast<int>(ch.type_index()));
-        line += i ? ", " : "";
-        line += "{\"id\": " + std::to_string(ch.id()) + ", \"state\": ";
-        append_json_string(line, type.states(static_cast<int>(ch.state_index())));
-        line += ", \"sequence\": ";
-        append_json_string(line, type.sequences(static_cast<int>(ch.sequence_index())));
-        char buf[200];
-        std::snprintf(buf, sizeof buf, ", \"frame\": %.3f, \"clock\": %.3f, \"position\": [%.2f, %.2f, %.2f], \"pose_bytes\": %zu}",
-                      ch.frame(), ch.clock(), static_cast<double>(ch.position().x()),
-                      static_cast<double>(ch.position().y()), static_cast<double>(ch.position().z()), ch.pose().size());
-        line += buf;
-      }
-      line += "]}\n";
+      line = frame_json_line(f, types, lat);
       std::fputs(line.c_str(), stdout);
       std::fflush(stdout);
     } else {

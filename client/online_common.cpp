@@ -3,6 +3,11 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+
+#include "guff/core/json.h"
 
 namespace guff::cli {
 
@@ -18,10 +23,14 @@ std::shared_ptr<grpc::Channel> Connection::new_channel() const {
   grpc::ChannelArguments ch;
   ch.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // a connection of its own
   ch.SetMaxReceiveMessageSize(64 << 20);
-  return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), ch);
+  if (!tls) return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), ch);
+  grpc::SslCredentialsOptions ssl;
+  ssl.pem_root_certs = tls_roots_pem;
+  if (!tls_server_name.empty()) ch.SetSslTargetNameOverride(tls_server_name);
+  return grpc::CreateCustomChannel(server, grpc::SslCredentials(ssl), ch);
 }
 
-const std::set<std::string> kCommonValues = {"server", "token", "timeout"};
+const std::set<std::string> kCommonValues = {"server", "token", "timeout", "tls-ca", "tls-server-name"};
 
 std::set<std::string> with_common(std::set<std::string> flags) {
   flags.insert(kCommonValues.begin(), kCommonValues.end());
@@ -32,6 +41,19 @@ Connection connect(const Args& args) {
   Connection c;
   c.server = args.get("server").value_or(c.server);
   c.token = args.get("token").value_or("");
+  c.tls_server_name = args.get("tls-server-name").value_or("");
+  c.tls = !c.tls_server_name.empty();
+  if (auto ca = args.get("tls-ca")) {
+    std::ifstream in(*ca, std::ios::binary);
+    c.tls_roots_pem.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) c.tls_roots_pem.clear();
+    if (c.tls_roots_pem.find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
+      std::fprintf(stderr, "guff: --tls-ca '%s': %s\n", ca->c_str(),
+                   in.is_open() ? "holds no PEM certificate" : "cannot read the file");
+      std::exit(1);
+    }
+    c.tls = true;
+  }
   c.channel = c.new_channel();
   c.stub = guff::v1::Guff::NewStub(c.channel);
   return c;
@@ -91,5 +113,36 @@ double percentile(std::vector<double>& v, double p) {
   return v[k];
 }
 
+namespace {
+const std::string& name_at(const google::protobuf::RepeatedPtrField<std::string>& names, uint32_t i) {
+  static const std::string unknown = "?";
+  return i < static_cast<uint32_t>(names.size()) ? names[static_cast<int>(i)] : unknown;
+}
+}  // namespace
+
+std::string frame_json_line(const guff::v1::Frame& f, const guff::v1::ListTypesReply& types, double latency_ms) {
+  std::string line = "{\"tick\": " + std::to_string(f.tick()) + ", \"server_time\": " + std::to_string(f.server_time()) +
+                     ", \"latency_ms\": " + std::to_string(latency_ms) + ", \"drops\": " + std::to_string(f.drops()) +
+                     ", \"bytes\": " + std::to_string(f.ByteSizeLong()) + ", \"characters\": [";
+  static const guff::v1::CharacterTypeInfo no_type;
+  for (int i = 0; i < f.characters_size(); ++i) {
+    const auto& ch = f.characters(i);
+    const auto& type = ch.type_index() < static_cast<uint32_t>(types.types_size())
+                           ? types.types(static_cast<int>(ch.type_index()))
+                           : no_type;
+    line += i ? ", " : "";
+    line += "{\"id\": " + std::to_string(ch.id()) + ", \"state\": ";
+    append_json_string(line, name_at(type.states(), ch.state_index()));
+    line += ", \"sequence\": ";
+    append_json_string(line, name_at(type.sequences(), ch.sequence_index()));
+    char buf[200];
+    std::snprintf(buf, sizeof buf, ", \"frame\": %.3f, \"clock\": %.3f, \"position\": [%.2f, %.2f, %.2f], \"pose_bytes\": %zu}",
+                  ch.frame(), ch.clock(), static_cast<double>(ch.position().x()), static_cast<double>(ch.position().y()),
+                  static_cast<double>(ch.position().z()), ch.pose().size());
+    line += buf;
+  }
+  line += "]}\n";
+  return line;
+}
 
 }  // namespace guff::cli
