@@ -17,5 +17,9 @@ int event_main(int argc, char** argv, int first);
 int snapshot_main(int argc, char** argv, int first);
 int watch_main(int argc, char** argv, int first);
 int load_main(int argc, char** argv, int first);
+// guff record: one Stream written to a recording file; guff replay: a recording read back
+// (client/record.cpp; the file format is client/recording.h).
+int record_main(int argc, char** argv, int first);
+int replay_main(int argc, char** argv, int first);
 
 }  // namespace guff::cli

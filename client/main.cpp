@@ -32,6 +32,12 @@ online commands (a running guffd; --server HOST:PORT, default 127.0.0.1:7777; --
         [--seconds S] [--json]   live view (or one JSON line per frame)
   load --clients C --characters N --fps F --seconds S [--format F] [--json]
                       load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max
+  record [--fps N] [--format F] [--ids 1,2] [--seconds S] [--frames N] [--json] -o FILE
+                      write one stream's frames (with the server's types) to a recording;
+                      without --seconds/--frames it records until Ctrl-C
+  replay FILE [--summary] [--json] [--realtime] [--strict]
+                      read a recording back (offline): summary, or one JSON line per frame as
+                      watch --json prints it; every pose is decoded
 
   help                this text
 
@@ -56,6 +62,8 @@ int main(int argc, char** argv) {
   if (command == "snapshot") return guff::cli::snapshot_main(argc, argv, 2);
   if (command == "watch") return guff::cli::watch_main(argc, argv, 2);
   if (command == "load") return guff::cli::load_main(argc, argv, 2);
+  if (command == "record") return guff::cli::record_main(argc, argv, 2);
+  if (command == "replay") return guff::cli::replay_main(argc, argv, 2);
   std::fprintf(stderr, "guff: unknown command '%s' (try 'guff help')\n", command.c_str());
   return 1;
 }

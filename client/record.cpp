@@ -1,0 +1,510 @@
+// guff record: a Stream written to a recording file; guff replay: a recording read back (summary,
+// watch-shaped JSON lines, real-time pacing), every pose decoded. File format: client/recording.h,
+// docs/network.md ("Recordings").
+#include <grpcpp/grpcpp.h>
+#include <pthread.h>
+#include <signal.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "args.h"
+#include "commands.h"
+#include "guff/core/json.h"
+#include "guff/v1/guff.grpc.pb.h"
+#include "online_common.h"
+#include "recording.h"
+
+namespace guff::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kRecordUsage =
+    "usage: guff record [--server HOST:PORT] [--token T] [--fps N] [--format none|local|model|quantized|vertices|vertices16]\n"
+    "                   [--ids 1,2] [--seconds S] [--frames N] [--json] -o FILE\n"
+    "  Writes every Frame of one stream (default 30 fps, format quantized) to FILE, a Guff recording.\n"
+    "  Stops after --seconds or --frames, whichever comes first; without either it records until\n"
+    "  Ctrl-C (SIGINT/SIGTERM always stop it cleanly). Summary on stderr; --json: summary on stdout.\n";
+
+constexpr const char* kReplayUsage =
+    "usage: guff replay FILE [--summary] [--json] [--realtime] [--strict]\n"
+    "  (default) --summary   header (server, tick rate, types), frames, ticks, duration, poses decoded,\n"
+    "                        per-character state changes; with --json as one JSON object\n"
+    "  --json                one JSON line per frame, as `guff watch --json` prints it\n"
+    "  --realtime            per-frame output paced by the frames' server_time\n"
+    "  --strict              a truncated last record is an error (exit 1) instead of a warning\n"
+    "  Exit 0 (a truncated tail is a warning naming the offset), 1 for a malformed recording.\n";
+
+const char* format_name(guff::v1::PoseFormat f) {
+  switch (f) {
+    case guff::v1::POSE_NONE: return "none";
+    case guff::v1::POSE_LOCAL_F32: return "local";
+    case guff::v1::POSE_MODEL_F32: return "model";
+    case guff::v1::POSE_JOINTS_QUANTIZED: return "quantized";
+    case guff::v1::POSE_VERTICES_F32: return "vertices";
+    case guff::v1::POSE_VERTICES_Q16: return "vertices16";
+    default: return "unknown";
+  }
+}
+
+// argv with "-o X" spelled "--output X" so Args reads it.
+std::vector<char*> with_output_flag(int argc, char** argv, std::vector<std::string>& storage) {
+  storage.assign(argv, argv + argc);
+  for (auto& a : storage)
+    if (a == "-o") a = "--output";
+    else if (a.rfind("-o=", 0) == 0) a = "--output=" + a.substr(3);
+  std::vector<char*> out;
+  for (auto& a : storage) out.push_back(a.data());
+  out.push_back(nullptr);
+  return out;
+}
+
+std::string utc_text(int64_t unix_ns) {
+  const std::time_t t = static_cast<std::time_t>(unix_ns / 1000000000);
+  std::tm tm{};
+  char buf[64];
+  if (!gmtime_r(&t, &tm) || std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S UTC", &tm) == 0) return "?";
+  return buf;
+}
+
+std::string interest_text(const guff::v1::ClientReport& r) {
+  if (!r.has_interest() || r.interest().has_all()) return "all";
+  if (r.interest().has_ids()) {
+    std::string s = "ids";
+    for (int i = 0; i < r.interest().ids().ids_size(); ++i)
+      s += (i ? "," : " ") + std::to_string(r.interest().ids().ids(i));
+    return s;
+  }
+  if (r.interest().has_radius()) {
+    const auto& sp = r.interest().radius();
+    char buf[128];
+    std::snprintf(buf, sizeof buf, "radius %g around (%g, %g, %g)", static_cast<double>(sp.radius()),
+                  static_cast<double>(sp.centre().x()), static_cast<double>(sp.centre().y()),
+                  static_cast<double>(sp.centre().z()));
+    return buf;
+  }
+  return "all";
+}
+
+}  // namespace
+
+int record_main(int argc, char** argv, int first) {
+  std::vector<std::string> storage;
+  std::vector<char*> av = with_output_flag(argc, argv, storage);
+  Args args(argc, av.data(), first, with_common({"fps", "format", "ids", "seconds", "frames", "output"}),
+            {"json", "help"});
+  if (args.has("help")) return std::fputs(kRecordUsage, stdout), 0;
+  if (!args.ok() || !args.positional().empty() || !args.get("output")) {
+    std::fprintf(stderr, "guff record: %s\n%s",
+                 !args.ok() ? args.error().c_str()
+                 : !args.positional().empty() ? ("unexpected argument '" + args.positional()[0] + "'").c_str()
+                                              : "-o FILE is required",
+                 kRecordUsage);
+    return 1;
+  }
+  double fps = 30, seconds = 0, timeout = 10;
+  if (!number(args, "fps", fps) || !number(args, "seconds", seconds) || !number(args, "timeout", timeout)) return 1;
+  if (!(fps > 0 && fps <= 1000)) return std::fprintf(stderr, "guff record: --fps must be in (0, 1000]\n"), 1;
+  if (!(seconds >= 0 && seconds <= 1e7) || (args.has("seconds") && seconds == 0))
+    return std::fprintf(stderr, "guff record: --seconds must be a positive number of seconds\n"), 1;
+  if (!(timeout > 0)) return std::fprintf(stderr, "guff record: --timeout must be positive\n"), 1;
+  uint32_t max_frames = 0;
+  if (auto n = args.get("frames"); n && (!parse_u32(*n, max_frames) || max_frames == 0))
+    return std::fprintf(stderr, "guff record: --frames needs a positive count, got '%s'\n", n->c_str()), 1;
+  guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
+  if (auto f = args.get("format"); f && !parse_format(*f, format))
+    return std::fprintf(stderr, "guff record: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
+  guff::v1::ClientReport report;
+  report.set_fps(fps);
+  report.set_format(format);
+  if (auto ids = args.get("ids")) {
+    size_t at = 0;
+    while (at <= ids->size()) {
+      const size_t comma = std::min(ids->find(',', at), ids->size());
+      uint32_t id = 0;
+      if (!parse_u32(ids->substr(at, comma - at), id))
+        return std::fprintf(stderr, "guff record: bad --ids '%s' (expected ids like 1,2,3)\n", ids->c_str()), 1;
+      report.mutable_interest()->mutable_ids()->add_ids(id);
+      at = comma + 1;
+    }
+  }
+  const std::string output = *args.get("output");
+  const bool json = args.has("json");
+
+  // SIGINT/SIGTERM are taken by a watcher thread (blocked here, before gRPC starts its threads, so
+  // every thread inherits the mask): the stream is cancelled and the file closed cleanly.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  sigset_t old_mask;
+  pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
+
+  Connection c = connect(args);
+  rec::Header header;
+  header.server = c.server;
+  header.request = report;
+  if (grpc::Status s = c.stub->GetServerInfo(c.context(timeout).get(), {}, &header.info); !s.ok())
+    return fail_status("record", s);
+  if (grpc::Status s = c.stub->ListTypes(c.context(timeout).get(), {}, &header.types); !s.ok())
+    return fail_status("record", s);
+  header.started_unix_ns = unix_ns_now();
+  rec::Writer writer;
+  if (!writer.open(output, header)) return std::fprintf(stderr, "guff record: %s\n", writer.error().c_str()), 1;
+  if (seconds == 0 && max_frames == 0)
+    std::fprintf(stderr, "guff record: recording %s to %s until Ctrl-C (no --seconds or --frames)\n", c.server.c_str(),
+                 output.c_str());
+
+  grpc::ClientContext ctx;
+  if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
+  if (seconds > 0)
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds + 30)));
+  const auto start = Clock::now();
+  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  std::atomic<bool> done{false}, by_signal{false}, by_time{false};
+  std::thread watcher([&] {
+    const timespec poll{0, 50'000'000};
+    while (!done.load()) {
+      if (sigtimedwait(&stop_signals, nullptr, &poll) > 0) {
+        by_signal = true;
+        ctx.TryCancel();
+        return;
+      }
+      if (seconds > 0 && Clock::now() >= end) {
+        by_time = true;
+        ctx.TryCancel();
+        return;
+      }
+    }
+  });
+  auto stream = c.stub->Stream(&ctx);
+  stream->Write(report);
+  guff::v1::Frame f;
+  uint64_t first_tick = 0, last_tick = 0, drops = 0;
+  bool by_frames = false, write_failed = false;
+  while (stream->Read(&f)) {
+    const int64_t received = unix_ns_now();
+    if (by_signal.load() || by_time.load()) break;  // cancelled while this frame was in flight
+    if (!writer.write_frame(f, received)) {
+      write_failed = true;
+      ctx.TryCancel();
+      break;
+    }
+    if (writer.frames() == 1) first_tick = f.tick();
+    last_tick = f.tick();
+    drops = f.drops();
+    if (max_frames > 0 && writer.frames() >= max_frames) {
+      by_frames = true;
+      ctx.TryCancel();
+      break;
+    }
+  }
+  done = true;
+  ctx.TryCancel();
+  const grpc::Status status = stream->Finish();
+  watcher.join();
+  pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+  const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+  const bool closed = writer.close();
+  if (write_failed || !closed) {
+    std::fprintf(stderr, "guff record: %s (%llu complete frames kept)\n", writer.error().c_str(),
+                 static_cast<unsigned long long>(writer.frames()));
+    return 1;
+  }
+  const bool ours = by_frames || by_time.load() || by_signal.load();
+  const char* stopped = by_frames ? "frames" : by_time.load() ? "seconds" : by_signal.load() ? "signal" : "server";
+  std::fprintf(stderr, "guff record: %llu frames, %llu bytes, %.2f s, ticks %llu..%llu -> %s%s\n",
+               static_cast<unsigned long long>(writer.frames()), static_cast<unsigned long long>(writer.bytes()), elapsed,
+               static_cast<unsigned long long>(first_tick), static_cast<unsigned long long>(last_tick), output.c_str(),
+               by_signal.load() ? " (interrupted)" : "");
+  if (json) {
+    std::string out;
+    JsonWriter w(out);
+    w.begin_object()
+        .field("file", output)
+        .field("server", c.server)
+        .field("format", format_name(format))
+        .field("fps", fps)
+        .field("frames", static_cast<unsigned long long>(writer.frames()))
+        .field("bytes", static_cast<unsigned long long>(writer.bytes()))
+        .field("seconds", elapsed)
+        .field("first_tick", static_cast<unsigned long long>(first_tick))
+        .field("last_tick", static_cast<unsigned long long>(last_tick))
+        .field("drops", static_cast<unsigned long long>(drops))
+        .field("stopped_by", stopped)
+        .end_object();
+    std::printf("%s\n", out.c_str());
+  }
+  if (!status.ok() && !(ours && status.error_code() == grpc::StatusCode::CANCELLED)) {
+    fail_status("record (stream)", status);
+    std::fprintf(stderr, "guff record: the stream ended early; %s holds the %llu frames received\n", output.c_str(),
+                 static_cast<unsigned long long>(writer.frames()));
+    return 1;
+  }
+  if (!ours) {
+    std::fprintf(stderr, "guff record: the server ended the stream; %s holds the %llu frames received\n",
+                 output.c_str(), static_cast<unsigned long long>(writer.frames()));
+    return 1;
+  }
+  return 0;
+}
+
+// ---- replay ----------------------------------------------------------------------------------------
+
+namespace {
+
+struct CharacterStats {
+  uint32_t type_index = 0;
+  uint64_t frames = 0, first_tick = 0, last_tick = 0;
+  std::vector<std::pair<uint64_t, uint32_t>> states;  // (tick, state_index) at each change, capped
+  uint64_t more_changes = 0;
+  bool seen = false;
+  uint32_t last_state = 0;
+};
+constexpr size_t kMaxChangesKept = 10000;
+
+struct ReplayStats {
+  uint64_t frames = 0, record_bytes = 0, first_tick = 0, last_tick = 0, drops = 0, backwards_ticks = 0;
+  double first_time = 0, last_time = 0;
+  uint64_t poses = 0, pose_bytes = 0, joints = 0, vertices = 0;
+  std::map<std::string, uint64_t> poses_by_format;
+  std::map<uint32_t, CharacterStats> characters;
+};
+
+const std::string& name_or(const google::protobuf::RepeatedPtrField<std::string>& v, uint32_t i) {
+  static const std::string unknown = "?";
+  return i < static_cast<uint32_t>(v.size()) ? v[static_cast<int>(i)] : unknown;
+}
+
+void print_text_frame(const guff::v1::Frame& f, const guff::v1::ListTypesReply& types) {
+  std::string line;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "tick %llu  %.3f s  drops %llu  %d characters", static_cast<unsigned long long>(f.tick()),
+                f.server_time(), static_cast<unsigned long long>(f.drops()), f.characters_size());
+  line += buf;
+  for (const auto& ch : f.characters()) {
+    const auto& type = types.types(static_cast<int>(ch.type_index()));  // indices checked by the reader
+    std::snprintf(buf, sizeof buf, " | %u %s %s %.2f", ch.id(), name_or(type.states(), ch.state_index()).c_str(),
+                  name_or(type.sequences(), ch.sequence_index()).c_str(), ch.frame());
+    line += buf;
+  }
+  std::puts(line.c_str());
+}
+
+void print_summary_text(const std::string& file, const rec::Reader& reader, const ReplayStats& st,
+                        const std::string& tail) {
+  const rec::Header& h = reader.header();
+  std::printf("%s: Guff recording v%u, %llu bytes, recorded %s from %s\n", file.c_str(), rec::kVersion,
+              static_cast<unsigned long long>(reader.file_size()), utc_text(h.started_unix_ns).c_str(), h.server.c_str());
+  std::printf("  server: guffd %s, tick rate %u Hz, max fps %g, max streams %u, auth %s\n", h.info.version().c_str(),
+              h.info.tick_rate_hz(), h.info.max_fps(), h.info.max_streams(), h.info.auth_required() ? "required" : "off");
+  std::printf("  request: %g fps, format %s, interest %s\n", h.request.fps(), format_name(h.request.format()),
+              interest_text(h.request).c_str());
+  for (int t = 0; t < h.types.types_size(); ++t) {
+    const auto& type = h.types.types(t);
+    std::string states, sequences;
+    for (const auto& s : type.states()) states += (states.empty() ? "" : " ") + s;
+    for (const auto& s : type.sequences()) sequences += (sequences.empty() ? "" : " ") + s;
+    std::printf("  type %d %s: %d joints, %u vertices, fps_ref %g\n    states: %s\n    sequences: %s\n", t,
+                type.name().c_str(), type.joint_names_size(), type.num_vertices(), type.fps_ref(), states.c_str(),
+                sequences.c_str());
+  }
+  if (st.frames == 0) {
+    std::printf("  frames: 0\n");
+  } else {
+    const double duration = st.last_time - st.first_time;
+    std::printf("  frames: %llu (%llu bytes), ticks %llu..%llu, server time %.3f..%.3f s (%.3f s, %.1f frames/s), drops %llu\n",
+                static_cast<unsigned long long>(st.frames), static_cast<unsigned long long>(st.record_bytes),
+                static_cast<unsigned long long>(st.first_tick), static_cast<unsigned long long>(st.last_tick),
+                st.first_time, st.last_time, duration,
+                duration > 0 ? static_cast<double>(st.frames - 1) / duration : 0.0,
+                static_cast<unsigned long long>(st.drops));
+    if (st.backwards_ticks) std::printf("  warning: %llu frames do not advance the tick\n",
+                                        static_cast<unsigned long long>(st.backwards_ticks));
+  }
+  std::string formats;
+  for (const auto& [name, n] : st.poses_by_format) formats += (formats.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  std::printf("  poses: %llu decoded (%s), %llu pose bytes (%.1f per pose), %llu joints, %llu vertices\n",
+              static_cast<unsigned long long>(st.poses), formats.empty() ? "-" : formats.c_str(),
+              static_cast<unsigned long long>(st.pose_bytes),
+              st.poses ? static_cast<double>(st.pose_bytes) / static_cast<double>(st.poses) : 0.0,
+              static_cast<unsigned long long>(st.joints), static_cast<unsigned long long>(st.vertices));
+  for (const auto& [id, c] : st.characters) {
+    const auto& type = h.types.types(static_cast<int>(c.type_index));
+    std::string changes;
+    for (const auto& [tick, state] : c.states)
+      changes += (changes.empty() ? "" : " -> ") + name_or(type.states(), state) + "@" + std::to_string(tick);
+    if (c.more_changes) changes += " (+" + std::to_string(c.more_changes) + " more)";
+    std::printf("  character %u (%s): %llu frames, ticks %llu..%llu, states %s\n", id, type.name().c_str(),
+                static_cast<unsigned long long>(c.frames), static_cast<unsigned long long>(c.first_tick),
+                static_cast<unsigned long long>(c.last_tick), changes.c_str());
+  }
+  if (!tail.empty()) std::printf("  truncated tail: %s\n", tail.c_str());
+}
+
+void print_summary_json(const std::string& file, const rec::Reader& reader, const ReplayStats& st, const std::string& tail,
+                        uint64_t tail_offset) {
+  const rec::Header& h = reader.header();
+  std::string out;
+  JsonWriter w(out);
+  w.begin_object().field("format", "guff.replay.v1").field("file", file).field("version", rec::kVersion);
+  w.field("file_bytes", static_cast<unsigned long long>(reader.file_size())).field("server", h.server);
+  w.field("recorded_unix_ns", static_cast<long long>(h.started_unix_ns));
+  w.key("server_info").begin_object().field("version", h.info.version()).field("tick_rate_hz", h.info.tick_rate_hz());
+  w.field("max_fps", h.info.max_fps()).field("max_streams", h.info.max_streams());
+  w.field("auth_required", h.info.auth_required()).end_object();
+  w.key("request").begin_object().field("fps", h.request.fps()).field("format", format_name(h.request.format()));
+  w.field("interest", interest_text(h.request)).end_object();
+  w.key("types").begin_array();
+  for (const auto& type : h.types.types()) {
+    w.begin_object().field("name", type.name()).field("joints", type.joint_names_size());
+    w.field("vertices", type.num_vertices()).field("fps_ref", type.fps_ref());
+    w.key("states").begin_array();
+    for (const auto& s : type.states()) w.value(s);
+    w.end_array().key("sequences").begin_array();
+    for (const auto& s : type.sequences()) w.value(s);
+    w.end_array().end_object();
+  }
+  w.end_array();
+  w.field("frames", static_cast<unsigned long long>(st.frames));
+  w.field("frame_bytes", static_cast<unsigned long long>(st.record_bytes));
+  w.field("first_tick", static_cast<unsigned long long>(st.first_tick));
+  w.field("last_tick", static_cast<unsigned long long>(st.last_tick));
+  w.field("ticks_increasing", st.backwards_ticks == 0);
+  w.field("first_server_time", st.first_time).field("last_server_time", st.last_time);
+  w.field("duration_seconds", st.frames ? st.last_time - st.first_time : 0.0);
+  w.field("drops", static_cast<unsigned long long>(st.drops));
+  w.key("poses").begin_object().field("decoded", static_cast<unsigned long long>(st.poses));
+  w.field("bytes", static_cast<unsigned long long>(st.pose_bytes));
+  w.field("joints_decoded", static_cast<unsigned long long>(st.joints));
+  w.field("vertices_decoded", static_cast<unsigned long long>(st.vertices));
+  w.key("by_format").begin_object();
+  for (const auto& [name, n] : st.poses_by_format) w.field(name, static_cast<unsigned long long>(n));
+  w.end_object().end_object();
+  w.key("characters").begin_array();
+  for (const auto& [id, c] : st.characters) {
+    const auto& type = h.types.types(static_cast<int>(c.type_index));
+    w.begin_object().field("id", id).field("type", type.name()).field("frames", static_cast<unsigned long long>(c.frames));
+    w.field("first_tick", static_cast<unsigned long long>(c.first_tick));
+    w.field("last_tick", static_cast<unsigned long long>(c.last_tick));
+    w.key("states").begin_array();
+    for (const auto& [tick, state] : c.states)
+      w.begin_object().field("tick", static_cast<unsigned long long>(tick)).field("state", name_or(type.states(), state)).end_object();
+    w.end_array().field("more_changes", static_cast<unsigned long long>(c.more_changes)).end_object();
+  }
+  w.end_array();
+  w.field("truncated", !tail.empty());
+  w.key("truncated_at");
+  if (tail.empty()) w.null();
+  else w.value(static_cast<unsigned long long>(tail_offset));
+  w.end_object();
+  std::printf("%s\n", out.c_str());
+}
+
+}  // namespace
+
+int replay_main(int argc, char** argv, int first) {
+  Args args(argc, argv, first, {}, {"json", "realtime", "summary", "strict", "help"});
+  if (args.has("help")) return std::fputs(kReplayUsage, stdout), 0;
+  if (!args.ok() || args.positional().size() != 1) {
+    std::fprintf(stderr, "guff replay: %s\n%s",
+                 !args.ok() ? args.error().c_str() : args.positional().empty() ? "expected a recording FILE"
+                                                                               : "expected exactly one FILE",
+                 kReplayUsage);
+    return 1;
+  }
+  const bool json = args.has("json"), realtime = args.has("realtime"), strict = args.has("strict");
+  if (realtime && args.has("summary"))
+    return std::fprintf(stderr, "guff replay: --realtime paces per-frame output; it does not combine with --summary\n"), 1;
+  const bool summary = args.has("summary") || (!json && !realtime);
+  const std::string file = args.positional()[0];
+  rec::Reader reader;
+  if (!reader.open(file)) return std::fprintf(stderr, "guff replay: %s\n", reader.error().c_str()), 1;
+  const rec::Header& h = reader.header();
+  ReplayStats st;
+  rec::FrameRecord r;
+  rec::DecodedPose pose;
+  std::string why;
+  const auto start = Clock::now();
+  rec::Reader::Next n;
+  while ((n = reader.next(r)) == rec::Reader::Next::kFrame) {
+    const guff::v1::Frame& f = r.frame;
+    if (st.frames == 0) {
+      st.first_tick = f.tick();
+      st.first_time = f.server_time();
+    } else if (f.tick() <= st.last_tick) {
+      ++st.backwards_ticks;
+    }
+    ++st.frames;
+    st.record_bytes += r.size;
+    st.last_tick = f.tick();
+    st.last_time = f.server_time();
+    st.drops = f.drops();
+    for (const auto& ch : f.characters()) {
+      const auto& type = h.types.types(static_cast<int>(ch.type_index()));
+      if (!rec::decode_pose(type, ch, pose, why)) {
+        std::fprintf(stderr, "guff replay: %s: offset %llu: frame %llu (tick %llu), character %u: %s\n", file.c_str(),
+                     static_cast<unsigned long long>(r.offset), static_cast<unsigned long long>(st.frames - 1),
+                     static_cast<unsigned long long>(f.tick()), ch.id(), why.c_str());
+        return 1;
+      }
+      if (ch.format() != guff::v1::POSE_NONE) {
+        ++st.poses;
+        st.pose_bytes += ch.pose().size();
+        st.joints += pose.joints.size();
+        st.vertices += pose.vertices.size();
+        ++st.poses_by_format[format_name(ch.format())];
+      }
+      CharacterStats& c = st.characters[ch.id()];
+      if (!c.seen || c.last_state != ch.state_index() || c.type_index != ch.type_index()) {
+        if (c.states.size() < kMaxChangesKept) c.states.emplace_back(f.tick(), ch.state_index());
+        else ++c.more_changes;
+      }
+      if (!c.seen) c.first_tick = f.tick();
+      c.seen = true;
+      c.type_index = ch.type_index();
+      c.last_state = ch.state_index();
+      c.last_tick = f.tick();
+      ++c.frames;
+    }
+    if (summary) continue;
+    if (realtime) {
+      const double ahead = f.server_time() - st.first_time;
+      if (ahead > 0)
+        std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ahead)));
+    }
+    if (json) {
+      const double latency_ms = static_cast<double>(r.received_unix_ns - f.sampled_unix_ns()) * 1e-6;
+      std::fputs(frame_json_line(f, h.types, latency_ms).c_str(), stdout);
+    } else {
+      print_text_frame(f, h.types);
+    }
+    if (realtime) std::fflush(stdout);
+  }
+  if (n == rec::Reader::Next::kError) return std::fprintf(stderr, "guff replay: %s\n", reader.error().c_str()), 1;
+  std::string tail;
+  if (n == rec::Reader::Next::kTruncated) {
+    tail = reader.error();
+    std::fprintf(stderr, "guff replay: %s: %s after %llu frames at offset %llu: %s\n", strict ? "error" : "warning",
+                 "truncated tail", static_cast<unsigned long long>(st.frames),
+                 static_cast<unsigned long long>(reader.offset()), tail.c_str());
+    if (strict) return 1;
+  }
+  if (summary) {
+    if (json) print_summary_json(file, reader, st, tail, reader.offset());
+    else print_summary_text(file, reader, st, tail);
+  }
+  return 0;
+}
+
+}  // namespace guff::cli
