@@ -4,7 +4,7 @@ file(GLOB_RECURSE GUFF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR
 add_executable(guff_tests ${GUFF_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/support/synthetic.cpp ${CMAKE_CURRENT_SOURCE_DIR}/support/alloc_counter.cpp)
 target_include_directories(guff_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/core/src)
-target_link_libraries(guff_tests PRIVATE guff_core guff_server GTest::gtest GTest::gtest_main guff_options)
+target_link_libraries(guff_tests PRIVATE guff_core guff_server guff_recording GTest::gtest GTest::gtest_main guff_options)
 # Real MD5 files live beside the repository (CI lays ../shared next to the clone).
 get_filename_component(GUFF_SHARED_DIR ${CMAKE_SOURCE_DIR}/../shared ABSOLUTE)
 target_compile_definitions(guff_tests PRIVATE
