@@ -11,6 +11,7 @@ packages=(
   libprotobuf-dev protobuf-compiler   # proto/
   libgrpc++-dev protobuf-compiler-grpc
   libboost-dev libboost-system-dev    # Boost.Asio (server)
+  openssl                             # the TLS tests make their certificates with the openssl CLI
 )
 missing=()
 for p in "${packages[@]}"; do
