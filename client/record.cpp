@@ -146,8 +146,7 @@ int record_main(int argc, char** argv, int first) {
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
   sigaddset(&stop_signals, SIGTERM);
-  sigset_t old_mask;
-  pthread_sigmask(SIG_BLOCK, &stop_signals, &old_mask);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   Connection c = connect(args);
   rec::Header header;
@@ -213,7 +212,8 @@ int record_main(int argc, char** argv, int first) {
   ctx.TryCancel();
   const grpc::Status status = stream->Finish();
   watcher.join();
-  pthread_sigmask(SIG_SETMASK, &old_mask, nullptr);
+  // The mask stays: a signal arriving now is left pending instead of killing the process before the
+  // file is closed and the summary printed (the process ends when this returns).
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
   const bool closed = writer.close();
   if (write_failed || !closed) {

@@ -274,6 +274,11 @@ Reader::Next Reader::read_record(Kind& kind, int64_t& unix_ns, std::string& payl
                             std::to_string(kMaxRecordBytes) + "-byte limit (" + kind_name(kind) + " record)"),
            Next::kError;
   const uint64_t body = at + sizeof head;
+  if (body + length > file_size_) {  // never allocate for bytes the file does not have
+    truncated_ = std::string("the ") + kind_name(kind) + " record declares " + std::to_string(length) +
+                 " payload bytes, the file has " + std::to_string(file_size_ > body ? file_size_ - body : 0) + " left";
+    return Next::kTruncated;
+  }
   payload.resize(length);
   const size_t read = length ? std::fread(payload.data(), 1, length, file_) : 0;
   if (read < length) {
