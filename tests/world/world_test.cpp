@@ -1,12 +1,13 @@
 // The World: determinism across thread counts, zero allocations per tick on every thread,
 // snapshots, observers at 30 and 60 fps, root motion, ids and frames.
+#include "guff/world/world.h"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <optional>
 
 #include "guff/playback/timing.h"
-#include "guff/world/world.h"
 #include "support/alloc_counter.h"
 #include "support/test_support.h"
 #include "world/fixtures.h"
@@ -14,6 +15,9 @@
 
 namespace guff::test {
 namespace {
+
+// Keeps a buffer's stores from being optimised away.
+void benchmark_escape(void* p) { asm volatile("" : : "g"(p) : "memory"); }
 
 constexpr double kTick = 1.0 / 60.0;
 
@@ -37,7 +41,8 @@ struct Busy {
   void step(int tick) {
     w.move_entity(e1, Vec3(-600.0f + 5.0f * float(tick), 300.0f, 40.0f));
     w.move_entity(e2, Vec3(2400.0f - 3.0f * float(tick), 900.0f, 40.0f));
-    if (tick % 17 == 0) w.fire(world::Shot{e1, Vec3(-600.0f + 5.0f * float(tick), 300.0f, 40.0f), Vec3(1, 0.05f, 0)});
+    if (tick % 17 == 0)
+      w.fire(world::Shot{e1, Vec3(-600.0f + 5.0f * float(tick), 300.0f, 40.0f), Vec3(1, 0.05f, 0)});
     if (tick % 29 == 0) w.damage(ids[size_t(tick) % ids.size()]);
     if (tick % 41 == 0) w.force_state(ids[size_t(tick * 7) % ids.size()], "flee");
     w.tick(kTick);
@@ -119,8 +124,7 @@ TEST(SnapshotWorld, RestoreGivesIdenticalPosesOnTheNextTicks) {
     }
   }
   // The restored world's own snapshot restores too: a third world loaded from b's bytes ticks on
-  // exactly like a. (The raw bytes of two snapshots are not compared: the trivially copyable
-  // records are written with their padding, whose bytes are unspecified — see the issue note.)
+  // exactly like a.
   Busy c(1, 3);
   ASSERT_TRUE(c.w.load_snapshot_bytes(b.w.save_snapshot_bytes()).ok());
   c.ids = a.ids;
@@ -135,6 +139,62 @@ TEST(SnapshotWorld, RestoreGivesIdenticalPosesOnTheNextTicks) {
       ASSERT_EQ(std::memcmp(x.local.data(), y.local.data(), x.local.size_bytes()), 0) << tick << " " << i;
     }
   }
+}
+
+// One state, one byte string: the codec writes fields, never padding, so the bytes do not depend
+// on how a world got to its state, on the thread count or on what the heap held before.
+TEST(SnapshotWorld, BytesAreCanonical) {
+  const auto run = [](int threads, bool dirty_heap) {
+    if (dirty_heap) {
+      // Leave freed memory full of 0xA5 so raw struct writes would carry it into the bytes.
+      for (int i = 0; i < 64; ++i) {
+        std::vector<uint8_t> junk(size_t(4096) << (i % 6), 0xA5);
+        benchmark_escape(junk.data());
+      }
+    }
+    auto b = std::make_unique<Busy>(threads, 24);
+    for (int tick = 1; tick <= 90; ++tick) b->step(tick);
+    b->w.damage(b->ids[5]);
+    b->w.force_state(b->ids[7], "flee");
+    return b->w.save_snapshot_bytes();
+  };
+  const std::vector<uint8_t> clean = run(1, false);
+  EXPECT_EQ(clean, run(1, true));
+  EXPECT_EQ(clean, run(3, true));
+  // save -> load -> save is the identity.
+  world::World w;
+  ASSERT_TRUE(w.add_type(soldier_type()).ok());
+  ASSERT_TRUE(w.load_snapshot_bytes(clean).ok());
+  EXPECT_EQ(w.save_snapshot_bytes(), clean);
+}
+
+// Every prefix of a snapshot is rejected with a message, and so is every single-byte change that
+// makes a record impossible; none of them may crash or read out of bounds (the asan preset runs
+// this too).
+TEST(SnapshotWorld, EveryTruncationAndDamageIsRejectedCleanly) {
+  Busy a(1, 2);
+  for (int tick = 1; tick <= 40; ++tick) a.step(tick);
+  a.w.damage(a.ids[0]);
+  const auto bytes = a.w.save_snapshot_bytes();
+  world::World w;
+  ASSERT_TRUE(w.add_type(soldier_type()).ok());
+  for (size_t n = 0; n < bytes.size(); n += (n < 256 ? 1 : 97)) {
+    const auto r = w.load_snapshot_bytes(std::span(bytes.data(), n));
+    ASSERT_FALSE(r.ok()) << n;
+    EXPECT_FALSE(r.error().message.empty());
+  }
+  // Flip each byte of the header and the first records: either a valid world (the byte was a
+  // free value such as a position) or an error; the world stays usable either way.
+  int rejected = 0;
+  for (size_t i = 0; i < std::min<size_t>(bytes.size(), 1200); ++i) {
+    auto damaged = bytes;
+    damaged[i] ^= 0xFF;
+    if (!w.load_snapshot_bytes(damaged).ok()) ++rejected;
+    w.tick(kTick);
+  }
+  EXPECT_GT(rejected, 100);
+  // The world is still usable and the original still loads.
+  EXPECT_TRUE(w.load_snapshot_bytes(bytes).ok());
 }
 
 TEST(SnapshotWorld, RejectsDamagedFiles) {

@@ -10,6 +10,7 @@
 #include "guff/jobs/jobs.h"
 #include "guff/playback/timing.h"
 #include "guff/rig/clip.h"
+#include "world/snapshot_codec.h"
 #include "world/thread_pool.h"
 
 namespace guff::world {
@@ -81,7 +82,7 @@ struct alignas(64) Scratch {
 struct World::Impl {
   explicit Impl(int threads) : pool(threads) { scratch.resize(size_t(pool.size())); }
 
-  std::vector<Pool> pools;  // parallel to World::types_
+  std::vector<Pool> pools;      // parallel to World::types_
   std::vector<Location> by_id;  // indexed by id
   CharacterId next_id = 1;
   EntityId next_entity = 1;
@@ -112,8 +113,9 @@ struct World::Impl {
 namespace {
 
 // Poses, bounds of a character from its animator (after spawn, a tick or a restore).
-void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local, std::span<Transform> model,
-                 std::span<const Transform> frozen, std::span<Transform> scratch) {
+void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local,
+                 std::span<Transform> model, std::span<const Transform> frozen,
+                 std::span<Transform> scratch) {
   const auto seqs = type.sequences();
   c.anim.evaluate(seqs, frozen, scratch, local);
   LocalToModelJob{&type.skeleton(), local, model}.run();
@@ -133,7 +135,8 @@ void update_character(const World::Impl& w, Pool& pool, size_t i, Scratch& s) {
   c.clock += frames;
   // Root motion and positioning offsets are model-space; the heading turns them into the world.
   const Vec3 move = step.root_delta + step.folded_offset;
-  if (move.x != 0.0f || move.y != 0.0f || move.z != 0.0f) c.position += rotate(heading_rotation(c.heading), move);
+  if (move.x != 0.0f || move.y != 0.0f || move.z != 0.0f)
+    c.position += rotate(heading_rotation(c.heading), move);
 
   behaviour::Perception seen;
   seen.clock = c.clock;
@@ -185,60 +188,23 @@ void run_task(void* context, int task, int thread) {
   }
 }
 
-// Byte writer / reader for snapshots.
-struct Writer {
-  std::vector<uint8_t> out;
-  void bytes(const void* p, size_t n) {
-    const auto* b = static_cast<const uint8_t*>(p);
-    out.insert(out.end(), b, b + n);
-  }
-  template <typename T>
-  void pod(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    bytes(&v, sizeof v);
-  }
-  template <typename T>
-  void array(const std::vector<T>& v) {
-    pod(uint64_t(v.size()));
-    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
-  }
-  void string(const std::string& s) {
-    pod(uint64_t(s.size()));
-    bytes(s.data(), s.size());
-  }
-};
-
-struct Reader {
-  std::span<const uint8_t> in;
-  size_t at = 0;
-  bool ok = true;
-  bool bytes(void* p, size_t n) {
-    if (!ok || in.size() - at < n) return ok = false;
-    if (n > 0) std::memcpy(p, in.data() + at, n);
-    at += n;
-    return true;
-  }
-  template <typename T>
-  bool pod(T& v) {
-    return bytes(&v, sizeof v);
-  }
-  template <typename T>
-  bool array(std::vector<T>& v, uint64_t max_count = (1ull << 32)) {
-    uint64_t n = 0;
-    if (!pod(n) || n > max_count || n * sizeof(T) > in.size() - at) return ok = false;
-    v.resize(size_t(n));
-    return bytes(v.data(), size_t(n) * sizeof(T));
-  }
-  bool string(std::string& s) {
-    uint64_t n = 0;
-    if (!pod(n) || n > in.size() - at) return ok = false;
-    s.resize(size_t(n));
-    return bytes(s.data(), size_t(n));
-  }
-};
+// The world's own records in the snapshot codec (world/snapshot_codec.h).
+template <class C, class T>
+requires std::is_same_v<std::remove_const_t<T>, CharacterState>
+void fields(C& c, T& s) {
+  static_assert(sizeof(CharacterState) == 224, "CharacterState changed: update its snapshot fields");
+  c(s.id), c(s.heading), c(s.position), c(s.clock), c(s.anim), c(s.fsm), c(s.bounds);
+}
+template <class C, class T>
+requires std::is_same_v<std::remove_const_t<T>, Command>
+void fields(C& c, T& m) {
+  static_assert(sizeof(Command) == 40, "Command changed: update its snapshot fields");
+  c(m.kind), c(m.id), c(m.value), c(m.f), c(m.v), c(m.dir);
+}
 
 constexpr char kMagic[8] = {'G', 'U', 'F', 'F', 'S', 'N', 'P', '1'};
-constexpr uint32_t kVersion = 1;
+// 2: the canonical field-by-field codec (1 wrote records raw, padding included).
+constexpr uint32_t kVersion = 2;
 
 }  // namespace
 
@@ -287,8 +253,12 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
   int32_t state = def.params().initial_state;
   if (!params.state.empty()) {
     state = def.find_state(params.state);
-    if (state < 0) return Error{std::string(type_name), 0, 0, "no state \"" + std::string(params.state) + "\""};
+    if (state < 0)
+      return Error{std::string(type_name), 0, 0, "no state \"" + std::string(params.state) + "\""};
   }
+  if (impl_->next_id >= kMaxCharacterIds)
+    return Error{std::string(type_name), 0, 0,
+                 "this world has used all " + std::to_string(kMaxCharacterIds - 1) + " character ids"};
   Pool& pool = impl_->pools[ti];
   CharacterState c;
   c.id = impl_->next_id++;
@@ -305,7 +275,8 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
     const auto bind = type.skeleton().bind_local();
     std::copy(bind.begin(), bind.end(), pool.block(i, b).begin());
   }
-  finish_pose(type, pool.chars[i], pool.block(i, 0), pool.block(i, 1), pool.block(i, 2), impl_->scratch[0].pose);
+  finish_pose(type, pool.chars[i], pool.block(i, 0), pool.block(i, 1), pool.block(i, 2),
+              impl_->scratch[0].pose);
   impl_->by_id.push_back({static_cast<int32_t>(ti), static_cast<int32_t>(i)});
   return c.id;
 }
@@ -476,7 +447,8 @@ TickStats World::tick(double dt) {
         for (Pool& p : w.pools)
           for (CharacterState& c : p.chars) {
             float s = 0.0f;
-            if (!behaviour::intersects_ray(behaviour::make_obb(c.bounds, world_of(c)), cmd.v, cmd.dir, cmd.f, &s))
+            if (!behaviour::intersects_ray(behaviour::make_obb(c.bounds, world_of(c)), cmd.v, cmd.dir, cmd.f,
+                                           &s))
               continue;
             if (best == nullptr || s < r.distance || (s == r.distance && c.id < best->id)) {
               best = &c;
@@ -542,7 +514,8 @@ bool World::sample_observed(CharacterId id, double fps, std::span<Transform> loc
     const auto local = pool.block(size_t(l->index), 0);
     std::copy(local.begin(), local.end(), local_out.begin());
   } else {
-    c.anim.evaluate(type.sequences(), pool.block(size_t(l->index), 2), impl_->observe_scratch, local_out, back);
+    c.anim.evaluate(type.sequences(), pool.block(size_t(l->index), 2), impl_->observe_scratch, local_out,
+                    back);
   }
   if (!model_out.empty()) LocalToModelJob{&type.skeleton(), local_out, model_out}.run();
   if (info != nullptr) *info = ObservedInfo{q, m, observer.factor()};
@@ -582,37 +555,66 @@ void World::copy_frame(WorldFrame& out) const {
 }
 
 std::vector<uint8_t> World::save_snapshot_bytes() const {
-  Writer w;
-  w.bytes(kMagic, sizeof kMagic);
-  w.pod(kVersion);
-  w.pod(uint32_t(sizeof(CharacterState)));
-  w.pod(tick_);
-  w.pod(time_);
-  w.pod(impl_->next_id);
-  w.pod(impl_->next_entity);
-  w.array(entities_);
-  w.array(impl_->commands);
-  w.array(shot_results_);
-  w.pod(uint64_t(impl_->pools.size()));
+  snapshot::Writer w;
+  w.raw(kMagic, sizeof kMagic);
+  w(kVersion);
+  w(tick_)(time_)(impl_->next_id)(impl_->next_entity);
+  w.array(std::span<const Entity>(entities_));
+  w.array(std::span<const Command>(impl_->commands));
+  w.array(std::span<const ShotResult>(shot_results_));
+  w(uint64_t(impl_->pools.size()));
   for (const Pool& p : impl_->pools) {
     w.string(p.type->name());
-    w.pod(uint64_t(p.joints));
-    w.array(p.chars);
-    w.array(p.poses);
+    w(uint64_t(p.joints));
+    w.array(std::span<const CharacterState>(p.chars));
+    w.array(std::span<const Transform>(p.poses));
   }
   return std::move(w.out);
 }
 
+namespace {
+
+bool finite(double v) { return std::isfinite(v); }
+bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+// A restored record may only hold what the World itself could have produced: indices in range,
+// clocks finite and within their sequences. Returns what is wrong, or null.
+const char* check_record(const CharacterState& c, const CharacterType& type) {
+  const auto seqs = type.sequences();
+  const auto& fsm = type.fsm();
+  const auto player_ok = [&](const playback::Player& p) {
+    return p.sequence >= 0 && size_t(p.sequence) < seqs.size() && finite(p.frame) && p.frame >= 0.0 &&
+           p.frame <= double(seqs[size_t(p.sequence)].length()) + 1e-6 && p.cycles >= 0;
+  };
+  const playback::Blend& b = c.anim.blend;
+  if (!player_ok(c.anim.current)) return "current sequence or frame out of range";
+  if (b.active && !player_ok(c.anim.following)) return "following sequence or frame out of range";
+  if (!finite(b.elapsed) || b.elapsed < 0.0 || b.params.blend_frames < 0 || !finite(b.offset) ||
+      b.transition < -1 || b.transition >= int32_t(fsm.transitions().size()))
+    return "blend out of range";
+  if (c.fsm.state < 0 || size_t(c.fsm.state) >= fsm.states().size() || c.fsm.forced_state < -1 ||
+      c.fsm.forced_state >= int32_t(fsm.states().size()) || c.fsm.pending_hits < 0 ||
+      !finite(c.fsm.last_threat))
+    return "FSM state out of range";
+  if (!finite(c.position) || !std::isfinite(c.heading) || !finite(c.clock))
+    return "transform or clock not finite";
+  return nullptr;
+}
+
+}  // namespace
+
 Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
-  Reader r{bytes};
-  const auto bad = [](const std::string& what) { return Error{"snapshot", 0, 0, what}; };
+  snapshot::Reader r(bytes);
+  const auto bad = [&r](const std::string& what) {
+    return Error{"snapshot", 0, 0, what + " (at byte " + std::to_string(r.at()) + ")"};
+  };
   char magic[8];
-  uint32_t version = 0, state_size = 0;
-  if (!r.bytes(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0)
+  uint32_t version = 0;
+  if (!r.raw(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0)
     return bad("not a Guff snapshot (bad magic)");
-  if (!r.pod(version) || version != kVersion) return bad("unsupported snapshot version");
-  if (!r.pod(state_size) || state_size != sizeof(CharacterState))
-    return bad("snapshot written by an incompatible build (character state layout differs)");
+  if (!r(version).ok || version != kVersion)
+    return bad("unsupported snapshot version " + std::to_string(version) + " (this build reads " +
+               std::to_string(kVersion) + ")");
   uint64_t tick = 0;
   double time = 0.0;
   CharacterId next_id = 0;
@@ -621,45 +623,50 @@ Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
   std::vector<Command> commands;
   std::vector<ShotResult> shots;
   uint64_t npools = 0;
-  r.pod(tick);
-  r.pod(time);
-  r.pod(next_id);
-  r.pod(next_entity);
+  r(tick)(time)(next_id)(next_entity);
   r.array(entities);
   r.array(commands);
   r.array(shots);
-  r.pod(npools);
-  if (!r.ok || next_id == 0) return bad("truncated snapshot");
+  r(npools);
+  if (!r.ok) return bad("truncated or damaged header");
+  if (next_id == 0 || next_id > kMaxCharacterIds || next_entity == 0 || !std::isfinite(time) || npools > types_.size())
+    return bad("invalid header");
+  for (const Entity& e : entities)
+    if (e.id == kNoId || e.id >= next_entity || uint8_t(e.kind) > 1 || !finite(e.position))
+      return bad("invalid entity record");
+  for (const Command& c : commands)
+    if (uint8_t(c.kind) > uint8_t(Command::Kind::kTeleport)) return bad("invalid queued command");
   std::vector<Pool> pools(impl_->pools.size());
   for (size_t i = 0; i < pools.size(); ++i) {
     pools[i].type = impl_->pools[i].type;
     pools[i].joints = impl_->pools[i].joints;
   }
   std::vector<Location> by_id(next_id);
+  std::vector<bool> seen_type(types_.size(), false);
   for (uint64_t k = 0; k < npools; ++k) {
     std::string name;
     uint64_t joints = 0;
-    if (!r.string(name) || !r.pod(joints)) return bad("truncated snapshot");
+    if (!r.string(name) || !r(joints).ok) return bad("truncated snapshot");
     size_t ti = 0;
     while (ti < types_.size() && types_[ti]->name() != name) ++ti;
     if (ti == types_.size()) return bad("character type \"" + name + "\" is not registered in this world");
+    if (seen_type[ti]) return bad("character type \"" + name + "\" appears twice");
+    seen_type[ti] = true;
     Pool& p = pools[ti];
     if (joints != p.joints) return bad("character type \"" + name + "\" has a different joint count");
-    if (!r.array(p.chars) || !r.array(p.poses)) return bad("truncated snapshot");
-    if (p.poses.size() != p.chars.size() * 3 * p.joints) return bad("pose data does not match the characters");
-    const auto seqs = p.type->sequences();
-    const auto& fsm = p.type->fsm();
+    if (!r.array(p.chars, next_id) || !r.array(p.poses)) return bad("truncated snapshot");
+    if (p.poses.size() != p.chars.size() * 3 * p.joints)
+      return bad("pose data does not match the characters");
     for (size_t i = 0; i < p.chars.size(); ++i) {
       const CharacterState& c = p.chars[i];
-      const auto seq_ok = [&](int32_t s) { return s >= 0 && size_t(s) < seqs.size(); };
-      if (c.id == kNoId || c.id >= next_id || by_id[c.id].pool >= 0 || !seq_ok(c.anim.current.sequence) ||
-          (c.anim.blend.active && !seq_ok(c.anim.following.sequence)) || c.fsm.state < 0 ||
-          size_t(c.fsm.state) >= fsm.states().size())
-        return bad("invalid character record");
+      if (c.id == kNoId || c.id >= next_id || by_id[c.id].pool >= 0)
+        return bad("invalid or repeated character id");
+      if (const char* why = check_record(c, *p.type))
+        return bad("character " + std::to_string(c.id) + ": " + why);
       by_id[c.id] = {static_cast<int32_t>(ti), static_cast<int32_t>(i)};
     }
   }
-  if (r.at != bytes.size()) return bad("trailing bytes after the snapshot");
+  if (r.left() != 0) return bad("trailing bytes after the snapshot");
   tick_ = tick;
   time_ = time;
   entities_ = std::move(entities);

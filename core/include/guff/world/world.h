@@ -45,6 +45,8 @@ class ThreadPool;
 using CharacterId = uint32_t;
 using EntityId = uint32_t;
 inline constexpr uint32_t kNoId = 0;
+// Ids a World hands out over its life (the id -> character index is dense): spawn fails beyond.
+inline constexpr uint32_t kMaxCharacterIds = 1u << 24;
 
 struct WorldOptions {
   // Threads that run tick(), the owner's included (1 = no worker thread). Clamped to [1, 64].
