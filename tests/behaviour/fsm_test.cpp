@@ -99,6 +99,26 @@ TEST(FsmSoldier, AlertAndAttackAlternateOnSequenceEnd) {
   EXPECT_EQ(s.v().state, "alert");
 }
 
+TEST(FsmSoldier, EnemyLostReturnsAlertAndAttackToPatrol) {
+  for (const char* state : {"alert", "attack"}) {
+    Soldier s(state);
+    const auto enemy = s.w.add_entity(world::EntityKind::kEnemy, Vec3(200.0f, 0.0f, 0.0f));
+    for (int i = 0; i < 10; ++i) s.w.tick(kTick);
+    ASSERT_EQ(s.v().state, state);
+    // The enemy walks away: the state plays to its planned transition frame, then goes back to
+    // the round instead of alternating (10 ticks already played).
+    s.w.move_entity(enemy, Vec3(3000.0f, 0.0f, 0.0f));
+    EXPECT_EQ(s.until_state_changes(1000) + 10, start_of(state, "lost")) << state;
+    EXPECT_EQ(s.v().state, "patrol") << state;
+    EXPECT_EQ(s.v().following, "walk") << state;
+  }
+  // Lost is a guard on the planned frame, not an event: with the enemy still near, alert goes on
+  // to attack (AlertAndAttackAlternateOnSequenceEnd), and it never fires mid-sequence.
+  Soldier s("alert");
+  for (int i = 0; i < start_of("alert", "lost") - 2; ++i) s.w.tick(kTick);
+  EXPECT_EQ(s.v().state, "alert");
+}
+
 TEST(FsmSoldier, ShotFromEveryStateThatReacts) {
   for (const char* state : {"idle", "patrol", "alert", "attack"}) {
     Soldier s(state);

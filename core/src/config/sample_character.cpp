@@ -135,6 +135,10 @@ Result<v1::Character> make_sample_character(const sample::SampleCharacter& soldi
   for (const char* from : {"idle", "patrol"}) on_event(from, "alert", "alert", "detect");
   deterministic("alert", "alert", "attack", "attack", "done");
   deterministic("attack", "attack", "alert", "alert", "done");
+  // The enemy gone (out of the detection radius) when alert or attack ends: back to the round.
+  // Same start frame as "done"; the FSM prefers a condition event over a plain sequence end.
+  deterministic("alert", "alert", "walk", "patrol", "lost");
+  deterministic("attack", "attack", "walk", "patrol", "lost");
   for (const char* from : {"idle", "patrol", "alert", "attack"}) on_event(from, "pain", "shot", "shot");
   deterministic("shot", "pain", "run", "flee", "done");
   deterministic("flee", "run", "walk", "patrol", "safe");
