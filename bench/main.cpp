@@ -11,6 +11,7 @@ void register_job_benchmarks(std::vector<Workload>& storage);
 void register_parse_benchmarks();
 void register_tuning_benchmarks();
 void register_world_benchmarks();
+void register_wire_benchmarks();
 }
 
 int main(int argc, char** argv) {
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   guff::bench::register_parse_benchmarks();
   guff::bench::register_tuning_benchmarks();
   guff::bench::register_world_benchmarks();
+  guff::bench::register_wire_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

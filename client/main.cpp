@@ -30,8 +30,9 @@ online commands (a running guffd; --server HOST:PORT, default 127.0.0.1:7777; --
   snapshot [--json]   every character's state, sequence, frame, life, position
   watch [--fps N] [--format none|local|model|quantized|vertices|vertices16] [--ids 1,2]
         [--seconds S] [--json]   live view (or one JSON line per frame)
-  load --clients C --characters N --fps F --seconds S [--format F] [--json]
-                      load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max
+  load --clients C --characters N --fps F --seconds S [--watch K] [--format F] [--json]
+                      load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max;
+                      --watch K: each client watches K characters (spawned, or the server's)
   record [--fps N] [--format F] [--ids 1,2] [--seconds S] [--frames N] [--json] -o FILE
                       write one stream's frames (with the server's types) to a recording;
                       without --seconds/--frames it records until Ctrl-C

@@ -22,6 +22,17 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+const char* format_label(guff::v1::PoseFormat f) {
+  switch (f) {
+    case guff::v1::POSE_LOCAL_F32: return "local";
+    case guff::v1::POSE_MODEL_F32: return "model";
+    case guff::v1::POSE_JOINTS_QUANTIZED: return "quantized";
+    case guff::v1::POSE_VERTICES_F32: return "vertices";
+    case guff::v1::POSE_VERTICES_Q16: return "vertices16";
+    default: return "none";
+  }
+}
+
 }  // namespace
 
 int spawn_main(int argc, char** argv, int first) {
@@ -211,12 +222,15 @@ int watch_main(int argc, char** argv, int first) {
 }
 
 int load_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({"clients", "characters", "fps", "seconds", "format"}), {"json", "any-host"});
+  Args args(argc, argv, first, with_common({"clients", "characters", "fps", "seconds", "format", "watch"}),
+            {"json", "any-host"});
   if (!args.ok()) return std::fprintf(stderr, "guff load: %s\n", args.error().c_str()), 1;
-  double clients = 4, characters = 0, fps = 30, seconds = 5;
+  double clients = 4, characters = 0, fps = 30, seconds = 5, watch = 0;
   if (!number(args, "clients", clients) || !number(args, "characters", characters) || !number(args, "fps", fps) ||
-      !number(args, "seconds", seconds))
+      !number(args, "seconds", seconds) || !number(args, "watch", watch))
     return 1;
+  if (watch < 0 || watch > 10000 || watch != std::floor(watch))
+    return std::fprintf(stderr, "guff load: --watch is a count of characters per client, 0..10000 (0: all)\n"), 1;
   // Bounded in time and count, loopback unless asked otherwise.
   if (clients < 1 || clients > 1000 || characters < 0 || characters > 20000 || seconds <= 0 || seconds > 600 ||
       !(fps > 0 && fps <= 1000))
@@ -241,54 +255,86 @@ int load_main(int argc, char** argv, int first) {
     if (!s.ok()) return fail_status("load (spawn)", s);
     spawned.push_back(reply.id());
   }
+  // --watch K: client i watches K characters, i*K onwards (wrapping) in the list of ids — the
+  // ones spawned here, or, with --characters 0, every character the server has.
+  std::vector<uint32_t> pool = spawned;
+  if (watch > 0 && pool.empty()) {
+    guff::v1::Snapshot snap;
+    const grpc::Status s = c.stub->GetSnapshot(c.context(30).get(), {}, &snap);
+    if (!s.ok()) return fail_status("load (snapshot)", s);
+    for (const auto& ch : snap.characters()) pool.push_back(ch.id());
+    if (pool.empty()) return std::fprintf(stderr, "guff load: --watch needs characters (the server has none)\n"), 1;
+  }
+  const auto interest_of = [&](int client, guff::v1::ClientReport& r) {
+    if (watch <= 0) return;
+    auto* ids = r.mutable_interest()->mutable_ids();
+    const size_t k = static_cast<size_t>(watch);
+    for (size_t j = 0; j < std::min(k, pool.size()); ++j)
+      ids->add_ids(pool[(static_cast<size_t>(client) * k + j) % pool.size()]);
+  };
   std::mutex mu;
   std::vector<double> latencies;
-  std::atomic<uint64_t> frames{0}, bytes{0}, errors{0};
-  std::atomic<uint64_t> drops{0};
-  std::vector<std::thread> threads;
+  std::vector<double> client_fps;
+  std::atomic<uint64_t> frames{0}, bytes{0}, errors{0}, character_frames{0}, drops{0};
   std::atomic<bool> measuring{false};
+  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
+  for (int i = 0; i < static_cast<int>(clients); ++i) {
+    contexts.push_back(std::make_unique<grpc::ClientContext>());
+    if (!c.token.empty()) contexts.back()->AddMetadata("authorization", "Bearer " + c.token);
+    contexts.back()->set_deadline(std::chrono::system_clock::now() +
+                                  std::chrono::seconds(static_cast<long>(seconds) + 30));
+  }
+  std::vector<std::thread> threads;
+  double window = 0.0;  // the measured window's length, set before the streams are cancelled
   for (int i = 0; i < static_cast<int>(clients); ++i) {
     threads.emplace_back([&, i] {
       auto channel = c.new_channel();
       auto stub = guff::v1::Guff::NewStub(channel);
-      grpc::ClientContext ctx;
-      if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
-      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(static_cast<long>(seconds) + 30));
+      grpc::ClientContext& ctx = *contexts[static_cast<size_t>(i)];
       auto stream = stub->Stream(&ctx);
       guff::v1::ClientReport r;
       r.set_fps(fps);
       r.set_format(format);
+      interest_of(i, r);
       stream->Write(r);
       std::vector<double> mine;
       guff::v1::Frame f;
-      uint64_t last_drops = 0;
-      const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds + 1.0));
-      while (Clock::now() < end && stream->Read(&f)) {
-        last_drops = f.drops();
-        if (!measuring.load()) continue;  // the first second is warm-up
-        frames.fetch_add(1);
+      uint64_t drops_before = 0, drops_now = 0;
+      bool counted = false;
+      while (stream->Read(&f)) {
+        if (!measuring.load()) {  // warm-up (the first second), or the window has closed
+          if (counted) break;
+          drops_before = f.drops();
+          continue;
+        }
+        counted = true;
+        drops_now = f.drops();
         bytes.fetch_add(f.ByteSizeLong());
+        character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
         mine.push_back(static_cast<double>(unix_ns_now() - f.sampled_unix_ns()) * 1e-6);
       }
       ctx.TryCancel();
       const grpc::Status s = stream->Finish();
       if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED) errors.fetch_add(1);
-      drops.fetch_add(last_drops);
+      if (counted) drops.fetch_add(drops_now - std::min(drops_now, drops_before));
+      frames.fetch_add(mine.size());
       std::lock_guard lock(mu);
       latencies.insert(latencies.end(), mine.begin(), mine.end());
-      (void)i;
+      client_fps.push_back(static_cast<double>(mine.size()));
     });
   }
   std::this_thread::sleep_for(std::chrono::seconds(1));
   measuring = true;
   const auto t0 = Clock::now();
   while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(500L, static_cast<long>(seconds * 1000.0))));
     if (!json)
-      std::fprintf(stderr, "\rguff load: %.1f s, %llu frames", std::chrono::duration<double>(Clock::now() - t0).count(),
-                   static_cast<unsigned long long>(frames.load()));
+      std::fprintf(stderr, "\rguff load: %.1f s of %.0f, %llu bytes", std::chrono::duration<double>(Clock::now() - t0).count(),
+                   seconds, static_cast<unsigned long long>(bytes.load()));
   }
-  const double elapsed = std::chrono::duration<double>(Clock::now() - t0).count();
+  measuring = false;
+  window = std::chrono::duration<double>(Clock::now() - t0).count();
+  for (auto& ctx : contexts) ctx->TryCancel();
   for (auto& t : threads) t.join();
   if (!json) std::fputc('\n', stderr);
   for (uint32_t id : spawned) {
@@ -297,18 +343,27 @@ int load_main(int argc, char** argv, int first) {
     guff::v1::DespawnReply reply;
     (void)c.stub->Despawn(c.context(10).get(), req, &reply);
   }
+  const double elapsed = window;
+  for (double& f : client_fps) f /= elapsed;
   const double fps_total = static_cast<double>(frames.load()) / elapsed;
   const double mx = latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end());
   const double p50 = percentile(latencies, 0.5), p90 = percentile(latencies, 0.9), p99 = percentile(latencies, 0.99);
-  char buf[512];
+  const double fps_min = client_fps.empty() ? 0.0 : *std::min_element(client_fps.begin(), client_fps.end());
+  const double fps_median = percentile(client_fps, 0.5);
+  const double per_character =
+      character_frames.load() ? static_cast<double>(bytes.load()) / static_cast<double>(character_frames.load()) : 0.0;
+  char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "{\"clients\": %d, \"characters\": %d, \"fps\": %g, \"seconds\": %.2f, \"frames\": %llu, "
-                "\"frames_per_second\": %.2f, \"drops\": %llu, \"errors\": %llu, \"bytes_per_second\": %.0f, "
+                "{\"clients\": %d, \"characters\": %d, \"watch\": %d, \"fps\": %g, \"format\": \"%s\", "
+                "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
+                "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
+                "\"bytes_per_second\": %.0f, \"bytes_per_character_frame\": %.1f, "
                 "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}}\n",
-                static_cast<int>(clients), static_cast<int>(characters), fps, elapsed,
-                static_cast<unsigned long long>(frames.load()), fps_total, static_cast<unsigned long long>(drops.load()),
-                static_cast<unsigned long long>(errors.load()), static_cast<double>(bytes.load()) / elapsed, p50, p90,
-                p99, mx);
+                static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
+                format_label(format), elapsed, static_cast<unsigned long long>(frames.load()), fps_total, fps_min,
+                fps_median, static_cast<unsigned long long>(drops.load()),
+                static_cast<unsigned long long>(errors.load()), static_cast<double>(bytes.load()) / elapsed,
+                per_character, p50, p90, p99, mx);
   std::fputs(buf, stdout);
   return errors.load() == 0 ? 0 : 1;
 }

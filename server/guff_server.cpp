@@ -74,6 +74,17 @@ std::string read_text_file(const std::string& path, bool* ok) {
   return s.str();
 }
 
+// A frame and the arena that holds it (fan_out).
+struct ArenaFrame {
+  static google::protobuf::ArenaOptions options() {
+    google::protobuf::ArenaOptions o;
+    o.start_block_size = 16 << 10;
+    o.max_block_size = 256 << 10;
+    return o;
+  }
+  google::protobuf::Arena arena{options()};
+};
+
 // What a stream wants; replaced as a whole under the stream's mutex.
 struct StreamSettings {
   double fps = 0.0;  // 0: nothing sent yet
@@ -112,6 +123,9 @@ grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, 
                                   std::to_string(kMaxInterestIds));
         next.kind = StreamSettings::Kind::kIds;
         next.ids.assign(in.ids().ids().begin(), in.ids().ids().end());
+        // A set: frames list the characters in ascending id order, each once.
+        std::sort(next.ids.begin(), next.ids.end());
+        next.ids.erase(std::unique(next.ids.begin(), next.ids.end()), next.ids.end());
         break;
       case guff::v1::Interest::kRadius:
         if (!valid_vec(in.radius().centre())) return invalid("interest.radius.centre must be finite");
@@ -619,7 +633,7 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   bool wants(const StreamSettings& s, const world::CharacterView& v) const {
     switch (s.kind) {
       case StreamSettings::Kind::kAll: return true;
-      case StreamSettings::Kind::kIds: return std::find(s.ids.begin(), s.ids.end(), v.id) != s.ids.end();
+      case StreamSettings::Kind::kIds: return std::binary_search(s.ids.begin(), s.ids.end(), v.id);
       case StreamSettings::Kind::kRadius: {
         const Vec3 d = v.world.translation - s.centre;
         return glm::dot(d, d) <= s.radius * s.radius;
@@ -712,17 +726,27 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
       }
       if (grid <= s->last_grid) continue;
       s->last_grid = grid;
-      auto frame = std::make_shared<guff::v1::Frame>();
+      // Each stream's frame lives in an arena of its own: one allocation for the frame and the
+      // copies of its characters instead of a few per character, and one free when the write is
+      // done (the shared_ptr aliases the arena's holder).
+      auto holder = std::make_shared<ArenaFrame>();
+      guff::v1::Frame* frame = google::protobuf::Arena::CreateMessage<guff::v1::Frame>(&holder->arena);
       frame->set_tick(world.tick_count());
       frame->set_server_time(t);
       frame->set_sampled_unix_ns(sampled);
       frame->set_drops(s->drops());
-      for (world::CharacterId id : ids_scratch) {
+      // An id list is looked up id by id (a client watching 50 of 10,000 characters costs 50
+      // lookups, not 10,000 comparisons); all and radius walk the world in update order.
+      const std::vector<world::CharacterId>& candidates =
+          settings.kind == StreamSettings::Kind::kIds ? settings.ids : ids_scratch;
+      if (settings.kind == StreamSettings::Kind::kIds)
+        frame->mutable_characters()->Reserve(static_cast<int>(candidates.size()));
+      for (world::CharacterId id : candidates) {
         const world::CharacterView v = world.view(id);
-        if (!wants(settings, v)) continue;
-        frame->add_characters()->CopyFrom(*encoded(v, settings.format, settings.fps));
+        if (v.type == nullptr || !wants(settings, v)) continue;
+        *frame->add_characters() = *encoded(v, settings.format, settings.fps);
       }
-      s->offer(std::move(frame));
+      s->offer(std::shared_ptr<const guff::v1::Frame>(std::move(holder), frame));
     }
   }
 

@@ -89,11 +89,14 @@ bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && 
 }  // namespace
 
 void encode_joints_f32(std::span<const Transform> pose, std::string& out) {
-  out.reserve(out.size() + pose.size() * 28);
+  const size_t start = out.size();
+  out.resize(start + pose.size() * 28);
+  char* p = out.data() + start;
   for (const Transform& t : pose) {
     const float v[7] = {t.translation.x, t.translation.y, t.translation.z, t.rotation.x,
                         t.rotation.y,    t.rotation.z,    t.rotation.w};
-    put_bytes(out, v, sizeof v);
+    std::memcpy(p, v, sizeof v);
+    p += sizeof v;
   }
 }
 
@@ -110,46 +113,88 @@ bool decode_joints_f32(std::string_view in, std::span<Transform> out) {
 void encode_joints_quantized(std::span<const Transform> local, std::span<const Transform> bind_local,
                              std::string& out) {
   const size_t n = std::min<size_t>(local.size(), 0xffff);
-  // Which translations move away from the bind pose, and the range that covers them all.
+  // Pass 1: which translations move away from the bind pose, and the range that covers them.
   float range = 0.0f;
-  auto is_sent = [&](size_t j) {
+  size_t sent_count = 0;
+  const auto is_sent = [&](size_t j) {
     if (j >= bind_local.size()) return true;
     const Vec3 d = glm::abs(local[j].translation - bind_local[j].translation);
     return std::max(d.x, std::max(d.y, d.z)) > kStaticTolerance;
   };
   for (size_t j = 0; j < n; ++j) {
     if (!is_sent(j)) continue;
+    ++sent_count;
     const Vec3 a = glm::abs(local[j].translation);
     if (finite(a)) range = std::max(range, std::max(a.x, std::max(a.y, a.z)));
   }
-  put_u16(out, static_cast<uint16_t>(n));
-  put_f32(out, range);
-  BitWriter bits(out);
+  // Pass 2 writes straight into the string, sized once: 6 header bytes, then per joint
+  // 1 + 2 + 3 * kRotationBits bits, plus 48 bits per sent translation.
+  const size_t bits_total = n * (3 + 3 * kRotationBits) + sent_count * 48;
+  const size_t start = out.size();
+  out.resize(start + 6 + (bits_total + 7) / 8);
+  char* head = out.data() + start;
+  head[0] = static_cast<char>(n & 0xff);
+  head[1] = static_cast<char>(n >> 8);
+  std::memcpy(head + 2, &range, 4);
+  auto* bytes = reinterpret_cast<unsigned char*>(head + 6);
+  uint64_t acc = 0;
+  int count = 0;
+  size_t at = 0;
+  const auto put = [&](uint32_t value, int nbits) {
+    acc |= static_cast<uint64_t>(value) << count;
+    count += nbits;
+    if (count >= 32) {  // flush 4 whole bytes
+      for (int i = 0; i < 4; ++i) bytes[at++] = static_cast<unsigned char>(acc >> (8 * i));
+      acc >>= 32;
+      count -= 32;
+    }
+  };
+  // Rounded quantisation of v in [lo, hi] to [0, steps]; t >= 0, so +0.5 and truncation round.
+  const auto quantize = [](float v, float lo, float scale) {
+    return static_cast<uint32_t>((v - lo) * scale + 0.5f);
+  };
+  const float rot_scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
+  const float r = range > 0.0f ? range : 1.0f;
+  const float t_scale = 65535.0f / (2.0f * r);
   for (size_t j = 0; j < n; ++j) {
     const bool sent = is_sent(j);
-    bits.put(sent ? 1u : 0u, 1);
     const Quat& q = local[j].rotation;
-    float c[4] = {q.x, q.y, q.z, q.w};
+    const float c[4] = {q.x, q.y, q.z, q.w};
     uint32_t largest = 0;
     for (uint32_t i = 1; i < 4; ++i)
       if (std::fabs(c[i]) > std::fabs(c[largest])) largest = i;
     // q and -q are the same rotation: make the dropped component positive so the decoder can
     // recover it as +sqrt(1 - sum of squares).
     const float sign = c[largest] < 0.0f ? -1.0f : 1.0f;
-    bits.put(largest, 2);
+    uint32_t word = (sent ? 1u : 0u) | (largest << 1);
+    int shift = 3;
     for (uint32_t i = 0; i < 4; ++i) {
       if (i == largest) continue;
-      bits.put(quantize_unit(sign * c[i], -kInvSqrt2, kInvSqrt2, kRotationMax), kRotationBits);
+      const float v = std::clamp(sign * c[i], -kInvSqrt2, kInvSqrt2);  // NaN-safe below
+      word |= quantize(v == v ? v : 0.0f, -kInvSqrt2, rot_scale) << shift;
+      shift += kRotationBits;
     }
+    put(word, shift);
     if (sent) {
       const Vec3& t = local[j].translation;
+      uint32_t xy = 0;
+      int k = 0;
       for (float v : {t.x, t.y, t.z}) {
-        const float r = range > 0.0f ? range : 1.0f;
-        bits.put(quantize_unit(std::isfinite(v) ? v : 0.0f, -r, r, 0xffffu), 16);
+        const float w = std::clamp(std::isfinite(v) ? v : 0.0f, -r, r);
+        const uint32_t qv = quantize(w, -r, t_scale);
+        if (k == 0) xy = qv;
+        else if (k == 1) put(xy | (qv << 16), 32);
+        else put(qv, 16);
+        ++k;
       }
     }
   }
-  bits.flush();
+  while (count > 0) {
+    bytes[at++] = static_cast<unsigned char>(acc);
+    acc >>= 8;
+    count -= 8;
+  }
+  out.resize(start + 6 + at);
 }
 
 int joints_in_quantized(std::string_view in) {
