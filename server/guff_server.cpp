@@ -277,7 +277,7 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   std::chrono::steady_clock::time_point next_tick;
   std::vector<world::CharacterId> ids_scratch;
   std::vector<Transform> local_scratch, model_scratch;
-  std::vector<JointMatrix> palette_scratch;
+  world::SkinScratch skin_scratch;
   std::vector<Vec3> vertex_scratch;
   struct CacheKey {
     world::CharacterId id;
@@ -688,16 +688,11 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
       case guff::v1::POSE_JOINTS_QUANTIZED: net::encode_joints_quantized(local, bind_local[type], *pose); break;
       case guff::v1::POSE_VERTICES_F32:
       case guff::v1::POSE_VERTICES_Q16: {
+        // World::skin honours a transition's per-vertex cross-fade (both sides skinned, lerped).
         const Mesh* mesh = v.type->mesh();
         if (mesh == nullptr) break;
-        palette_scratch.resize(model.size());
         vertex_scratch.resize(static_cast<size_t>(mesh->num_vertices()));
-        SkinJob job;
-        job.mesh = mesh;
-        job.model = model;
-        job.palette = palette_scratch;
-        job.positions = vertex_scratch;
-        if (!job.run()) break;
+        if (!world.skin(v.id, own_pose ? 0.0 : fps, vertex_scratch, skin_scratch)) break;
         if (format == guff::v1::POSE_VERTICES_F32) net::encode_vertices_f32(vertex_scratch, *pose);
         else net::encode_vertices_q16(vertex_scratch, *pose);
         break;

@@ -106,6 +106,7 @@ Result<FsmDefinition> FsmDefinition::build(const config::v1::Character& c,
     x.blend.blend_frames = t.blend_frames();
     x.blend.current_cycles = t.current_cycles();
     x.blend.following_cycles = t.following_cycles();
+    x.blend.vertices = t.cross_fade() == config::v1::Transition::CROSS_FADE_VERTICES;
     if (x.kind == EventKind::kDeath && !x.deterministic && d.death_fallback_ < 0)
       d.death_fallback_ = static_cast<int32_t>(d.transitions_.size());
     d.transitions_.push_back(x);

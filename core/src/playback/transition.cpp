@@ -142,23 +142,33 @@ bool Animator::evaluate(std::span<const Sequence> seqs, std::span<const Transfor
     sample_side(s, earlier(s, current.frame, back, s.cycles() && !current.ended), Vec3(0.0f), out);
     return true;
   }
+  const float t = evaluate_sides(seqs, frozen, out, scratch, back);
+  if (t < 0.0f) return false;
+  const size_t n = size_t(seqs[size_t(following.sequence)].clip().num_joints());
+  return BlendJob{out.first(n), scratch.first(n), t, out.first(n)}.run();
+}
+
+float Animator::evaluate_sides(std::span<const Sequence> seqs, std::span<const Transform> frozen,
+                               std::span<Transform> current_out, std::span<Transform> following_out,
+                               double back) const {
+  if (current.sequence < 0 || !blend.active) return -1.0f;
   const Sequence& fs = seqs[size_t(following.sequence)];
   const size_t n = size_t(fs.clip().num_joints());
-  if (out.size() < n || scratch.size() < n) return false;
+  if (current_out.size() < n || following_out.size() < n) return -1.0f;
   if (blend.frozen) {
-    if (frozen.size() < n) return false;
-    std::memcpy(out.data(), frozen.data(), n * sizeof(Transform));
+    if (frozen.size() < n) return -1.0f;
+    std::memcpy(current_out.data(), frozen.data(), n * sizeof(Transform));
   } else {
     const Sequence& cs = seqs[size_t(current.sequence)];
     sample_side(cs, earlier(cs, current.frame, back, blend.params.current_cycles && !current.ended), Vec3(0.0f),
-                out);
+                current_out);
   }
   sample_side(fs, earlier(fs, following.frame, back, blend.params.following_cycles && !following.ended),
-              blend.offset, scratch);
+              blend.offset, following_out);
   float t = blend.weight();
   if (back > 0.0 && blend.params.blend_frames > 0)
     t = static_cast<float>(std::clamp((blend.elapsed - back) / blend.params.blend_frames, 0.0, 1.0));
-  return BlendJob{out.first(n), scratch.first(n), t, out.first(n)}.run();
+  return t;
 }
 
 Aabb Animator::bounds(std::span<const Sequence> seqs) const {

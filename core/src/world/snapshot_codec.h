@@ -48,7 +48,7 @@ requires std::is_same_v<std::remove_const_t<T>, playback::BlendParams>
 void fields(C& c, T& p) {
   static_assert(sizeof(playback::BlendParams) == 8,
                 "playback::BlendParams changed: update its snapshot fields");
-  c(p.blend_frames), c(p.current_cycles), c(p.following_cycles), c(p.positioning);
+  c(p.blend_frames), c(p.current_cycles), c(p.following_cycles), c(p.positioning), c(p.vertices);
 }
 template <class C, class T>
 requires std::is_same_v<std::remove_const_t<T>, playback::Blend>

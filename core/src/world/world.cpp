@@ -331,6 +331,7 @@ CharacterView World::view(CharacterId id) const {
     v.following = seqs[size_t(c.anim.following.sequence)].name();
     v.following_frame = c.anim.following.frame;
     v.blend_weight = c.anim.blend.weight();
+    v.vertex_blend = c.anim.blend.params.vertices;
   }
   v.ended = c.anim.current.ended;
   v.life = c.fsm.life;
@@ -520,6 +521,45 @@ bool World::sample_observed(CharacterId id, double fps, std::span<Transform> loc
   if (!model_out.empty()) LocalToModelJob{&type.skeleton(), local_out, model_out}.run();
   if (info != nullptr) *info = ObservedInfo{q, m, observer.factor()};
   return true;
+}
+
+bool World::skin(CharacterId id, double fps, std::span<Vec3> out, SkinScratch& s) const {
+  const Location* l = impl_->find(id);
+  if (l == nullptr) return false;
+  const Pool& pool = impl_->pools[size_t(l->pool)];
+  const CharacterState& c = pool.chars[size_t(l->index)];
+  const CharacterType& type = *pool.type;
+  const Mesh* mesh = type.mesh();
+  if (mesh == nullptr || out.size() < size_t(mesh->num_vertices())) return false;
+  const size_t joints = pool.joints, nv = size_t(mesh->num_vertices());
+  for (auto* v : {&s.local_a, &s.local_b, &s.model_a, &s.model_b})
+    if (v->size() < joints) v->resize(joints);
+  if (s.palette.size() < joints) s.palette.resize(joints);
+  if (s.vertices.size() < nv) s.vertices.resize(nv);
+  double back = 0.0;
+  if (fps > 0.0) {
+    const playback::ObserverClock observer(fps, type.fps_ref());
+    back = c.clock - std::min(observer.reference_clock(observer.frame_index(c.clock)), c.clock);
+    if (back < 1e-6) back = 0.0;
+  }
+  const auto seqs = type.sequences();
+  const auto frozen = pool.block(size_t(l->index), 2);
+  if (c.anim.blend.active && c.anim.blend.params.vertices) {
+    const float t = c.anim.evaluate_sides(seqs, frozen, s.local_a, s.local_b, back);
+    if (t < 0.0f) return false;
+    LocalToModelJob{&type.skeleton(), std::span(s.local_a).first(joints), std::span(s.model_a).first(joints)}.run();
+    LocalToModelJob{&type.skeleton(), std::span(s.local_b).first(joints), std::span(s.model_b).first(joints)}.run();
+    return playback::crossfade_vertices(*mesh, std::span(s.model_a).first(joints),
+                                        std::span(s.model_b).first(joints), t, s.palette, s.vertices,
+                                        out.first(nv));
+  }
+  std::span<const Transform> model = pool.block(size_t(l->index), 1);
+  if (back > 0.0) {
+    c.anim.evaluate(seqs, frozen, s.local_b, std::span(s.local_a).first(joints), back);
+    LocalToModelJob{&type.skeleton(), std::span(s.local_a).first(joints), std::span(s.model_a).first(joints)}.run();
+    model = std::span(s.model_a).first(joints);
+  }
+  return SkinJob{mesh, model, std::span(s.palette).first(joints), out.first(nv), {}}.run();
 }
 
 void World::copy_frame(WorldFrame& out) const {

@@ -49,6 +49,7 @@ struct BlendParams {
   bool current_cycles = false;    // the current sequence may wrap during the blend
   bool following_cycles = false;  // the following sequence may wrap during the blend
   bool positioning = true;        // eq. 2 (off only to show what it fixes)
+  bool vertices = false;          // cross-fade skinned vertices (the paper's per-vertex form)
 };
 
 // A blend in progress. Plain value.
@@ -115,6 +116,14 @@ struct Animator {
   // observer's quantised clock, world.h sample_observed). Spans hold >= joints transforms.
   bool evaluate(std::span<const Sequence> seqs, std::span<const Transform> frozen, std::span<Transform> scratch,
                 std::span<Transform> out, double back = 0.0) const;
+
+  // The two sides of a running blend, unblended: the current side (or the frozen pose) into
+  // `current_out`, the following side (positioning offset applied) into `following_out`; returns
+  // the blend weight t at that time, or -1 (nothing written) when no blend runs. `back` as in
+  // evaluate(). evaluate() is BlendJob(current_out, following_out, t).
+  float evaluate_sides(std::span<const Sequence> seqs, std::span<const Transform> frozen,
+                       std::span<Transform> current_out, std::span<Transform> following_out,
+                       double back = 0.0) const;
 
   // The model-space bounds of the current pose (union of both sides while blending, the
   // following's offset applied).

@@ -34,6 +34,7 @@
 
 #include "guff/core/math.h"
 #include "guff/core/result.h"
+#include "guff/jobs/jobs.h"
 #include "guff/playback/transition.h"
 #include "guff/world/character_type.h"
 
@@ -103,6 +104,7 @@ struct CharacterView {
   float keyframe = 0.0f;          // the keyframe position that frame maps to (SampleJob's position)
   double following_frame = 0.0;   // playback frame of the following sequence (blending only)
   float blend_weight = 0.0f;      // t of eq. 3 (0: current only); 0 when not blending
+  bool vertex_blend = false;      // the running blend cross-fades skinned vertices (skin() does it)
   bool ended = false;             // the current sequence played once and holds its last frame
   int life = 0;                   // hit points left (type's fsm.life at spawn; 0 with life 0 = immortal)
   double clock = 0.0;             // authoritative clock: playback frames at fps_ref since spawn
@@ -118,6 +120,14 @@ struct ObservedInfo {
   double clock = 0.0;        // the observer's quantised clock (<= the character's clock)
   int64_t observer_frame = 0;  // index of that frame on the observer's grid
   double factor = 1.0;       // adaptive factor a = min(1, fps / fps_ref)
+};
+
+// Caller-owned buffers for World::skin (sized on first use; reused, so later calls allocate
+// nothing).
+struct SkinScratch {
+  std::vector<Transform> local_a, local_b, model_a, model_b;
+  std::vector<JointMatrix> palette;
+  std::vector<Vec3> vertices;
 };
 
 // A copy of the world after one tick, for readers on other threads. Flat arrays: character i's
@@ -217,6 +227,14 @@ class World {
   // the owner thread). False when the id is unknown or a span is too small.
   bool sample_observed(CharacterId id, double fps, std::span<Transform> local_out,
                        std::span<Transform> model_out = {}, ObservedInfo* info = nullptr) const;
+
+  // The character's skinned vertex positions (model space) as an observer at `fps` sees them
+  // (fps <= 0: the tick's own pose). While a blend whose cross-fade is on vertices runs
+  // (Transition.cross_fade = CROSS_FADE_VERTICES), both sides are skinned and the positions
+  // lerped — the paper's per-vertex cross-fade; otherwise this is the skin of the (joint-blended)
+  // model pose. `out` must hold the mesh's vertex count. False when the id is unknown, the type
+  // has no mesh or `out` is too small. Allocates only while `scratch` grows.
+  bool skin(CharacterId id, double fps, std::span<Vec3> out, SkinScratch& scratch) const;
 
   // ---- readers on other threads ----------------------------------------------------------------
   // Copies the state after the last tick into `out` (reuses its capacity).
