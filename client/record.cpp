@@ -33,7 +33,8 @@ constexpr const char* kRecordUsage =
     "                   [--ids 1,2] [--seconds S] [--frames N] [--json] -o FILE\n"
     "  Writes every Frame of one stream (default 30 fps, format quantized) to FILE, a Guff recording.\n"
     "  Stops after --seconds or --frames, whichever comes first; without either it records until\n"
-    "  Ctrl-C (SIGINT/SIGTERM always stop it cleanly). Summary on stderr; --json: summary on stdout.\n";
+    "  Ctrl-C (SIGINT/SIGTERM always stop it cleanly). Summary on stderr; --json: summary on stdout.\n"
+    "  Also --timeout S (server calls), --tls-ca PEM, --tls-server-name NAME as for the other online commands.\n";
 
 constexpr const char* kReplayUsage =
     "usage: guff replay FILE [--summary] [--json] [--realtime] [--strict]\n"
