@@ -334,6 +334,9 @@ int load_main(int argc, char** argv, int first) {
   }
   measuring = false;
   window = std::chrono::duration<double>(Clock::now() - t0).count();
+  guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
+  const bool have_info = c.stub->GetServerInfo(c.context(10).get(), {}, &info).ok();
+  const auto& st = info.stats();
   for (auto& ctx : contexts) ctx->TryCancel();
   for (auto& t : threads) t.join();
   if (!json) std::fputc('\n', stderr);
@@ -358,12 +361,15 @@ int load_main(int argc, char** argv, int first) {
                 "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
                 "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
                 "\"bytes_per_second\": %.0f, \"bytes_per_character_frame\": %.1f, "
-                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}}\n",
+                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, "
+                "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
+                "\"fan_out_ms\": %.2f, \"late_ticks\": %llu}}\n",
                 static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
                 format_label(format), elapsed, static_cast<unsigned long long>(frames.load()), fps_total, fps_min,
                 fps_median, static_cast<unsigned long long>(drops.load()),
                 static_cast<unsigned long long>(errors.load()), static_cast<double>(bytes.load()) / elapsed,
-                per_character, p50, p90, p99, mx);
+                per_character, p50, p90, p99, mx, have_info ? st.characters() : 0u, have_info ? st.streams() : 0u,
+                st.tick_budget_ms(), st.world_ms(), st.fan_out_ms(), static_cast<unsigned long long>(st.late_ticks()));
   std::fputs(buf, stdout);
   return errors.load() == 0 ? 0 : 1;
 }

@@ -293,6 +293,12 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   };
   std::unordered_map<CacheKey, std::shared_ptr<const guff::v1::CharacterFrame>, CacheHash> cache;
   uint64_t encodes = 0;
+  // Load figures (written by the io thread, read by GetServerInfo on gRPC threads).
+  double window_world = 0.0, window_fan_out = 0.0;
+  int window_ticks = 0;
+  std::atomic<double> stat_world_ms{0.0}, stat_fan_out_ms{0.0};
+  std::atomic<uint64_t> stat_tick{0}, stat_late{0}, stat_encodes{0};
+  std::atomic<uint32_t> stat_characters{0}, stat_streams{0};
   // Demo director.
   world::EntityId enemy = world::kNoId;
   std::mt19937 rng{7};
@@ -372,6 +378,15 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
       reply->set_max_fps(options.max_fps);
       reply->set_max_streams(static_cast<uint32_t>(options.max_streams));
       reply->set_auth_required(!options.tokens.empty());
+      guff::v1::ServerStats* st = reply->mutable_stats();
+      st->set_tick(stat_tick.load(std::memory_order_relaxed));
+      st->set_characters(stat_characters.load(std::memory_order_relaxed));
+      st->set_streams(stat_streams.load(std::memory_order_relaxed));
+      st->set_tick_budget_ms(1000.0 / options.tick_rate);
+      st->set_world_ms(stat_world_ms.load(std::memory_order_relaxed));
+      st->set_fan_out_ms(stat_fan_out_ms.load(std::memory_order_relaxed));
+      st->set_late_ticks(stat_late.load(std::memory_order_relaxed));
+      st->set_encodes(stat_encodes.load(std::memory_order_relaxed));
     }
     reactor->Finish(auth);
     return reactor;
@@ -573,6 +588,8 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   void schedule_tick() {
     next_tick += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(dt()));
     const auto now = std::chrono::steady_clock::now();
+    if (next_tick + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(dt())) < now)
+      stat_late.fetch_add(1, std::memory_order_relaxed);
     // Behind by more than a few ticks (a stall): skip ahead instead of bursting.
     if (next_tick + std::chrono::milliseconds(100) < now) next_tick = now;
     timer.expires_at(next_tick);
@@ -584,9 +601,26 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   }
 
   void tick() {
+    using C = std::chrono::steady_clock;
+    const auto t0 = C::now();
     if (options.demo) direct_demo();
     world.tick(dt());
+    const auto t1 = C::now();
     fan_out();
+    const auto t2 = C::now();
+    // One-second windows of the io thread's work; GetServerInfo reads the last complete one.
+    window_world += std::chrono::duration<double, std::milli>(t1 - t0).count();
+    window_fan_out += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    if (++window_ticks >= static_cast<int>(options.tick_rate)) {
+      stat_world_ms.store(window_world / window_ticks, std::memory_order_relaxed);
+      stat_fan_out_ms.store(window_fan_out / window_ticks, std::memory_order_relaxed);
+      window_world = window_fan_out = 0.0;
+      window_ticks = 0;
+    }
+    stat_tick.store(world.tick_count(), std::memory_order_relaxed);
+    stat_characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);
+    stat_streams.store(static_cast<uint32_t>(streams.size()), std::memory_order_relaxed);
+    stat_encodes.store(encodes, std::memory_order_relaxed);
   }
 
   void direct_demo() {

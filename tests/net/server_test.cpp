@@ -42,6 +42,32 @@ const guff::v1::CharacterFrame* find(const guff::v1::Frame& f, uint32_t id) {
   return nullptr;
 }
 
+TEST(ServerE2e, InfoCarriesTheServersLoadFigures) {
+  Guffd server({"--demo", "--tick-rate", "30"});
+  ASSERT_GT(server.port(), 0);
+  auto stub = server.stub();
+  // Let a couple of one-second windows pass with a stream open.
+  auto ctx = context(10);
+  std::unique_ptr<Stream> stream = stub->Stream(ctx.get());
+  ASSERT_TRUE(stream->Write(report(30, guff::v1::POSE_JOINTS_QUANTIZED)));
+  guff::v1::Frame f;
+  for (int i = 0; i < 75; ++i) ASSERT_TRUE(stream->Read(&f));
+  guff::v1::ServerInfo info;
+  ASSERT_TRUE(stub->GetServerInfo(context().get(), {}, &info).ok());
+  const auto& st = info.stats();
+  EXPECT_GE(st.tick(), 75u);
+  EXPECT_EQ(st.characters(), 12u);
+  EXPECT_EQ(st.streams(), 1u);
+  EXPECT_NEAR(st.tick_budget_ms(), 1000.0 / 30.0, 1e-9);
+  EXPECT_GT(st.world_ms(), 0.0);
+  EXPECT_LT(st.world_ms(), st.tick_budget_ms());
+  EXPECT_GT(st.fan_out_ms(), 0.0);
+  EXPECT_GE(st.encodes(), 12u * 70u);  // 12 characters per frame, one stream
+  ctx->TryCancel();
+  (void)stream->Finish();
+  EXPECT_EQ(server.stop(), 0);
+}
+
 TEST(ServerE2e, InfoTypesSpawnWatchEventsSnapshot) {
   Guffd server({});
   ASSERT_GT(server.port(), 0);
