@@ -276,9 +276,28 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   std::vector<std::shared_ptr<StreamReactor>> streams;
   std::chrono::steady_clock::time_point next_tick;
   std::vector<world::CharacterId> ids_scratch;
-  std::vector<Transform> local_scratch, model_scratch;
-  world::SkinScratch skin_scratch;
-  std::vector<Vec3> vertex_scratch;
+  // Per world thread: the buffers one encoding needs (fan_out encodes on every world thread).
+  struct EncodeScratch {
+    std::vector<Transform> local, model;
+    std::vector<Vec3> vertices;
+    world::SkinScratch skin;
+  };
+  std::vector<EncodeScratch> encode_scratch;
+  // One fan-out's distinct encodings (id, format, observed clock) and the due streams' picks.
+  struct EncodeJob {
+    world::CharacterId id;
+    PoseFormat format;
+    double fps;
+    bool own_pose;
+    std::shared_ptr<const guff::v1::CharacterFrame> out;
+  };
+  struct DueStream {
+    std::shared_ptr<StreamReactor> stream;
+    uint64_t drops = 0;
+    std::vector<size_t> picks;  // indices into jobs, in frame order
+  };
+  std::vector<EncodeJob> jobs;
+  std::vector<DueStream> due;
   struct CacheKey {
     world::CharacterId id;
     int format;
@@ -291,7 +310,7 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
              std::hash<double>()(k.fps);
     }
   };
-  std::unordered_map<CacheKey, std::shared_ptr<const guff::v1::CharacterFrame>, CacheHash> cache;
+  std::unordered_map<CacheKey, size_t, CacheHash> cache;  // -> index into jobs
   uint64_t encodes = 0;
   // Load figures (written by the io thread, read by GetServerInfo on gRPC threads).
   double window_world = 0.0, window_fan_out = 0.0;
@@ -676,17 +695,22 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
     return false;
   }
 
-  // The shared encoding of one character for one format as a client at `fps` samples it.
-  std::shared_ptr<const guff::v1::CharacterFrame> encoded(const world::CharacterView& v, PoseFormat format, double fps) {
-    // Where this observer's grid puts the clock (ARCHITECTURE.md: a = min(1, fps / fps_ref)).
-    const double fps_ref = v.type->fps_ref();
-    const double a = std::min(1.0, fps / fps_ref);
+  // Where an observer at `fps` sees the character: its own tick pose (the usual case: the
+  // observer's grid falls on this tick) or an earlier one (ARCHITECTURE.md: a = min(1, fps / fps_ref)).
+  static bool sees_own_pose(const world::CharacterView& v, double fps) {
+    const double a = std::min(1.0, fps / v.type->fps_ref());
     const double grid_clock = std::floor(v.clock * a + 1e-6) / a;
-    const bool own_pose = a >= 1.0 || v.clock - grid_clock < 1e-6;
-    const CacheKey key{v.id, static_cast<int>(format), own_pose ? 0.0 : fps};
-    auto& slot = cache[key];
-    if (slot) return slot;
-    ++encodes;
+    return a >= 1.0 || v.clock - grid_clock < 1e-6;
+  }
+
+  // One character's frame for one format as a client at `fps` samples it. Thread-safe for jobs
+  // whose pose is the tick's own or that carry no pose (World reads only, per-thread scratch);
+  // the others sample the world's observer (World::sample_observed) and run on the io thread.
+  std::shared_ptr<const guff::v1::CharacterFrame> encode(const EncodeJob& job, EncodeScratch& scratch) const {
+    const world::CharacterView v = world.view(job.id);
+    const PoseFormat format = job.format;
+    const double fps = job.fps;
+    const bool own_pose = job.own_pose;
     auto out = std::make_shared<guff::v1::CharacterFrame>();
     const uint32_t type = type_index.at(v.type);
     out->set_id(v.id);
@@ -700,18 +724,21 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
     out->set_format(format);
     std::span<const Transform> local = v.local, model = v.model;
     double clock = v.clock;
-    if (!own_pose && format != guff::v1::POSE_NONE) {
+    if (!own_pose) {
+      const double a = std::min(1.0, fps / v.type->fps_ref());
+      clock = std::floor(v.clock * a + 1e-6) / a;
+    }
+    if (!own_pose && format != guff::v1::POSE_NONE && format != guff::v1::POSE_VERTICES_F32 &&
+        format != guff::v1::POSE_VERTICES_Q16) {
       const size_t joints = static_cast<size_t>(v.type->num_joints());
-      local_scratch.resize(joints);
-      model_scratch.resize(joints);
+      scratch.local.resize(joints);
+      scratch.model.resize(joints);
       world::ObservedInfo info;
-      if (world.sample_observed(v.id, fps, local_scratch, model_scratch, &info)) {
-        local = local_scratch;
-        model = model_scratch;
+      if (world.sample_observed(v.id, fps, scratch.local, scratch.model, &info)) {
+        local = scratch.local;
+        model = scratch.model;
         clock = info.clock;
       }
-    } else if (!own_pose) {
-      clock = grid_clock;
     }
     out->set_clock(clock);
     out->set_frame(std::max(0.0, v.frame - (v.clock - clock)));
@@ -722,24 +749,40 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
       case guff::v1::POSE_JOINTS_QUANTIZED: net::encode_joints_quantized(local, bind_local[type], *pose); break;
       case guff::v1::POSE_VERTICES_F32:
       case guff::v1::POSE_VERTICES_Q16: {
-        // World::skin honours a transition's per-vertex cross-fade (both sides skinned, lerped).
+        // World::skin honours a transition's per-vertex cross-fade (both sides skinned, lerped)
+        // and samples the observer's clock itself (thread-safe: caller scratch only).
         const Mesh* mesh = v.type->mesh();
         if (mesh == nullptr) break;
-        vertex_scratch.resize(static_cast<size_t>(mesh->num_vertices()));
-        if (!world.skin(v.id, own_pose ? 0.0 : fps, vertex_scratch, skin_scratch)) break;
-        if (format == guff::v1::POSE_VERTICES_F32) net::encode_vertices_f32(vertex_scratch, *pose);
-        else net::encode_vertices_q16(vertex_scratch, *pose);
+        scratch.vertices.resize(static_cast<size_t>(mesh->num_vertices()));
+        if (!world.skin(v.id, own_pose ? 0.0 : fps, scratch.vertices, scratch.skin)) break;
+        if (format == guff::v1::POSE_VERTICES_F32) net::encode_vertices_f32(scratch.vertices, *pose);
+        else net::encode_vertices_q16(scratch.vertices, *pose);
         break;
       }
       default: break;
     }
-    slot = std::move(out);
-    return slot;
+    return out;
   }
 
+  // fn(thread_index, thread_count) once on every world thread (the io thread is index 0).
+  template <class F>
+  void on_world_threads(F&& fn) {
+    struct Ctx {
+      F* fn;
+      int threads;
+    } ctx{&fn, world.threads()};
+    world.run_on_each_thread([](int t, void* p) { (*static_cast<Ctx*>(p)->fn)(t, static_cast<Ctx*>(p)->threads); },
+                             &ctx);
+  }
+
+  // After each tick: which streams are due, which distinct encodings they need (each character
+  // once per format and observed clock, shared by every stream — encode once, fan out), then the
+  // encodings and the per-stream frames in parallel on the world's threads.
   void fan_out() {
     if (streams.empty()) return;
     cache.clear();
+    jobs.clear();
+    due.clear();
     const double t = world.time();
     const int64_t sampled = unix_ns_now();
     world.character_ids(ids_scratch);
@@ -755,28 +798,53 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
       }
       if (grid <= s->last_grid) continue;
       s->last_grid = grid;
-      // Each stream's frame lives in an arena of its own: one allocation for the frame and the
-      // copies of its characters instead of a few per character, and one free when the write is
-      // done (the shared_ptr aliases the arena's holder).
-      auto holder = std::make_shared<ArenaFrame>();
-      guff::v1::Frame* frame = google::protobuf::Arena::CreateMessage<guff::v1::Frame>(&holder->arena);
-      frame->set_tick(world.tick_count());
-      frame->set_server_time(t);
-      frame->set_sampled_unix_ns(sampled);
-      frame->set_drops(s->drops());
+      DueStream d{s, s->drops(), {}};
       // An id list is looked up id by id (a client watching 50 of 10,000 characters costs 50
       // lookups, not 10,000 comparisons); all and radius walk the world in update order.
       const std::vector<world::CharacterId>& candidates =
           settings.kind == StreamSettings::Kind::kIds ? settings.ids : ids_scratch;
-      if (settings.kind == StreamSettings::Kind::kIds)
-        frame->mutable_characters()->Reserve(static_cast<int>(candidates.size()));
       for (world::CharacterId id : candidates) {
         const world::CharacterView v = world.view(id);
         if (v.type == nullptr || !wants(settings, v)) continue;
-        *frame->add_characters() = *encoded(v, settings.format, settings.fps);
+        const bool own = sees_own_pose(v, settings.fps);
+        const CacheKey key{id, static_cast<int>(settings.format), own ? 0.0 : settings.fps};
+        const auto [it, fresh] = cache.try_emplace(key, jobs.size());
+        if (fresh) jobs.push_back(EncodeJob{id, settings.format, settings.fps, own, nullptr});
+        d.picks.push_back(it->second);
       }
-      s->offer(std::shared_ptr<const guff::v1::Frame>(std::move(holder), frame));
+      due.push_back(std::move(d));
     }
+    if (due.empty()) return;
+    encodes += jobs.size();
+    if (encode_scratch.size() < static_cast<size_t>(world.threads()))
+      encode_scratch.resize(static_cast<size_t>(world.threads()));
+    // Joint poses of an earlier observed clock use the world's observer: io thread only.
+    for (EncodeJob& job : jobs)
+      if (!job.own_pose && job.format != guff::v1::POSE_NONE && job.format != guff::v1::POSE_VERTICES_F32 &&
+          job.format != guff::v1::POSE_VERTICES_Q16)
+        job.out = encode(job, encode_scratch[0]);
+    const uint64_t tick_count = world.tick_count();
+    on_world_threads([&](int thread, int threads) {
+      for (size_t i = static_cast<size_t>(thread); i < jobs.size(); i += static_cast<size_t>(threads))
+        if (!jobs[i].out) jobs[i].out = encode(jobs[i], encode_scratch[static_cast<size_t>(thread)]);
+    });
+    on_world_threads([&](int thread, int threads) {
+      for (size_t k = static_cast<size_t>(thread); k < due.size(); k += static_cast<size_t>(threads)) {
+        DueStream& d = due[k];
+        // Each stream's frame lives in an arena of its own: one allocation for the frame and the
+        // copies of its characters instead of a few per character, and one free when the write
+        // is done (the shared_ptr aliases the arena's holder).
+        auto holder = std::make_shared<ArenaFrame>();
+        guff::v1::Frame* frame = google::protobuf::Arena::CreateMessage<guff::v1::Frame>(&holder->arena);
+        frame->set_tick(tick_count);
+        frame->set_server_time(t);
+        frame->set_sampled_unix_ns(sampled);
+        frame->set_drops(d.drops);
+        frame->mutable_characters()->Reserve(static_cast<int>(d.picks.size()));
+        for (size_t pick : d.picks) *frame->add_characters() = *jobs[pick].out;
+        d.stream->offer(std::shared_ptr<const guff::v1::Frame>(std::move(holder), frame));
+      }
+    });
   }
 
   // ---- setup ----
