@@ -315,7 +315,9 @@ int load_main(int argc, char** argv, int first) {
       }
       ctx.TryCancel();
       const grpc::Status s = stream->Finish();
-      if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED) errors.fetch_add(1);
+      if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED && errors.fetch_add(1) < 5)
+        std::fprintf(stderr, "guff load: client %d: %s (%d)\n", i, s.error_message().c_str(),
+                     static_cast<int>(s.error_code()));
       if (counted) drops.fetch_add(drops_now - std::min(drops_now, drops_before));
       frames.fetch_add(mine.size());
       std::lock_guard lock(mu);

@@ -19,11 +19,12 @@ stop_server() { kill "$server"; wait "$server" 2>/dev/null || true; }
 run() {  # label, guff load args...
   local label=$1; shift
   printf '%s ' "$label"
-  "$bin/guff" load --server 127.0.0.1:$port --json "$@"
+  "$bin/guff" load --server 127.0.0.1:$port --json "$@" || true  # a run with errors still reports
 }
 
 # The target: 10,000 characters at 30 Hz, 100 clients x 50 characters at 30 fps, quantized joints.
 start_server 10000
+sleep 2  # let the spawn settle
 for r in $(seq 1 "$reps"); do run "target/$r" --clients 100 --watch 50 --fps 30 --seconds 10 --format quantized; done
 # Headroom: more clients at the same world.
 for c in 150 200; do run "clients-$c" --clients "$c" --watch 50 --fps 30 --seconds 10 --format quantized; done

@@ -254,7 +254,8 @@ class World {
   // ---- threads -----------------------------------------------------------------------------------
   int threads() const;
   // Runs fn(thread_index, context) once on every thread of the pool (index 0 is the caller) and
-  // waits. For tests and instrumentation (e.g. counting allocations on every worker).
+  // waits. guffd runs its per-tick encoding and fan-out this way (between ticks, from the owner);
+  // tests count allocations on every worker with it.
   void run_on_each_thread(void (*fn)(int thread_index, void* context), void* context);
 
   const WorldOptions& options() const { return options_; }
