@@ -853,6 +853,12 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
     if (!soldier.ok()) return soldier.error();
     auto added = world.add_type(*soldier);
     if (!added.ok()) return added.error();
+    for (const std::string& path : options.type_files) {
+      auto type = world::CharacterType::load(path);
+      if (!type.ok()) return type.error();
+      auto ok = world.add_type(*type);
+      if (!ok.ok()) return Error{path, 0, 0, ok.error().message + " (type \"" + (*type)->name() + "\")"};
+    }
     for (const auto& type : world.types()) {
       const uint32_t index = static_cast<uint32_t>(types_reply.types_size());
       type_index[type.get()] = index;

@@ -32,6 +32,7 @@ struct ServerOptions {
   std::string tls_cert, tls_key;          // PEM files; both or neither
   std::string snapshot_out;               // written at shutdown when not empty
   std::string snapshot_in;                // loaded at start when not empty
+  std::vector<std::string> type_files;    // character configurations (JSON) to load besides the soldier
 };
 
 class GuffServer {

@@ -307,7 +307,7 @@ class JsonReader {
 
 // ---- the settings --------------------------------------------------------------------------
 
-enum class Kind { kListen, kPath, kNumber, kInteger, kBool };
+enum class Kind { kListen, kPath, kPaths, kNumber, kInteger, kBool };
 
 struct Setting {
   const char* key;   // in the config file
@@ -318,6 +318,7 @@ struct Setting {
   double GuffdConfig::*number = nullptr;
   int GuffdConfig::*integer = nullptr;
   bool GuffdConfig::*boolean = nullptr;
+  std::vector<std::string> GuffdConfig::*list = nullptr;  // kPaths
 };
 
 const std::vector<Setting>& settings() {
@@ -339,6 +340,7 @@ const std::vector<Setting>& settings() {
       {.key = "tls_key", .flag = "tls-key", .kind = Kind::kPath, .text = &GuffdConfig::tls_key},
       {.key = "snapshot_in", .flag = "snapshot-in", .kind = Kind::kPath, .text = &GuffdConfig::snapshot_in},
       {.key = "snapshot_out", .flag = "snapshot-out", .kind = Kind::kPath, .text = &GuffdConfig::snapshot_out},
+      {.key = "types", .flag = "types", .kind = Kind::kPaths, .list = &GuffdConfig::types},
   };
   return table;
 }
@@ -435,6 +437,18 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
       if (v.text.find('\0') != std::string::npos) return "a path cannot hold a NUL character";
       config.*s.text = resolve_path(v.text, base_dir);
       return {};
+    case Kind::kPaths: {
+      if (v.type != T::kArray) return "expected an array of paths (strings), got " + describe(v);
+      if (v.items.size() > 64) return "at most 64 character types";
+      std::vector<std::string> paths;
+      for (const JsonValue& item : v.items) {
+        if (item.type != T::kString || item.text.empty()) return "expected a path (a non-empty string), got " + describe(item);
+        if (item.text.find('\0') != std::string::npos) return "a path cannot hold a NUL character";
+        paths.push_back(resolve_path(item.text, base_dir));
+      }
+      config.*s.list = std::move(paths);
+      return {};
+    }
     case Kind::kBool:
       if (v.type != T::kBool) return "expected true or false, got " + describe(v);
       config.*s.boolean = v.boolean;
@@ -530,6 +544,19 @@ Result<bool> apply_guffd_flag(GuffdConfig& config, const std::string& flag, cons
       v.type = JsonValue::Type::kString;
       v.text = value;
       break;
+    case Kind::kPaths: {  // comma-separated on the command line
+      v.type = JsonValue::Type::kArray;
+      size_t at = 0;
+      while (at <= value.size() && !value.empty()) {
+        const size_t comma = std::min(value.find(',', at), value.size());
+        JsonValue item;
+        item.type = JsonValue::Type::kString;
+        item.text = value.substr(at, comma - at);
+        v.items.push_back(std::move(item));
+        at = comma + 1;
+      }
+      break;
+    }
     case Kind::kNumber:
     case Kind::kInteger: {
       v.type = JsonValue::Type::kNumber;
@@ -569,6 +596,15 @@ std::string guffd_config_json(const GuffdConfig& config) {
         if ((config.*s.text).empty()) out += "null";
         else append_json_string(out, config.*s.text);
         break;
+      case Kind::kPaths: {
+        out += "[";
+        for (size_t i = 0; i < (config.*s.list).size(); ++i) {
+          if (i) out += ", ";
+          append_json_string(out, (config.*s.list)[i]);
+        }
+        out += "]";
+        break;
+      }
       case Kind::kBool: out += config.*s.boolean ? "true" : "false"; break;
       case Kind::kNumber: out += format_number(config.*s.number); break;
       case Kind::kInteger: out += std::to_string(config.*s.integer); break;
@@ -605,6 +641,7 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.tls_key = config.tls_key;
   o.snapshot_in = config.snapshot_in;
   o.snapshot_out = config.snapshot_out;
+  o.type_files = config.types;
   return o;
 }
 

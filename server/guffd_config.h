@@ -9,7 +9,10 @@
 //   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
 //     "max_streams": 256, "threads": 1, "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
-//     "snapshot_in": null, "snapshot_out": null }
+//     "snapshot_in": null, "snapshot_out": null, "types": ["trooper/trooper.character.json"] }
+//
+// "types" (flag: --types A.json,B.json) lists character configurations (guff.config.v1 JSON, the
+// format `guff tune plan` writes) loaded as character types besides the built-in soldier.
 //
 // Unknown keys, duplicate keys, wrong types and out-of-range values are errors naming the file,
 // line:column and key. Relative paths in a file resolve against the file's directory; relative
@@ -38,6 +41,7 @@ struct GuffdConfig {
   std::string token_file;  // one token per line; empty: no authentication
   std::string tls_cert, tls_key;
   std::string snapshot_in, snapshot_out;
+  std::vector<std::string> types;  // character configuration files
 
   bool operator==(const GuffdConfig&) const = default;
 };

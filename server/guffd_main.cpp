@@ -16,7 +16,7 @@ constexpr const char* kUsage = R"(guffd — the Guff character-animation server
 usage: guffd [--config FILE] [--print-config] [--listen HOST:PORT] [--tick-rate HZ]
              [--max-fps FPS] [--max-streams N] [--demo | --no-demo] [--demo-soldiers N]
              [--token-file FILE] [--tls-cert PEM --tls-key PEM]
-             [--snapshot-in FILE] [--snapshot-out FILE] [--threads N]
+             [--snapshot-in FILE] [--snapshot-out FILE] [--threads N] [--types A.json,B.json]
 
   --config FILE        read the settings from a JSON file (keys as below with '_' for '-',
                        e.g. {"tick_rate": 30, "token_file": "tokens.txt"}; relative paths
@@ -32,7 +32,9 @@ usage: guffd [--config FILE] [--print-config] [--listen HOST:PORT] [--tick-rate 
   --token-file FILE    one token per line; clients send 'authorization: Bearer TOKEN'
   --tls-cert/--tls-key PEM files: serve TLS
   --snapshot-in FILE   load a world snapshot at start; --snapshot-out: write one at shutdown
-  --threads N          threads that tick the world (default 1)
+  --threads N          threads that tick the world and encode its frames (default 1)
+  --types A.json,...   character configurations (as `guff tune plan` writes them, with their
+                       md5mesh/md5anims) to serve besides the built-in soldier
 
 Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.
 )";

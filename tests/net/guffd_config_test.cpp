@@ -157,7 +157,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   // Every setting has a flag.
   const auto values = server::guffd_value_flags();
   const auto bools = server::guffd_bool_flags();
-  EXPECT_EQ(values.size() + bools.size(), 13u);  // 11 with values, --demo and --no-demo
+  EXPECT_EQ(values.size() + bools.size(), 14u);  // 12 with values, --demo and --no-demo
 }
 
 TEST(GuffdConfig, TlsCertAndKeyGoTogether) {

@@ -47,11 +47,11 @@ TEST(ServerE2e, InfoCarriesTheServersLoadFigures) {
   ASSERT_GT(server.port(), 0);
   auto stub = server.stub();
   // Let a couple of one-second windows pass with a stream open.
-  auto ctx = context(10);
+  auto ctx = context(60);  // generous: the asan preset on a loaded machine
   std::unique_ptr<Stream> stream = stub->Stream(ctx.get());
   ASSERT_TRUE(stream->Write(report(30, guff::v1::POSE_JOINTS_QUANTIZED)));
   guff::v1::Frame f;
-  for (int i = 0; i < 75; ++i) ASSERT_TRUE(stream->Read(&f));
+  for (int i = 0; i < 75; ++i) ASSERT_TRUE(stream->Read(&f)) << "frame " << i;
   guff::v1::ServerInfo info;
   ASSERT_TRUE(stub->GetServerInfo(context().get(), {}, &info).ok());
   const auto& st = info.stats();
