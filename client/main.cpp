@@ -23,7 +23,8 @@ offline commands (no server needed):
   tune plot MESH ANIM -o PLOT.svg        the paper's figures 9 and 10
                       ('guff tune help' lists every flag)
 
-online commands (a running guffd; --server HOST:PORT, default 127.0.0.1:7777; --token T):
+online commands (a running guffd; --server HOST:PORT, default 127.0.0.1:7777; --token T;
+                 TLS: --tls-ca PEM [--tls-server-name NAME]; --timeout S for unary calls):
   spawn [--type soldier] [--x X --y Y --z Z] [--heading RAD] [--state S] [--json]   prints the id
   despawn ID
   event ID EVENT | event ID --state STATE | event ID --damage HITS

@@ -50,7 +50,7 @@ int spawn_main(int argc, char** argv, int first) {
   req.set_heading(static_cast<float>(heading));
   req.set_state(args.get("state").value_or(""));
   guff::v1::SpawnReply reply;
-  const grpc::Status s = c.stub->Spawn(c.context(10).get(), req, &reply);
+  const grpc::Status s = c.stub->Spawn(c.context(c.timeout).get(), req, &reply);
   if (!s.ok()) return fail_status("spawn", s);
   if (args.has("json")) std::printf("{\"id\": %u}\n", reply.id());
   else std::printf("%u\n", reply.id());
@@ -66,7 +66,7 @@ int despawn_main(int argc, char** argv, int first) {
   guff::v1::DespawnRequest req;
   req.set_id(id);
   guff::v1::DespawnReply reply;
-  const grpc::Status s = c.stub->Despawn(c.context(10).get(), req, &reply);
+  const grpc::Status s = c.stub->Despawn(c.context(c.timeout).get(), req, &reply);
   if (!s.ok()) return fail_status("despawn", s);
   if (args.has("json")) std::printf("{\"despawned\": %u}\n", id);
   return 0;
@@ -95,7 +95,7 @@ int event_main(int argc, char** argv, int first) {
     req.mutable_damage()->set_hits(hits);
   }
   guff::v1::CommandReply reply;
-  const grpc::Status s = c.stub->Command(c.context(10).get(), req, &reply);
+  const grpc::Status s = c.stub->Command(c.context(c.timeout).get(), req, &reply);
   if (!s.ok()) return fail_status("event", s);
   if (args.has("json")) std::printf("{\"ok\": true}\n");
   return 0;
@@ -106,7 +106,7 @@ int snapshot_main(int argc, char** argv, int first) {
   if (!args.ok()) return std::fprintf(stderr, "guff snapshot: %s\n", args.error().c_str()), 1;
   Connection c = connect(args);
   guff::v1::Snapshot snap;
-  const grpc::Status s = c.stub->GetSnapshot(c.context(10).get(), {}, &snap);
+  const grpc::Status s = c.stub->GetSnapshot(c.context(c.timeout).get(), {}, &snap);
   if (!s.ok()) return fail_status("snapshot", s);
   if (args.has("json")) {
     std::string out = "{\"tick\": " + std::to_string(snap.tick()) + ", \"time\": " + std::to_string(snap.time()) +
@@ -148,7 +148,7 @@ int watch_main(int argc, char** argv, int first) {
     return std::fprintf(stderr, "guff watch: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
   Connection c = connect(args);
   guff::v1::ListTypesReply types;
-  if (grpc::Status s = c.stub->ListTypes(c.context(10).get(), {}, &types); !s.ok()) return fail_status("watch", s);
+  if (grpc::Status s = c.stub->ListTypes(c.context(c.timeout).get(), {}, &types); !s.ok()) return fail_status("watch", s);
   guff::v1::ClientReport report;
   report.set_fps(fps);
   report.set_format(format);
@@ -251,7 +251,7 @@ int load_main(int argc, char** argv, int first) {
     req.mutable_position()->set_y(static_cast<float>((i / 100) * 150));
     req.set_state(i % 2 ? "idle" : "patrol");
     guff::v1::SpawnReply reply;
-    const grpc::Status s = c.stub->Spawn(c.context(10).get(), req, &reply);
+    const grpc::Status s = c.stub->Spawn(c.context(c.timeout).get(), req, &reply);
     if (!s.ok()) return fail_status("load (spawn)", s);
     spawned.push_back(reply.id());
   }
@@ -260,7 +260,7 @@ int load_main(int argc, char** argv, int first) {
   std::vector<uint32_t> pool = spawned;
   if (watch > 0 && pool.empty()) {
     guff::v1::Snapshot snap;
-    const grpc::Status s = c.stub->GetSnapshot(c.context(30).get(), {}, &snap);
+    const grpc::Status s = c.stub->GetSnapshot(c.context(std::max(30.0, c.timeout)).get(), {}, &snap);
     if (!s.ok()) return fail_status("load (snapshot)", s);
     for (const auto& ch : snap.characters()) pool.push_back(ch.id());
     if (pool.empty()) return std::fprintf(stderr, "guff load: --watch needs characters (the server has none)\n"), 1;
@@ -337,7 +337,7 @@ int load_main(int argc, char** argv, int first) {
   measuring = false;
   window = std::chrono::duration<double>(Clock::now() - t0).count();
   guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
-  const bool have_info = c.stub->GetServerInfo(c.context(10).get(), {}, &info).ok();
+  const bool have_info = c.stub->GetServerInfo(c.context(c.timeout).get(), {}, &info).ok();
   const auto& st = info.stats();
   for (auto& ctx : contexts) ctx->TryCancel();
   for (auto& t : threads) t.join();
@@ -346,7 +346,7 @@ int load_main(int argc, char** argv, int first) {
     guff::v1::DespawnRequest req;
     req.set_id(id);
     guff::v1::DespawnReply reply;
-    (void)c.stub->Despawn(c.context(10).get(), req, &reply);
+    (void)c.stub->Despawn(c.context(c.timeout).get(), req, &reply);
   }
   const double elapsed = window;
   for (double& f : client_fps) f /= elapsed;

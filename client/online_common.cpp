@@ -41,6 +41,15 @@ Connection connect(const Args& args) {
   Connection c;
   c.server = args.get("server").value_or(c.server);
   c.token = args.get("token").value_or("");
+  if (auto t = args.get("timeout")) {
+    char* end = nullptr;
+    const double v = std::strtod(t->c_str(), &end);
+    if (t->empty() || end != t->c_str() + t->size() || !(v > 0.0 && v <= 3600.0)) {
+      std::fprintf(stderr, "guff: --timeout needs seconds in (0, 3600], got '%s'\n", t->c_str());
+      std::exit(1);
+    }
+    c.timeout = v;
+  }
   c.tls_server_name = args.get("tls-server-name").value_or("");
   c.tls = !c.tls_server_name.empty();
   if (auto ca = args.get("tls-ca")) {

@@ -17,6 +17,7 @@ namespace guff::cli {
 struct Connection {
   std::string server = "127.0.0.1:7777";
   std::string token;
+  double timeout = 10.0;  // seconds, the deadline of unary calls (--timeout)
   // TLS (on with --tls-ca or --tls-server-name): the trust roots' PEM text (empty: the system's)
   // and the name checked against the server's certificate (empty: the host of --server).
   bool tls = false;

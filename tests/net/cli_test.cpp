@@ -28,6 +28,19 @@ TEST(E2eCli, SpawnEventWatchSnapshotLoad) {
   ASSERT_EQ(run_command(guff + "load --json --clients 2 --characters 4 --fps 30 --seconds 1" + at, &out, &err), 0) << err;
   for (const char* key : {"\"frames_per_second\"", "\"drops\": 0", "\"errors\": 0", "\"bytes_per_second\"", "\"p99\"", "\"max\""})
     EXPECT_NE(out.find(key), std::string::npos) << key << " in " << out;
+  // --watch K: each client watches K of the server's characters; the summary says what arrived.
+  ASSERT_EQ(run_command(guff + "load --json --clients 3 --watch 4 --fps 30 --seconds 1 --timeout 5" + at, &out, &err), 0)
+      << err;
+  for (const char* key : {"\"watch\": 4", "\"errors\": 0", "\"bytes_per_character_frame\"", "\"client_fps\"",
+                          "\"server\": {\"characters\": 13"})
+    EXPECT_NE(out.find(key), std::string::npos) << key << " in " << out;
+  const auto fps_at = out.find("\"min\": ");
+  ASSERT_NE(fps_at, std::string::npos);
+  EXPECT_GT(std::stod(out.substr(fps_at + 7)), 15.0) << out;  // every client received frames
+  // --timeout is checked, not ignored.
+  EXPECT_EQ(run_command(guff + "snapshot --timeout soon" + at, &out, &err), 1);
+  EXPECT_NE(err.find("--timeout needs seconds"), std::string::npos) << err;
+  EXPECT_EQ(run_command(guff + "snapshot --timeout 0" + at, &out, &err), 1);
   EXPECT_EQ(server.stop(), 0);
 }
 
