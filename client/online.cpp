@@ -152,16 +152,8 @@ int watch_main(int argc, char** argv, int first) {
   guff::v1::ClientReport report;
   report.set_fps(fps);
   report.set_format(format);
-  if (auto ids = args.get("ids")) {
-    size_t at = 0;
-    while (at <= ids->size()) {
-      const size_t comma = std::min(ids->find(',', at), ids->size());
-      uint32_t id = 0;
-      if (!parse_u32(ids->substr(at, comma - at), id)) return std::fprintf(stderr, "guff watch: bad --ids\n"), 1;
-      report.mutable_interest()->mutable_ids()->add_ids(id);
-      at = comma + 1;
-    }
-  }
+  if (auto ids = args.get("ids"); ids && !parse_id_list(*ids, report))
+    return std::fprintf(stderr, "guff watch: bad --ids\n"), 1;
   grpc::ClientContext ctx;
   if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
   if (seconds > 0)

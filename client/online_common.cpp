@@ -99,6 +99,18 @@ bool parse_u32(const std::string& s, uint32_t& out) {
   }
 }
 
+bool parse_id_list(const std::string& s, guff::v1::ClientReport& report) {
+  size_t at = 0;
+  while (at <= s.size()) {
+    const size_t comma = std::min(s.find(',', at), s.size());
+    uint32_t id = 0;
+    if (!parse_u32(s.substr(at, comma - at), id)) return false;
+    report.mutable_interest()->mutable_ids()->add_ids(id);
+    at = comma + 1;
+  }
+  return true;
+}
+
 bool parse_format(const std::string& s, guff::v1::PoseFormat& f) {
   if (s == "none") f = guff::v1::POSE_NONE;
   else if (s == "local") f = guff::v1::POSE_LOCAL_F32;

@@ -45,6 +45,8 @@ int fail_status(const char* what, const grpc::Status& s);
 // Reads --flag as a number into `out` when present; false (after a message) when malformed.
 bool number(const Args& args, const std::string& flag, double& out);
 bool parse_u32(const std::string& s, uint32_t& out);
+// "1,2,3" into report's interest id list; false on a malformed id.
+bool parse_id_list(const std::string& s, guff::v1::ClientReport& report);
 // none|local|model|quantized|vertices|vertices16
 bool parse_format(const std::string& s, guff::v1::PoseFormat& f);
 int64_t unix_ns_now();
