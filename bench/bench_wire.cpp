@@ -5,11 +5,12 @@
 #include <string>
 #include <vector>
 
+#include "guff/config/character_type.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/mesh.h"
 #include "guff/world/world.h"
-#include "wire.h"
+#include "guff/wire/pose_codec.h"
 
 namespace guff::bench {
 namespace {
@@ -23,7 +24,7 @@ struct Pose {
 const Pose& pose() {
   static const Pose p = [] {
     Pose x;
-    x.type = *world::CharacterType::from_sample(sample::make_soldier());
+    x.type = *config::sample_character_type(sample::make_soldier());
     const auto& seq = x.type->sequences()[1];
     const size_t n = size_t(x.type->num_joints());
     x.local.resize(n);

@@ -5,6 +5,7 @@
 #include <memory>
 #include <vector>
 
+#include "guff/config/character_type.h"
 #include "guff/behaviour/collision.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
@@ -14,7 +15,7 @@ namespace guff::bench {
 namespace {
 
 std::shared_ptr<const world::CharacterType> soldier() {
-  static const auto t = *world::CharacterType::from_sample(sample::make_soldier());
+  static const auto t = *config::sample_character_type(sample::make_soldier());
   return t;
 }
 
@@ -23,7 +24,8 @@ std::shared_ptr<const world::CharacterType> soldier() {
 void world_tick(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
-  world::World w(world::WorldOptions{threads});
+  ThreadPool pool(threads);
+  world::World w({}, &pool);
   (void)w.add_type(soldier());
   std::vector<world::CharacterId> ids;
   for (int i = 0; i < n; ++i) {

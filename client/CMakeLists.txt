@@ -1,9 +1,17 @@
-# guff: the command-line client (offline subcommands on core; online ones over gRPC later).
-file(GLOB GUFF_CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-# guff_recording: the recording file format (writer, reader, pose decoding), also linked by the tests.
-list(REMOVE_ITEM GUFF_CLIENT_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/recording.cpp)
-add_library(guff_recording STATIC ${CMAKE_CURRENT_SOURCE_DIR}/recording.cpp)
-target_include_directories(guff_recording PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(guff_recording PUBLIC guff_core guff_proto guff_net PRIVATE guff_options)
-add_executable(guff ${GUFF_CLIENT_SOURCES})
-target_link_libraries(guff PRIVATE guff_core guff_proto guff_net guff_recording gRPC::grpc++ guff_options)
+# guff::client: the client library (SDK) a game or tool links: connection, and on top of it
+# subscription, decoding and interpolation. Installed and exported with the layers.
+file(GLOB_RECURSE GUFF_CLIENT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/lib/src/*.cpp)
+add_library(guff_client STATIC ${GUFF_CLIENT_LIB_SOURCES})
+add_library(guff::client ALIAS guff_client)
+set_target_properties(guff_client PROPERTIES EXPORT_NAME client POSITION_INDEPENDENT_CODE ON)
+target_include_directories(guff_client
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include> $<INSTALL_INTERFACE:include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/lib/src)
+target_link_libraries(guff_client PUBLIC guff::wire guff::grpc PRIVATE $<BUILD_INTERFACE:guff_options>)
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/lib/include/guff DESTINATION include)
+
+# guff: the command-line tool (offline subcommands on the layers, online ones on guff::client).
+file(GLOB GUFF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(guff ${GUFF_CLI_SOURCES})
+target_link_libraries(guff PRIVATE guff::authoring guff::client guff_options)
+install(TARGETS guff RUNTIME DESTINATION bin)

@@ -6,7 +6,7 @@
 
 #include "args.h"
 #include "commands.h"
-#include "guff/core/json.h"
+#include "guff/base/json.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/model.h"
 

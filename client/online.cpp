@@ -13,7 +13,7 @@
 
 #include "args.h"
 #include "commands.h"
-#include "guff/core/json.h"
+#include "guff/base/json.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "online_common.h"
 

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <iterator>
 
-#include "guff/core/json.h"
+#include "guff/base/json.h"
 
 namespace guff::cli {
 

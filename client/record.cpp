@@ -18,10 +18,10 @@
 
 #include "args.h"
 #include "commands.h"
-#include "guff/core/json.h"
+#include "guff/base/json.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "online_common.h"
-#include "recording.h"
+#include "guff/wire/recording.h"
 
 namespace guff::cli {
 namespace {

@@ -14,7 +14,7 @@
 #include "commands.h"
 #include "guff/config/assets.h"
 #include "guff/config/planner.h"
-#include "guff/core/json.h"
+#include "guff/base/json.h"
 #include "guff/tuning/reduce.h"
 #include "tune_common.h"
 

@@ -1,9 +1,30 @@
-# guff_core: MD5 parsing, runtime rig data, jobs, tuning, playback, behaviour, world.
-# Sources are collected per module folder (core/src/<module>/*.cpp).
-file(GLOB_RECURSE GUFF_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(guff_core STATIC ${GUFF_CORE_SOURCES})
-target_include_directories(guff_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(guff_core PUBLIC glm::glm Threads::Threads PRIVATE guff_options)
-target_compile_definitions(guff_core PUBLIC GLM_FORCE_XYZW_ONLY GLM_FORCE_SIZE_T_LENGTH)
-# The character configuration schema (guff.config.v1) is Protobuf; core reads and writes it.
-target_link_libraries(guff_core PUBLIC guff_proto)
+# The libraries, one folder and one target per layer; a layer links only those below it
+# (docs/design.md has the diagram; tools/check-layers.sh enforces the includes):
+#
+#   guff::base       math, Result/Error, JSON reader and writer, thread pool, GUFF_ASSERT
+#   guff::md5        tokenizer, md5mesh/md5anim parsers, writer                     -> base
+#   guff::runtime    rig, jobs, playback, behaviour, world (no Protobuf, no gRPC)   -> md5
+#   guff::authoring  configuration schema <-> runtime types, tuning, sample soldier -> runtime, proto_config
+#   guff::wire       pose codecs, recording format (no gRPC)                        -> runtime, proto
+#
+# guff_add_layer(NAME DIR [PUBLIC deps...] [PRIVATE deps...]): sources are DIR/src/**.cpp,
+# public headers DIR/include/guff/**.h, private headers DIR/src.
+function(guff_add_layer name dir)
+  cmake_parse_arguments(A "" "" "PUBLIC;PRIVATE" ${ARGN})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/src/*.cpp)
+  add_library(guff_${name} STATIC ${sources})
+  add_library(guff::${name} ALIAS guff_${name})
+  set_target_properties(guff_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(guff_${name}
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${dir}/include> $<INSTALL_INTERFACE:include>
+    PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/src)
+  target_link_libraries(guff_${name} PUBLIC ${A_PUBLIC} PRIVATE ${A_PRIVATE} $<BUILD_INTERFACE:guff_options>)
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/include/guff DESTINATION include)
+endfunction()
+
+guff_add_layer(base base PUBLIC glm::glm Threads::Threads)
+target_compile_definitions(guff_base PUBLIC GLM_FORCE_XYZW_ONLY GLM_FORCE_SIZE_T_LENGTH)
+guff_add_layer(md5 md5 PUBLIC guff::base)
+guff_add_layer(runtime runtime PUBLIC guff::md5)
+guff_add_layer(authoring authoring PUBLIC guff::runtime guff::proto_config)
+guff_add_layer(wire wire PUBLIC guff::runtime guff::proto)

@@ -1,3 +1,4 @@
+#include "guff/config/character_type.h"
 #include "guff_server.h"
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
@@ -30,7 +31,7 @@
 #include "guff/sample/soldier.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "guff/world/world.h"
-#include "wire.h"
+#include "guff/wire/pose_codec.h"
 
 namespace guff::server {
 namespace {
@@ -250,13 +251,8 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
 // ---------------------------------------------------------------------------------------------
 struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   explicit Impl(ServerOptions o)
-      : options(std::move(o)), timer(io), signals(io, SIGINT, SIGTERM), world(world_options(options)) {}
-
-  static world::WorldOptions world_options(const ServerOptions& o) {
-    world::WorldOptions w;
-    w.threads = o.world_threads;
-    return w;
-  }
+      : options(std::move(o)), timer(io), signals(io, SIGINT, SIGTERM), pool(options.world_threads),
+        world({}, &pool) {}
 
   ServerOptions options;
   asio::io_context io;
@@ -271,6 +267,7 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
   bool shutdown_requested = false;
 
   // ---- owned by the io thread (the World contract) ----
+  ThreadPool pool;  // the world ticks on it; the fan-out encodes on it between ticks
   world::World world;
   std::unordered_map<world::CharacterId, std::string> owners;  // who spawned each character
   std::vector<std::shared_ptr<StreamReactor>> streams;
@@ -281,6 +278,7 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
     std::vector<Transform> local, model;
     std::vector<Vec3> vertices;
     world::SkinScratch skin;
+    world::ObserveScratch observe;
   };
   std::vector<EncodeScratch> encode_scratch;
   // One fan-out's distinct encodings (id, format, observed clock) and the due streams' picks.
@@ -734,7 +732,7 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
       scratch.local.resize(joints);
       scratch.model.resize(joints);
       world::ObservedInfo info;
-      if (world.sample_observed(v.id, fps, scratch.local, scratch.model, &info)) {
+      if (world.sample_observed(v.id, fps, scratch.observe, scratch.local, scratch.model, &info)) {
         local = scratch.local;
         model = scratch.model;
         clock = info.clock;
@@ -770,8 +768,8 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
     struct Ctx {
       F* fn;
       int threads;
-    } ctx{&fn, world.threads()};
-    world.run_on_each_thread([](int t, void* p) { (*static_cast<Ctx*>(p)->fn)(t, static_cast<Ctx*>(p)->threads); },
+    } ctx{&fn, pool.size()};
+    pool.run_each([](int t, void* p) { (*static_cast<Ctx*>(p)->fn)(t, static_cast<Ctx*>(p)->threads); },
                              &ctx);
   }
 
@@ -849,12 +847,12 @@ struct GuffServer::Impl final : guff::v1::Guff::CallbackService {
 
   // ---- setup ----
   Result<bool> build_world() {
-    auto soldier = world::CharacterType::from_sample(sample::make_soldier());
+    auto soldier = config::sample_character_type(sample::make_soldier());
     if (!soldier.ok()) return soldier.error();
     auto added = world.add_type(*soldier);
     if (!added.ok()) return added.error();
     for (const std::string& path : options.type_files) {
-      auto type = world::CharacterType::load(path);
+      auto type = config::load_character_type(path);
       if (!type.ok()) return type.error();
       auto ok = world.add_type(*type);
       if (!ok.ok()) return Error{path, 0, 0, ok.error().message + " (type \"" + (*type)->name() + "\")"};

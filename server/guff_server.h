@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "guff/core/result.h"
+#include "guff/base/result.h"
 
 namespace guff::server {
 

@@ -23,7 +23,7 @@
 #include <string_view>
 #include <vector>
 
-#include "guff/core/result.h"
+#include "guff/base/result.h"
 #include "guff_server.h"
 
 namespace guff::server {

@@ -11,6 +11,9 @@ packages=(
   libprotobuf-dev protobuf-compiler   # proto/
   libgrpc++-dev protobuf-compiler-grpc
   libboost-dev libboost-system-dev    # Boost.Asio (server)
+  libspdlog-dev libfmt-dev            # guffd logs (levelled, rate-limited)
+  libcli11-dev                        # the guff and guffd command lines
+  clang-format                        # the format check
   openssl                             # the TLS tests make their certificates with the openssl CLI
 )
 missing=()

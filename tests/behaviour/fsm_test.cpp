@@ -74,7 +74,7 @@ TEST(FsmSoldier, DetectFromIdleAndPatrol) {
 TEST(FsmSoldier, DetectionIsTheSphereAgainstTheOrientedBox) {
   // The soldier faces +Y (heading 90 degrees); the enemy is just outside / inside the radius
   // measured from the box, not from the origin.
-  const float r = float(soldier_type()->config().fsm().detection_radius());
+  const float r = float(soldier_type()->fsm().params().detection_radius);
   for (float extra : {-1.0f, 1.0f}) {
     world::World w;
     ASSERT_TRUE(w.add_type(soldier_type()).ok());
@@ -144,7 +144,7 @@ TEST(FsmSoldier, ShotThenFleeOnPainEnd) {
 
 TEST(FsmSoldier, FleeToPatrolWhenSafeAgain) {
   // Safe after safe_seconds without threat, tested when run crosses its start frame.
-  const double safe_frames = soldier_type()->config().fsm().safe_seconds() * 60.0;
+  const double safe_frames = soldier_type()->fsm().params().safe_seconds * 60.0;
   const int64_t s0 = start_of("flee", "safe"), L = length_of("run");
   int64_t expect = s0;
   while (double(expect) < safe_frames) expect += L;
@@ -237,7 +237,7 @@ TEST(FsmGuards, NearLostAndNeither) {
 TEST(FsmScenario, EnemyWalksInShootsThreeTimesSoldierDies) {
   Soldier s("patrol");
   const world::EntityId enemy = s.w.add_entity(world::EntityKind::kEnemy, Vec3(1000.0f, 0.0f, 40.0f));
-  const float radius = float(soldier_type()->config().fsm().detection_radius());
+  const float radius = float(soldier_type()->fsm().params().detection_radius);
   // The script: the enemy walks in along -X at 4 units a tick; shoots at ticks 150, 200 and 260.
   const int shots[] = {150, 200, 260};
   std::string last_state = "patrol";

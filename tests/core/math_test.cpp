@@ -1,4 +1,4 @@
-#include "guff/core/math.h"
+#include "guff/base/math.h"
 
 #include <gtest/gtest.h>
 

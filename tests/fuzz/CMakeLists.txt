@@ -11,17 +11,19 @@ set(GUFF_FUZZ_SANITIZERS address,undefined)
 # UB must stop the run, not print and carry on, or the fuzzer never reports it.
 set(GUFF_FUZZ_COMMON -fno-sanitize-recover=all -fno-omit-frame-pointer)
 
-# The code under test lives in guff_core, so guff_core itself carries coverage and sanitizer
-# instrumentation in this build. Every binary that links guff_core (server, client, ...) then
+# The code under test lives in guff::md5 (and guff::base below it), so those carry coverage and
+# sanitizer instrumentation in this build. Every binary that links them (server, client, ...) then
 # needs the sanitizer runtimes, which the INTERFACE link option provides; the runtimes also
 # supply the coverage callbacks, so non-fuzzer binaries still link.
-target_compile_options(guff_core PRIVATE
-  -fsanitize=fuzzer-no-link,${GUFF_FUZZ_SANITIZERS} ${GUFF_FUZZ_COMMON})
-target_link_options(guff_core INTERFACE -fsanitize=${GUFF_FUZZ_SANITIZERS})
+foreach(layer guff_base guff_md5)
+  target_compile_options(${layer} PRIVATE
+    -fsanitize=fuzzer-no-link,${GUFF_FUZZ_SANITIZERS} ${GUFF_FUZZ_COMMON})
+  target_link_options(${layer} INTERFACE -fsanitize=${GUFF_FUZZ_SANITIZERS})
+endforeach()
 
 foreach(target fuzz_md5mesh fuzz_md5anim)
   add_executable(${target} ${CMAKE_CURRENT_SOURCE_DIR}/${target}.cpp)
-  target_link_libraries(${target} PRIVATE guff_core guff_options)
+  target_link_libraries(${target} PRIVATE guff::md5 guff_options)
   target_compile_options(${target} PRIVATE
     -fsanitize=fuzzer,${GUFF_FUZZ_SANITIZERS} ${GUFF_FUZZ_COMMON})
   target_link_options(${target} PRIVATE -fsanitize=fuzzer,${GUFF_FUZZ_SANITIZERS})

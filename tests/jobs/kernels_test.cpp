@@ -1,6 +1,6 @@
 // The dispatched kernels (AVX2 + FMA on machines that have it) against the baseline builds and
 // against the textbook formulas, on sizes that exercise both the 8-joint blocks and the tails.
-#include "jobs/kernels.h"
+#include "runtime/src/jobs/kernels.h"
 
 #include <gtest/gtest.h>
 

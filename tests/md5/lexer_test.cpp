@@ -7,7 +7,7 @@
 #include <vector>
 
 // The lexer is internal to core; the tests reach it by path on purpose.
-#include "../../core/src/md5/lexer.h"
+#include "md5/src/lexer.h"
 
 namespace guff::md5::detail {
 namespace {

@@ -237,7 +237,7 @@ TEST(Md5RealFiles, EveryInvalidFileFailsBothParsers) {
 // inside the grammar). Found through this file's own path, which CMake passes in full.
 TEST(Md5FuzzSeeds, AllParse) {
   const std::filesystem::path corpus =
-      std::filesystem::path(__FILE__).parent_path().parent_path() / "fuzz" / "corpus";
+      std::filesystem::path(GUFF_SOURCE_DIR) / "tests" / "fuzz" / "corpus";
   if (!std::filesystem::is_directory(corpus)) GTEST_SKIP() << "no " << corpus;
   int files = 0;
   for (const char* kind : {"mesh", "anim"}) {

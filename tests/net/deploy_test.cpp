@@ -11,7 +11,7 @@ namespace guff::test {
 namespace {
 
 // The repository this test was compiled from (tests/net/deploy_test.cpp, three levels down).
-std::string repo_root() { return std::filesystem::path(__FILE__).parent_path().parent_path().parent_path().string(); }
+std::string repo_root() { return GUFF_SOURCE_DIR; }
 
 std::string deploy(const std::string& name) { return repo_root() + "/deploy/" + name; }
 

@@ -17,8 +17,8 @@
 #include <thread>
 
 #include "net/net_support.h"
-#include "recording.h"
-#include "wire.h"
+#include "guff/wire/recording.h"
+#include "guff/wire/pose_codec.h"
 
 namespace guff::test {
 namespace {

@@ -6,11 +6,12 @@
 #include <fstream>
 #include <set>
 
+#include "guff/config/character_type.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/mesh.h"
 #include "guff/world/world.h"
 #include "net/net_support.h"
-#include "wire.h"
+#include "guff/wire/pose_codec.h"
 
 namespace guff::test {
 namespace {
@@ -140,7 +141,7 @@ TEST(ServerE2e, EachFormatDecodesToTheCorePose) {
   ASSERT_GT(server.port(), 0);
   auto stub = server.stub();
   const uint32_t id = spawn(*stub, 0.0f);
-  auto type = world::CharacterType::from_sample(sample::make_soldier());
+  auto type = config::sample_character_type(sample::make_soldier());
   ASSERT_TRUE(type.ok());
   const auto bind = (*type)->skeleton().bind_local();
   const size_t joints = static_cast<size_t>((*type)->num_joints());

@@ -6,7 +6,7 @@
 
 #include "guffd_config.h"
 #include "net/net_support.h"
-#include "wire.h"
+#include "guff/wire/pose_codec.h"
 
 namespace guff::test {
 namespace {

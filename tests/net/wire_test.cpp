@@ -5,18 +5,19 @@
 #include <algorithm>
 #include <cmath>
 
+#include "guff/config/character_type.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
 #include "guff/world/world.h"
-#include "wire.h"
+#include "guff/wire/pose_codec.h"
 
 namespace guff::net {
 namespace {
 
 std::shared_ptr<const world::CharacterType> soldier_type() {
   static const auto type = [] {
-    auto t = world::CharacterType::from_sample(sample::make_soldier());
+    auto t = config::sample_character_type(sample::make_soldier());
     EXPECT_TRUE(t.ok());
     return *t;
   }();

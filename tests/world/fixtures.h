@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "guff/config/character_type.h"
 #include "guff/config/assets.h"
 #include "guff/config/v1/character.pb.h"
 #include "guff/rig/clip.h"
@@ -89,7 +90,7 @@ struct ChainBuilder {
     return a;
   }
   std::shared_ptr<const world::CharacterType> build() const {
-    auto t = world::CharacterType::build(c, assets());
+    auto t = config::build_character_type(c, assets());
     EXPECT_TRUE(t.ok()) << (t.ok() ? "" : t.error().to_string());
     return t.ok() ? *t : nullptr;
   }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "guff/config/character_type.h"
+#include "guff/config/sample_character.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/mesh.h"
@@ -20,10 +22,10 @@ constexpr double kTick = 1.0 / 60.0;
 // The soldier with its detect transitions (idle/patrol -> alert) cross-fading vertices.
 std::shared_ptr<const world::CharacterType> vertex_fade_soldier() {
   static const auto t = [] {
-    config::v1::Character c = soldier_type()->config();
+    config::v1::Character c = *config::make_sample_character(soldier_data());
     for (auto& tr : *c.mutable_transitions())
       if (tr.event() == "detect") tr.set_cross_fade(config::v1::Transition::CROSS_FADE_VERTICES);
-    auto r = world::CharacterType::from_sample(soldier_data(), c);
+    auto r = config::sample_character_type(soldier_data(), c);
     return r.ok() ? *r : nullptr;
   }();
   return t;

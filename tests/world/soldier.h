@@ -2,6 +2,7 @@
 // The sample soldier's type, built once per test binary (building it runs the planner).
 #include <memory>
 
+#include "guff/config/character_type.h"
 #include "guff/sample/soldier.h"
 #include "guff/world/character_type.h"
 
@@ -14,7 +15,7 @@ inline const sample::SampleCharacter& soldier_data() {
 
 inline std::shared_ptr<const world::CharacterType> soldier_type() {
   static const std::shared_ptr<const world::CharacterType> t = [] {
-    auto r = world::CharacterType::from_sample(soldier_data());
+    auto r = config::sample_character_type(soldier_data());
     return r.ok() ? *r : nullptr;
   }();
   return t;

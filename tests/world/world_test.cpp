@@ -23,10 +23,11 @@ constexpr double kTick = 1.0 / 60.0;
 
 // A busy world: soldiers on a grid, two enemies walking through, shots and events.
 struct Busy {
+  ThreadPool pool;
   world::World w;
   std::vector<world::CharacterId> ids;
   world::EntityId e1 = 0, e2 = 0;
-  explicit Busy(int threads, int n = 96) : w(world::WorldOptions{threads}) {
+  explicit Busy(int threads, int n = 96) : pool(threads), w({}, &pool) {
     EXPECT_TRUE(w.add_type(soldier_type()).ok());
     for (int i = 0; i < n; ++i) {
       world::SpawnParams p;
@@ -79,9 +80,9 @@ TEST(WorldTick, NoAllocationPerTickOnAnyThread) {
   Busy b(3);
   for (int tick = 1; tick <= 30; ++tick) b.step(tick);  // warm-up (queues reach capacity)
   Counters k;
-  b.w.run_on_each_thread([](int t, void* p) { static_cast<Counters*>(p)->c[size_t(t)].emplace(); }, &k);
+  b.pool.run_each([](int t, void* p) { static_cast<Counters*>(p)->c[size_t(t)].emplace(); }, &k);
   for (int tick = 31; tick <= 150; ++tick) b.step(tick);
-  b.w.run_on_each_thread(
+  b.pool.run_each(
       [](int t, void* p) {
         auto* kk = static_cast<Counters*>(p);
         kk->counts[size_t(t)] = kk->c[size_t(t)]->count();
@@ -89,8 +90,8 @@ TEST(WorldTick, NoAllocationPerTickOnAnyThread) {
       &k);
   for (int t = 0; t < b.w.threads(); ++t) EXPECT_EQ(k.counts[size_t(t)], 0u) << "thread " << t;
   // And the counters do count on workers (the check can fail).
-  b.w.run_on_each_thread([](int t, void* p) { static_cast<Counters*>(p)->c[size_t(t)].emplace(); }, &k);
-  b.w.run_on_each_thread(
+  b.pool.run_each([](int t, void* p) { static_cast<Counters*>(p)->c[size_t(t)].emplace(); }, &k);
+  b.pool.run_each(
       [](int t, void* p) {
         auto* kk = static_cast<Counters*>(p);
         int* volatile leak = new int(t);  // volatile: -O3 may not elide the allocation
@@ -232,15 +233,16 @@ TEST(WorldObservers, ThirtyAndSixtyFpsSeeTheSameEndAtTheSameTime) {
   const playback::ObserverClock o30(30.0, 60.0), o60(60.0, 60.0);
   int64_t last30 = -1, last60 = -1;
   std::vector<Transform> pose(nj);
+  world::ObserveScratch scratch;
   for (int tick = 0; tick <= 120; ++tick) {
     if (tick > 0) w.tick(kTick);
     const auto v = w.view(id);
     if (o60.due(v.clock, last60)) {
-      ASSERT_TRUE(w.sample_observed(id, 60.0, pose));
+      ASSERT_TRUE(w.sample_observed(id, 60.0, scratch, pose));
       s60.push_back({tick, v.clock, pose, v.ended});
     }
     if (o30.due(v.clock, last30)) {
-      ASSERT_TRUE(w.sample_observed(id, 30.0, pose));
+      ASSERT_TRUE(w.sample_observed(id, 30.0, scratch, pose));
       s30.push_back({tick, v.clock, pose, v.ended});
     }
   }
@@ -263,7 +265,7 @@ TEST(WorldObservers, ThirtyAndSixtyFpsSeeTheSameEndAtTheSameTime) {
   w.tick(kTick);
   std::vector<Transform> now(nj), held(nj);
   world::ObservedInfo info;
-  ASSERT_TRUE(w.sample_observed(id, 30.0, held, {}, &info));
+  ASSERT_TRUE(w.sample_observed(id, 30.0, scratch, held, {}, &info));
   EXPECT_DOUBLE_EQ(info.clock, 120.0);
   EXPECT_DOUBLE_EQ(info.factor, 0.5);
 }

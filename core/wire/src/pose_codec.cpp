@@ -1,0 +1,301 @@
+#include "guff/wire/pose_codec.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace guff::net {
+namespace {
+
+static_assert(sizeof(float) == 4, "float32 wire format");
+
+void put_bytes(std::string& out, const void* p, size_t n) { out.append(static_cast<const char*>(p), n); }
+void put_f32(std::string& out, float v) { put_bytes(out, &v, 4); }
+void put_u16(std::string& out, uint16_t v) {
+  const char b[2] = {static_cast<char>(v & 0xff), static_cast<char>(v >> 8)};
+  out.append(b, 2);
+}
+float get_f32(const char* p) {
+  float v;
+  std::memcpy(&v, p, 4);
+  return v;
+}
+uint16_t get_u16(const char* p) {
+  return static_cast<uint16_t>(static_cast<uint8_t>(p[0]) | (static_cast<uint8_t>(p[1]) << 8));
+}
+
+// Little-endian bit stream: bits fill each byte from its least significant end.
+class BitWriter {
+ public:
+  explicit BitWriter(std::string& out) : out_(out) {}
+  void put(uint32_t value, int bits) {
+    acc_ |= static_cast<uint64_t>(value & ((1u << bits) - 1u)) << count_;
+    count_ += bits;
+    while (count_ >= 8) {
+      out_.push_back(static_cast<char>(acc_ & 0xff));
+      acc_ >>= 8;
+      count_ -= 8;
+    }
+  }
+  void flush() {
+    if (count_ > 0) out_.push_back(static_cast<char>(acc_ & 0xff));
+    acc_ = 0;
+    count_ = 0;
+  }
+
+ private:
+  std::string& out_;
+  uint64_t acc_ = 0;
+  int count_ = 0;
+};
+
+class BitReader {
+ public:
+  explicit BitReader(std::string_view in) : in_(in) {}
+  // False once the stream is exhausted (the value is then 0).
+  bool get(int bits, uint32_t& value) {
+    while (count_ < bits) {
+      if (pos_ >= in_.size()) return false;
+      acc_ |= static_cast<uint64_t>(static_cast<uint8_t>(in_[pos_++])) << count_;
+      count_ += 8;
+    }
+    value = static_cast<uint32_t>(acc_ & ((1ull << bits) - 1ull));
+    acc_ >>= bits;
+    count_ -= bits;
+    return true;
+  }
+  size_t remaining_bytes() const { return in_.size() - pos_; }
+
+ private:
+  std::string_view in_;
+  size_t pos_ = 0;
+  uint64_t acc_ = 0;
+  int count_ = 0;
+};
+
+constexpr float kInvSqrt2 = 0.70710678118654752f;
+constexpr uint32_t kRotationMax = (1u << kRotationBits) - 1u;
+
+uint32_t quantize_unit(float v, float lo, float hi, uint32_t steps) {
+  const float t = (std::clamp(v, lo, hi) - lo) / (hi - lo);
+  return static_cast<uint32_t>(std::lround(t * static_cast<float>(steps)));
+}
+float dequantize_unit(uint32_t q, float lo, float hi, uint32_t steps) {
+  return lo + (hi - lo) * static_cast<float>(q) / static_cast<float>(steps);
+}
+
+bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+}  // namespace
+
+void encode_joints_f32(std::span<const Transform> pose, std::string& out) {
+  const size_t start = out.size();
+  out.resize(start + pose.size() * 28);
+  char* p = out.data() + start;
+  for (const Transform& t : pose) {
+    const float v[7] = {t.translation.x, t.translation.y, t.translation.z, t.rotation.x,
+                        t.rotation.y,    t.rotation.z,    t.rotation.w};
+    std::memcpy(p, v, sizeof v);
+    p += sizeof v;
+  }
+}
+
+bool decode_joints_f32(std::string_view in, std::span<Transform> out) {
+  if (in.size() != out.size() * 28) return false;
+  for (size_t j = 0; j < out.size(); ++j) {
+    const char* p = in.data() + j * 28;
+    out[j].translation = Vec3(get_f32(p), get_f32(p + 4), get_f32(p + 8));
+    out[j].rotation = Quat(get_f32(p + 24), get_f32(p + 12), get_f32(p + 16), get_f32(p + 20));
+  }
+  return true;
+}
+
+void encode_joints_quantized(std::span<const Transform> local, std::span<const Transform> bind_local,
+                             std::string& out) {
+  const size_t n = std::min<size_t>(local.size(), 0xffff);
+  // Pass 1: which translations move away from the bind pose, and the range that covers them.
+  float range = 0.0f;
+  size_t sent_count = 0;
+  const auto is_sent = [&](size_t j) {
+    if (j >= bind_local.size()) return true;
+    const Vec3 d = glm::abs(local[j].translation - bind_local[j].translation);
+    return std::max(d.x, std::max(d.y, d.z)) > kStaticTolerance;
+  };
+  for (size_t j = 0; j < n; ++j) {
+    if (!is_sent(j)) continue;
+    ++sent_count;
+    const Vec3 a = glm::abs(local[j].translation);
+    if (finite(a)) range = std::max(range, std::max(a.x, std::max(a.y, a.z)));
+  }
+  // Pass 2 writes straight into the string, sized once: 6 header bytes, then per joint
+  // 1 + 2 + 3 * kRotationBits bits, plus 48 bits per sent translation.
+  const size_t bits_total = n * (3 + 3 * kRotationBits) + sent_count * 48;
+  const size_t start = out.size();
+  out.resize(start + 6 + (bits_total + 7) / 8);
+  char* head = out.data() + start;
+  head[0] = static_cast<char>(n & 0xff);
+  head[1] = static_cast<char>(n >> 8);
+  std::memcpy(head + 2, &range, 4);
+  auto* bytes = reinterpret_cast<unsigned char*>(head + 6);
+  uint64_t acc = 0;
+  int count = 0;
+  size_t at = 0;
+  const auto put = [&](uint32_t value, int nbits) {
+    acc |= static_cast<uint64_t>(value) << count;
+    count += nbits;
+    if (count >= 32) {  // flush 4 whole bytes
+      for (int i = 0; i < 4; ++i) bytes[at++] = static_cast<unsigned char>(acc >> (8 * i));
+      acc >>= 32;
+      count -= 32;
+    }
+  };
+  // Rounded quantisation of v in [lo, hi] to [0, steps]; t >= 0, so +0.5 and truncation round.
+  const auto quantize = [](float v, float lo, float scale) {
+    return static_cast<uint32_t>((v - lo) * scale + 0.5f);
+  };
+  const float rot_scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
+  const float r = range > 0.0f ? range : 1.0f;
+  const float t_scale = 65535.0f / (2.0f * r);
+  for (size_t j = 0; j < n; ++j) {
+    const bool sent = is_sent(j);
+    const Quat& q = local[j].rotation;
+    const float c[4] = {q.x, q.y, q.z, q.w};
+    uint32_t largest = 0;
+    for (uint32_t i = 1; i < 4; ++i)
+      if (std::fabs(c[i]) > std::fabs(c[largest])) largest = i;
+    // q and -q are the same rotation: make the dropped component positive so the decoder can
+    // recover it as +sqrt(1 - sum of squares).
+    const float sign = c[largest] < 0.0f ? -1.0f : 1.0f;
+    uint32_t word = (sent ? 1u : 0u) | (largest << 1);
+    int shift = 3;
+    for (uint32_t i = 0; i < 4; ++i) {
+      if (i == largest) continue;
+      const float v = std::clamp(sign * c[i], -kInvSqrt2, kInvSqrt2);  // NaN-safe below
+      word |= quantize(v == v ? v : 0.0f, -kInvSqrt2, rot_scale) << shift;
+      shift += kRotationBits;
+    }
+    put(word, shift);
+    if (sent) {
+      const Vec3& t = local[j].translation;
+      uint32_t xy = 0;
+      int k = 0;
+      for (float v : {t.x, t.y, t.z}) {
+        const float w = std::clamp(std::isfinite(v) ? v : 0.0f, -r, r);
+        const uint32_t qv = quantize(w, -r, t_scale);
+        if (k == 0) xy = qv;
+        else if (k == 1) put(xy | (qv << 16), 32);
+        else put(qv, 16);
+        ++k;
+      }
+    }
+  }
+  while (count > 0) {
+    bytes[at++] = static_cast<unsigned char>(acc);
+    acc >>= 8;
+    count -= 8;
+  }
+  out.resize(start + 6 + at);
+}
+
+int joints_in_quantized(std::string_view in) {
+  if (in.size() < 6) return -1;
+  return get_u16(in.data());
+}
+
+bool decode_joints_quantized(std::string_view in, std::span<const Transform> bind_local,
+                             std::span<Transform> out) {
+  if (joints_in_quantized(in) != static_cast<int>(out.size())) return false;
+  const float range = get_f32(in.data() + 2);
+  if (!std::isfinite(range) || range < 0.0f) return false;
+  const float r = range > 0.0f ? range : 1.0f;
+  BitReader bits(in.substr(6));
+  for (size_t j = 0; j < out.size(); ++j) {
+    uint32_t sent = 0, largest = 0;
+    if (!bits.get(1, sent) || !bits.get(2, largest)) return false;
+    float c[4] = {0, 0, 0, 0};
+    float sum = 0.0f;
+    for (uint32_t i = 0; i < 4; ++i) {
+      if (i == largest) continue;
+      uint32_t q = 0;
+      if (!bits.get(kRotationBits, q)) return false;
+      c[i] = dequantize_unit(q, -kInvSqrt2, kInvSqrt2, kRotationMax);
+      sum += c[i] * c[i];
+    }
+    c[largest] = std::sqrt(std::max(0.0f, 1.0f - sum));
+    out[j].rotation = glm::normalize(Quat(c[3], c[0], c[1], c[2]));
+    if (sent != 0) {
+      float t[3];
+      for (float& v : t) {
+        uint32_t q = 0;
+        if (!bits.get(16, q)) return false;
+        v = dequantize_unit(q, -r, r, 0xffffu);
+      }
+      out[j].translation = Vec3(t[0], t[1], t[2]);
+    } else {
+      if (j >= bind_local.size()) return false;
+      out[j].translation = bind_local[j].translation;
+    }
+  }
+  // Only the final partial byte's padding may remain.
+  return bits.remaining_bytes() == 0;
+}
+
+void encode_vertices_f32(std::span<const Vec3> positions, std::string& out) {
+  put_bytes(out, positions.data(), positions.size() * sizeof(Vec3));
+  static_assert(sizeof(Vec3) == 12, "packed Vec3");
+}
+
+int vertices_in_f32(std::string_view in) {
+  return in.size() % 12 == 0 ? static_cast<int>(in.size() / 12) : -1;
+}
+
+bool decode_vertices_f32(std::string_view in, std::span<Vec3> out) {
+  if (vertices_in_f32(in) != static_cast<int>(out.size())) return false;
+  std::memcpy(out.data(), in.data(), in.size());
+  return true;
+}
+
+void encode_vertices_q16(std::span<const Vec3> positions, std::string& out) {
+  Aabb box;
+  for (const Vec3& p : positions)
+    if (finite(p)) box.add(p);
+  if (box.empty()) box = Aabb{Vec3(0.0f), Vec3(0.0f)};
+  for (float v : {box.min.x, box.min.y, box.min.z, box.max.x, box.max.y, box.max.z}) put_f32(out, v);
+  out.reserve(out.size() + positions.size() * 6);
+  for (const Vec3& p : positions) {
+    for (int c = 0; c < 3; ++c) {
+      const float lo = box.min[c], hi = box.max[c];
+      const float v = std::isfinite(p[c]) ? p[c] : lo;
+      put_u16(out, hi > lo ? static_cast<uint16_t>(quantize_unit(v, lo, hi, 0xffffu)) : uint16_t{0});
+    }
+  }
+}
+
+int vertices_in_q16(std::string_view in) {
+  if (in.size() < 24 || (in.size() - 24) % 6 != 0) return -1;
+  return static_cast<int>((in.size() - 24) / 6);
+}
+
+bool decode_vertices_q16(std::string_view in, std::span<Vec3> out) {
+  if (vertices_in_q16(in) != static_cast<int>(out.size())) return false;
+  Vec3 lo, hi;
+  for (int c = 0; c < 3; ++c) {
+    lo[c] = get_f32(in.data() + 4 * c);
+    hi[c] = get_f32(in.data() + 12 + 4 * c);
+  }
+  if (!finite(lo) || !finite(hi)) return false;
+  const char* p = in.data() + 24;
+  for (Vec3& v : out) {
+    for (int c = 0; c < 3; ++c, p += 2)
+      v[c] = hi[c] > lo[c] ? dequantize_unit(get_u16(p), lo[c], hi[c], 0xffffu) : lo[c];
+  }
+  return true;
+}
+
+float heading_of(const Quat& q) { return 2.0f * std::atan2(q.z, q.w); }
+
+Quat rotation_of_heading(float heading) {
+  return Quat(std::cos(0.5f * heading), 0.0f, 0.0f, std::sin(0.5f * heading));
+}
+
+}  // namespace guff::net
