@@ -2,7 +2,26 @@
 
 #include <algorithm>
 
+#include "guff/base/assert.h"
+
 namespace guff {
+namespace {
+
+// The pool whose task (or run_each function) this thread is running, if any. run() and
+// run_each() from inside one of its own tasks would wait for workers that are busy running the
+// caller: a deadlock, or a second job overwriting the first's fields. That is a broken contract,
+// caught here.
+thread_local const ThreadPool* t_running = nullptr;
+
+struct Running {
+  explicit Running(const ThreadPool* p) : previous(t_running) { t_running = p; }
+  ~Running() { t_running = previous; }
+  Running(const Running&) = delete;
+  Running& operator=(const Running&) = delete;
+  const ThreadPool* previous;
+};
+
+}  // namespace
 
 ThreadPool::ThreadPool(int threads) {
   const int workers = std::clamp(threads, 1, 64) - 1;
@@ -20,6 +39,7 @@ ThreadPool::~ThreadPool() {
 }
 
 void ThreadPool::execute(int thread) {
+  const Running running(this);
   if (each_fn_ != nullptr) {
     each_fn_(thread, context_);
     return;
@@ -62,6 +82,8 @@ void ThreadPool::dispatch() {
 
 void ThreadPool::run(int tasks, TaskFn fn, void* context) {
   if (tasks <= 0) return;
+  GUFF_ASSERT(fn != nullptr);
+  GUFF_ASSERT(t_running != this);  // not from inside one of this pool's own tasks
   task_fn_ = fn;
   each_fn_ = nullptr;
   context_ = context;
@@ -69,6 +91,7 @@ void ThreadPool::run(int tasks, TaskFn fn, void* context) {
   next_.store(0, std::memory_order_relaxed);
   // A single task needs no worker.
   if (tasks == 1) {
+    const Running running(this);
     fn(context, 0, 0);
     return;
   }
@@ -76,6 +99,8 @@ void ThreadPool::run(int tasks, TaskFn fn, void* context) {
 }
 
 void ThreadPool::run_each(EachFn fn, void* context) {
+  GUFF_ASSERT(fn != nullptr);
+  GUFF_ASSERT(t_running != this);  // not from inside one of this pool's own tasks
   each_fn_ = fn;
   task_fn_ = nullptr;
   context_ = context;

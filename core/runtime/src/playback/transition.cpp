@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "guff/base/assert.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/mesh.h"
@@ -27,7 +28,10 @@ double earlier(const Sequence& s, double frame, double back, bool may_cycle) {
 // Samples one side into `out`; with root motion the root keeps its place (Doom: the translation
 // goes to the character instead).
 void sample_side(const Sequence& s, double frame, Vec3 offset, std::span<Transform> out) {
-  SampleJob{&s.clip(), s.keyframe_position(frame), out}.run();
+  // The callers checked out's size and the frame is finite (a restored one was checked too): a
+  // job that refuses here would leave a stale pose behind and out[0] below could be out of range.
+  const bool sampled = SampleJob{&s.clip(), s.keyframe_position(frame), out}.run();
+  GUFF_ASSERT(sampled && !out.empty());
   if (s.root_motion()) out[0].translation = Vec3(0.0f);
   out[0].translation += offset;
 }

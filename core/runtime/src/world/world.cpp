@@ -1,128 +1,47 @@
+// World: spawn / despawn, views, observers, frames and the tick (world.h has the contract).
+// Entities and the command queue are in world_commands.cpp, snapshots in world_snapshot.cpp.
 #include "guff/world/world.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <type_traits>
 
+#include "guff/base/assert.h"
+#include "guff/base/thread_pool.h"
 #include "guff/behaviour/collision.h"
 #include "guff/jobs/jobs.h"
 #include "guff/playback/timing.h"
 #include "guff/rig/clip.h"
-#include "world/snapshot_codec.h"
-#include "guff/base/thread_pool.h"
+#include "world/world_internal.h"
 
 namespace guff::world {
+namespace detail {
+
+void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local, std::span<Transform> model,
+                 std::span<const Transform> frozen, std::span<Transform> scratch) {
+  const auto seqs = type.sequences();
+  // The World sized every span from the type: a job that refuses is a World bug, not bad input.
+  const bool posed = c.anim.evaluate(seqs, frozen, scratch, local);
+  GUFF_ASSERT(posed);
+  const bool modelled = LocalToModelJob{&type.skeleton(), local, model}.run();
+  GUFF_ASSERT(modelled);
+  c.bounds = c.anim.bounds(seqs);
+}
+
+}  // namespace detail
+
 namespace {
+
+using detail::CharacterState;
+using detail::Pool;
+using detail::Scratch;
+using detail::world_of;
+using detail::heading_rotation;
+using detail::finish_pose;
 
 // Characters per task: small enough to balance two threads on a few hundred characters, large
 // enough that the atomic hand-out costs nothing next to ~2 us of work per character.
 constexpr int kChunk = 32;
-
-// One character's whole mutable state except its poses. Trivially copyable: snapshots write it
-// as bytes, despawn moves it with a copy.
-struct CharacterState {
-  CharacterId id = kNoId;
-  float heading = 0.0f;
-  Vec3 position{0.0f};
-  double clock = 0.0;
-  playback::Animator anim;
-  behaviour::FsmState fsm;
-  Aabb bounds;  // model-space bounds of the pose after the last tick
-};
-static_assert(std::is_trivially_copyable_v<CharacterState>);
-
-Quat heading_rotation(float heading) {
-  return Quat(std::cos(0.5f * heading), 0.0f, 0.0f, std::sin(0.5f * heading));
-}
-
-Transform world_of(const CharacterState& c) { return Transform{c.position, heading_rotation(c.heading)}; }
-
-struct Command {
-  enum class Kind : uint8_t { kMove, kFire, kDamage, kEvent, kForce, kTeleport };
-  Kind kind = Kind::kMove;
-  uint32_t id = kNoId;  // entity or character
-  int32_t value = 0;    // hits, event index, state index
-  float f = 0.0f;       // heading, range
-  Vec3 v{0.0f};         // position, ray origin
-  Vec3 dir{0.0f};
-};
-static_assert(std::is_trivially_copyable_v<Command>);
-static_assert(std::is_trivially_copyable_v<Entity>);
-static_assert(std::is_trivially_copyable_v<ShotResult>);
-
-struct Pool {
-  std::shared_ptr<const CharacterType> type;
-  size_t joints = 0;
-  std::vector<CharacterState> chars;
-  std::vector<Transform> poses;  // per character: local, model, frozen (3 * joints)
-
-  std::span<Transform> block(size_t i, int which) {
-    return {poses.data() + (3 * i + size_t(which)) * joints, joints};
-  }
-  std::span<const Transform> block(size_t i, int which) const {
-    return {poses.data() + (3 * i + size_t(which)) * joints, joints};
-  }
-};
-
-struct Location {
-  int32_t pool = -1;
-  int32_t index = -1;
-};
-
-// Per-thread scratch on its own cache lines.
-struct alignas(64) Scratch {
-  std::vector<Transform> pose;
-  int transitions = 0;
-};
-
-}  // namespace
-
-struct World::Impl {
-  explicit Impl(ThreadPool* external) : pool(external != nullptr ? *external : serial) {
-    scratch.resize(size_t(pool.size()));
-  }
-
-  std::vector<Pool> pools;      // parallel to World::types_
-  std::vector<Location> by_id;  // indexed by id
-  CharacterId next_id = 1;
-  EntityId next_entity = 1;
-  std::vector<Command> commands;
-  std::vector<Scratch> scratch;
-  size_t max_joints = 0;
-  ThreadPool serial{1};  // no worker thread: used when the World is given no pool
-  ThreadPool& pool;
-
-  // The current tick's inputs, read by every task.
-  struct TickInputs {
-    double dt = 0.0;
-    uint64_t tick = 0;
-    std::span<const Entity> entities;
-    playback::BlendPolicy policy = playback::BlendPolicy::kInterrupt;
-  } in;
-
-  const Location* find(CharacterId id) const {
-    if (id == kNoId || id >= by_id.size() || by_id[id].pool < 0) return nullptr;
-    return &by_id[id];
-  }
-  CharacterState* state(CharacterId id) {
-    const Location* l = find(id);
-    return l ? &pools[size_t(l->pool)].chars[size_t(l->index)] : nullptr;
-  }
-};
-
-namespace {
-
-// Poses, bounds of a character from its animator (after spawn, a tick or a restore).
-void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local,
-                 std::span<Transform> model, std::span<const Transform> frozen,
-                 std::span<Transform> scratch) {
-  const auto seqs = type.sequences();
-  c.anim.evaluate(seqs, frozen, scratch, local);
-  LocalToModelJob{&type.skeleton(), local, model}.run();
-  c.bounds = c.anim.bounds(seqs);
-}
 
 // One character's tick: clocks, root motion, perception, FSM, transition, pose.
 void update_character(const World::Impl& w, Pool& pool, size_t i, Scratch& s) {
@@ -190,30 +109,11 @@ void run_task(void* context, int task, int thread) {
   }
 }
 
-// The world's own records in the snapshot codec (world/snapshot_codec.h).
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, CharacterState>
-void fields(C& c, T& s) {
-  static_assert(sizeof(CharacterState) == 224, "CharacterState changed: update its snapshot fields");
-  c(s.id), c(s.heading), c(s.position), c(s.clock), c(s.anim), c(s.fsm), c(s.bounds);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, Command>
-void fields(C& c, T& m) {
-  static_assert(sizeof(Command) == 40, "Command changed: update its snapshot fields");
-  c(m.kind), c(m.id), c(m.value), c(m.f), c(m.v), c(m.dir);
-}
-
-constexpr char kMagic[8] = {'G', 'U', 'F', 'F', 'S', 'N', 'P', '1'};
-// 2: the canonical field-by-field codec (1 wrote records raw, padding included).
-constexpr uint32_t kVersion = 2;
-
 }  // namespace
 
 World::World(WorldOptions options, ThreadPool* pool) : options_(options), impl_(std::make_unique<Impl>(pool)) {
   impl_->commands.reserve(options.command_capacity);
   shot_results_.reserve(options.command_capacity);
-  impl_->by_id.push_back({});  // id 0 is "none"
 }
 
 World::~World() = default;
@@ -254,12 +154,15 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
     if (state < 0)
       return Error{std::string(type_name), 0, 0, "no state \"" + std::string(params.state) + "\""};
   }
-  if (impl_->next_id >= kMaxCharacterIds)
-    return Error{std::string(type_name), 0, 0,
-                 "this world has used all " + std::to_string(kMaxCharacterIds - 1) + " character ids"};
   Pool& pool = impl_->pools[ti];
+  const size_t i = pool.chars.size();
+  const CharacterId id = impl_->slots.acquire(static_cast<int32_t>(ti), static_cast<int32_t>(i));
+  if (id == kNoId)
+    return Error{std::string(type_name), 0, 0,
+                 "this world already holds the maximum of " + std::to_string(kMaxCharacters) +
+                     " live characters (kMaxCharacters); despawn some first"};
   CharacterState c;
-  c.id = impl_->next_id++;
+  c.id = id;
   c.position = params.position;
   c.heading = params.heading;
   c.fsm.state = state;
@@ -268,32 +171,31 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
   c.anim.play(type.sequences(), def.states()[size_t(state)].sequences[0]);
   pool.chars.push_back(c);
   pool.poses.resize(pool.chars.size() * 3 * pool.joints);
-  const size_t i = pool.chars.size() - 1;
   for (int b = 0; b < 3; ++b) {
     const auto bind = type.skeleton().bind_local();
     std::copy(bind.begin(), bind.end(), pool.block(i, b).begin());
   }
   finish_pose(type, pool.chars[i], pool.block(i, 0), pool.block(i, 1), pool.block(i, 2),
               impl_->scratch[0].pose);
-  impl_->by_id.push_back({static_cast<int32_t>(ti), static_cast<int32_t>(i)});
   return c.id;
 }
 
 bool World::despawn(CharacterId id) {
-  const Location* l = impl_->find(id);
+  const SlotTable::Slot* l = impl_->find(id);
   if (l == nullptr) return false;
-  const Location at = *l;
-  Pool& pool = impl_->pools[size_t(at.pool)];
-  const size_t i = size_t(at.index), last = pool.chars.size() - 1;
+  Pool& pool = impl_->pools[size_t(l->pool)];
+  const size_t i = size_t(l->index), last = pool.chars.size() - 1;
   if (i != last) {
     // Swap-remove: the last character takes the hole (its state and its pose block).
     pool.chars[i] = pool.chars[last];
     std::memmove(pool.block(i, 0).data(), pool.block(last, 0).data(), 3 * pool.joints * sizeof(Transform));
-    impl_->by_id[pool.chars[i].id].index = static_cast<int32_t>(i);
+    SlotTable::Slot* moved = impl_->slots.find(pool.chars[i].id);
+    GUFF_ASSERT(moved != nullptr && size_t(moved->index) == last);
+    moved->index = static_cast<int32_t>(i);
   }
   pool.chars.pop_back();
-  pool.poses.resize(pool.chars.size() * 3 * pool.joints);
-  impl_->by_id[id] = {};
+  pool.poses.resize(pool.chars.size() * 3 * pool.joints);  // keeps its capacity: no allocation
+  impl_->slots.release(id);
   return true;
 }
 
@@ -313,7 +215,7 @@ void World::character_ids(std::vector<CharacterId>& out) const {
 
 CharacterView World::view(CharacterId id) const {
   CharacterView v;
-  const Location* l = impl_->find(id);
+  const SlotTable::Slot* l = impl_->find(id);
   if (l == nullptr) return v;
   const Pool& pool = impl_->pools[size_t(l->pool)];
   const CharacterState& c = pool.chars[size_t(l->index)];
@@ -342,143 +244,12 @@ CharacterView World::view(CharacterId id) const {
   return v;
 }
 
-EntityId World::add_entity(EntityKind kind, Vec3 position) {
-  const EntityId id = impl_->next_entity++;
-  entities_.push_back({id, kind, position});
-  return id;
-}
-
-bool World::remove_entity(EntityId id) {
-  for (size_t i = 0; i < entities_.size(); ++i)
-    if (entities_[i].id == id) {
-      entities_.erase(entities_.begin() + static_cast<std::ptrdiff_t>(i));
-      return true;
-    }
-  return false;
-}
-
-bool World::move_entity(EntityId id, Vec3 position) {
-  for (const Entity& e : entities_)
-    if (e.id == id) {
-      Command c;
-      c.kind = Command::Kind::kMove;
-      c.id = id;
-      c.v = position;
-      impl_->commands.push_back(c);
-      return true;
-    }
-  return false;
-}
-
-bool World::fire(const Shot& shot) {
-  Command c;
-  c.kind = Command::Kind::kFire;
-  c.id = shot.shooter;
-  c.v = shot.origin;
-  c.dir = shot.direction;
-  c.f = shot.range;
-  impl_->commands.push_back(c);
-  return true;
-}
-
-bool World::damage(CharacterId id, int hits) {
-  if (!contains(id) || hits <= 0) return false;
-  Command c;
-  c.kind = Command::Kind::kDamage;
-  c.id = id;
-  c.value = hits;
-  impl_->commands.push_back(c);
-  return true;
-}
-
-bool World::send_event(CharacterId id, std::string_view event) {
-  const Location* l = impl_->find(id);
-  if (l == nullptr) return false;
-  const int32_t e = impl_->pools[size_t(l->pool)].type->fsm().find_event(event);
-  if (e < 0 || e >= 32) return false;
-  Command c;
-  c.kind = Command::Kind::kEvent;
-  c.id = id;
-  c.value = e;
-  impl_->commands.push_back(c);
-  return true;
-}
-
-bool World::force_state(CharacterId id, std::string_view state) {
-  const Location* l = impl_->find(id);
-  if (l == nullptr) return false;
-  const int32_t s = impl_->pools[size_t(l->pool)].type->fsm().find_state(state);
-  if (s < 0) return false;
-  Command c;
-  c.kind = Command::Kind::kForce;
-  c.id = id;
-  c.value = s;
-  impl_->commands.push_back(c);
-  return true;
-}
-
-bool World::set_transform(CharacterId id, Vec3 position, float heading) {
-  if (!contains(id)) return false;
-  Command c;
-  c.kind = Command::Kind::kTeleport;
-  c.id = id;
-  c.v = position;
-  c.f = heading;
-  impl_->commands.push_back(c);
-  return true;
-}
-
 TickStats World::tick(double dt) {
   Impl& w = *impl_;
   TickStats stats;
   shot_results_.clear();
   // Commands, serially and in order: everything that joins characters happens here.
-  for (const Command& cmd : w.commands) {
-    switch (cmd.kind) {
-      case Command::Kind::kMove:
-        for (Entity& e : entities_)
-          if (e.id == cmd.id) e.position = cmd.v;
-        break;
-      case Command::Kind::kFire: {
-        ShotResult r;
-        r.shooter = cmd.id;
-        CharacterState* best = nullptr;
-        for (Pool& p : w.pools)
-          for (CharacterState& c : p.chars) {
-            float s = 0.0f;
-            if (!behaviour::intersects_ray(behaviour::make_obb(c.bounds, world_of(c)), cmd.v, cmd.dir, cmd.f,
-                                           &s))
-              continue;
-            if (best == nullptr || s < r.distance || (s == r.distance && c.id < best->id)) {
-              best = &c;
-              r.distance = s;
-            }
-          }
-        if (best != nullptr) {
-          r.hit = best->id;
-          ++best->fsm.pending_hits;
-          ++stats.hits;
-        }
-        shot_results_.push_back(r);
-        break;
-      }
-      case Command::Kind::kDamage:
-        if (CharacterState* c = w.state(cmd.id)) c->fsm.pending_hits += cmd.value;
-        break;
-      case Command::Kind::kEvent:
-        if (CharacterState* c = w.state(cmd.id)) c->fsm.custom_events |= 1u << cmd.value;
-        break;
-      case Command::Kind::kForce:
-        if (CharacterState* c = w.state(cmd.id)) c->fsm.forced_state = cmd.value;
-        break;
-      case Command::Kind::kTeleport:
-        if (CharacterState* c = w.state(cmd.id)) {
-          c->position = cmd.v;
-          c->heading = cmd.f;
-        }
-        break;
-    }
-  }
+  detail::apply_commands(w, entities_, shot_results_, stats);
   w.commands.clear();
   ++tick_;
   w.in.dt = std::max(dt, 0.0);
@@ -499,7 +270,7 @@ TickStats World::tick(double dt) {
 
 bool World::sample_observed(CharacterId id, double fps, ObserveScratch& scratch, std::span<Transform> local_out,
                             std::span<Transform> model_out, ObservedInfo* info) const {
-  const Location* l = impl_->find(id);
+  const SlotTable::Slot* l = impl_->find(id);
   if (l == nullptr) return false;
   const Pool& pool = impl_->pools[size_t(l->pool)];
   const CharacterState& c = pool.chars[size_t(l->index)];
@@ -523,7 +294,7 @@ bool World::sample_observed(CharacterId id, double fps, ObserveScratch& scratch,
 }
 
 bool World::skin(CharacterId id, double fps, std::span<Vec3> out, SkinScratch& s) const {
-  const Location* l = impl_->find(id);
+  const SlotTable::Slot* l = impl_->find(id);
   if (l == nullptr) return false;
   const Pool& pool = impl_->pools[size_t(l->pool)];
   const CharacterState& c = pool.chars[size_t(l->index)];
@@ -591,154 +362,6 @@ void World::copy_frame(WorldFrame& out) const {
       offset += p.joints;
       out.characters.push_back(f);
     }
-}
-
-std::vector<uint8_t> World::save_snapshot_bytes() const {
-  snapshot::Writer w;
-  w.raw(kMagic, sizeof kMagic);
-  w(kVersion);
-  w(tick_)(time_)(impl_->next_id)(impl_->next_entity);
-  w.array(std::span<const Entity>(entities_));
-  w.array(std::span<const Command>(impl_->commands));
-  w.array(std::span<const ShotResult>(shot_results_));
-  w(uint64_t(impl_->pools.size()));
-  for (const Pool& p : impl_->pools) {
-    w.string(p.type->name());
-    w(uint64_t(p.joints));
-    w.array(std::span<const CharacterState>(p.chars));
-    w.array(std::span<const Transform>(p.poses));
-  }
-  return std::move(w.out);
-}
-
-namespace {
-
-bool finite(double v) { return std::isfinite(v); }
-bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
-// A restored record may only hold what the World itself could have produced: indices in range,
-// clocks finite and within their sequences. Returns what is wrong, or null.
-const char* check_record(const CharacterState& c, const CharacterType& type) {
-  const auto seqs = type.sequences();
-  const auto& fsm = type.fsm();
-  const auto player_ok = [&](const playback::Player& p) {
-    return p.sequence >= 0 && size_t(p.sequence) < seqs.size() && finite(p.frame) && p.frame >= 0.0 &&
-           p.frame <= double(seqs[size_t(p.sequence)].length()) + 1e-6 && p.cycles >= 0;
-  };
-  const playback::Blend& b = c.anim.blend;
-  if (!player_ok(c.anim.current)) return "current sequence or frame out of range";
-  if (b.active && !player_ok(c.anim.following)) return "following sequence or frame out of range";
-  if (!finite(b.elapsed) || b.elapsed < 0.0 || b.params.blend_frames < 0 || !finite(b.offset) ||
-      b.transition < -1 || b.transition >= int32_t(fsm.transitions().size()))
-    return "blend out of range";
-  if (c.fsm.state < 0 || size_t(c.fsm.state) >= fsm.states().size() || c.fsm.forced_state < -1 ||
-      c.fsm.forced_state >= int32_t(fsm.states().size()) || c.fsm.pending_hits < 0 ||
-      !finite(c.fsm.last_threat))
-    return "FSM state out of range";
-  if (!finite(c.position) || !std::isfinite(c.heading) || !finite(c.clock))
-    return "transform or clock not finite";
-  return nullptr;
-}
-
-}  // namespace
-
-Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
-  snapshot::Reader r(bytes);
-  const auto bad = [&r](const std::string& what) {
-    return Error{"snapshot", 0, 0, what + " (at byte " + std::to_string(r.at()) + ")"};
-  };
-  char magic[8];
-  uint32_t version = 0;
-  if (!r.raw(magic, sizeof magic) || std::memcmp(magic, kMagic, sizeof magic) != 0)
-    return bad("not a Guff snapshot (bad magic)");
-  if (!r(version).ok || version != kVersion)
-    return bad("unsupported snapshot version " + std::to_string(version) + " (this build reads " +
-               std::to_string(kVersion) + ")");
-  uint64_t tick = 0;
-  double time = 0.0;
-  CharacterId next_id = 0;
-  EntityId next_entity = 0;
-  std::vector<Entity> entities;
-  std::vector<Command> commands;
-  std::vector<ShotResult> shots;
-  uint64_t npools = 0;
-  r(tick)(time)(next_id)(next_entity);
-  r.array(entities);
-  r.array(commands);
-  r.array(shots);
-  r(npools);
-  if (!r.ok) return bad("truncated or damaged header");
-  if (next_id == 0 || next_id > kMaxCharacterIds || next_entity == 0 || !std::isfinite(time) || npools > types_.size())
-    return bad("invalid header");
-  for (const Entity& e : entities)
-    if (e.id == kNoId || e.id >= next_entity || uint8_t(e.kind) > 1 || !finite(e.position))
-      return bad("invalid entity record");
-  for (const Command& c : commands)
-    if (uint8_t(c.kind) > uint8_t(Command::Kind::kTeleport)) return bad("invalid queued command");
-  std::vector<Pool> pools(impl_->pools.size());
-  for (size_t i = 0; i < pools.size(); ++i) {
-    pools[i].type = impl_->pools[i].type;
-    pools[i].joints = impl_->pools[i].joints;
-  }
-  std::vector<Location> by_id(next_id);
-  std::vector<bool> seen_type(types_.size(), false);
-  for (uint64_t k = 0; k < npools; ++k) {
-    std::string name;
-    uint64_t joints = 0;
-    if (!r.string(name) || !r(joints).ok) return bad("truncated snapshot");
-    size_t ti = 0;
-    while (ti < types_.size() && types_[ti]->name() != name) ++ti;
-    if (ti == types_.size()) return bad("character type \"" + name + "\" is not registered in this world");
-    if (seen_type[ti]) return bad("character type \"" + name + "\" appears twice");
-    seen_type[ti] = true;
-    Pool& p = pools[ti];
-    if (joints != p.joints) return bad("character type \"" + name + "\" has a different joint count");
-    if (!r.array(p.chars, next_id) || !r.array(p.poses)) return bad("truncated snapshot");
-    if (p.poses.size() != p.chars.size() * 3 * p.joints)
-      return bad("pose data does not match the characters");
-    for (size_t i = 0; i < p.chars.size(); ++i) {
-      const CharacterState& c = p.chars[i];
-      if (c.id == kNoId || c.id >= next_id || by_id[c.id].pool >= 0)
-        return bad("invalid or repeated character id");
-      if (const char* why = check_record(c, *p.type))
-        return bad("character " + std::to_string(c.id) + ": " + why);
-      by_id[c.id] = {static_cast<int32_t>(ti), static_cast<int32_t>(i)};
-    }
-  }
-  if (r.left() != 0) return bad("trailing bytes after the snapshot");
-  tick_ = tick;
-  time_ = time;
-  entities_ = std::move(entities);
-  shot_results_ = std::move(shots);
-  impl_->commands = std::move(commands);
-  impl_->commands.reserve(options_.command_capacity);
-  impl_->next_id = next_id;
-  impl_->next_entity = next_entity;
-  impl_->pools = std::move(pools);
-  impl_->by_id = std::move(by_id);
-  return true;
-}
-
-Result<bool> World::save_snapshot(const std::string& path) const {
-  const std::vector<uint8_t> bytes = save_snapshot_bytes();
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (f) f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-  if (f) f.close();
-  if (!f) return Error{path, 0, 0, "cannot write file"};
-  return true;
-}
-
-Result<bool> World::load_snapshot(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return Error{path, 0, 0, "cannot open file"};
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  auto r = load_snapshot_bytes(bytes);
-  if (!r) {
-    Error e = r.error();
-    e.file = path;
-    return e;
-  }
-  return true;
 }
 
 }  // namespace guff::world

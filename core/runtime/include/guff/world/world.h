@@ -42,12 +42,37 @@
 namespace guff::world {
 
 
-// Ids are never reused within a World (and survive snapshots). 0 is "none".
+// Character ids: generational slots (they survive snapshots). 0 is "none".
+//
+//   bit 31 ........ 20 19 ............ 0
+//       generation       slot index
+//
+// A World keeps one slot per character it holds; despawn frees the slot and bumps its generation,
+// and a later spawn reuses it (the oldest free slot first: FIFO), so an id is a 32-bit number
+// (uint32 on the wire) and the World's memory is bounded by its peak live count, however many
+// characters it spawns over its life. Slot 0 is never used, so no id is 0 (kNoId). A stale id
+// (its character despawned, whether or not the slot is in use again) is unknown everywhere:
+// contains() and despawn() return false, view() returns type == nullptr, commands queue nothing.
+// A queued command whose character is gone by the next tick does nothing.
+//
+// Generations wrap after kCharacterGenerations uses of one slot: an id kept that long after its
+// character left names the slot's occupant of 4096 generations later. FIFO reuse spreads
+// despawns over every free slot, so with F free slots this takes at least 4096 * F despawns
+// after the id's own; a client holding ids that long must re-check them (e.g. on the state
+// stream). Ids are handed out in slot order while no slot is free: a world that never despawns
+// hands out 1, 2, 3, ... (generation 0).
 using CharacterId = uint32_t;
 using EntityId = uint32_t;
 inline constexpr uint32_t kNoId = 0;
-// Ids a World hands out over its life (the id -> character index is dense): spawn fails beyond.
-inline constexpr uint32_t kMaxCharacterIds = 1u << 24;
+inline constexpr uint32_t kCharacterSlotBits = 20;
+inline constexpr uint32_t kCharacterGenerations = 1u << (32 - kCharacterSlotBits);  // 4096
+// Characters a World holds at once (slots 1 .. 2^20 - 1): spawn fails beyond, with an Error.
+inline constexpr uint32_t kMaxCharacters = (1u << kCharacterSlotBits) - 1;  // 1,048,575
+inline constexpr uint32_t character_slot(CharacterId id) { return id & ((1u << kCharacterSlotBits) - 1); }
+inline constexpr uint32_t character_generation(CharacterId id) { return id >> kCharacterSlotBits; }
+// Entity ids count up from 1 and are not reused until the 32-bit counter wraps (after 2^32 - 1
+// add_entity calls); it then skips 0 and every id still in use. Entities are few and live in one
+// vector, so their memory is bounded by the live count already.
 
 struct WorldOptions {
   // What a transition requested while a blend runs does (playback/transition.h): interrupt
@@ -183,10 +208,12 @@ class World {
   std::span<const std::shared_ptr<const CharacterType>> types() const { return types_; }
 
   // ---- characters --------------------------------------------------------------------------
-  // Spawns a character of a registered type. Fails (Error message) on an unknown type or state.
-  // Allocates (its pose buffers); call it outside the hot loop.
+  // Spawns a character of a registered type. Fails (Error message) on an unknown type or state,
+  // or when kMaxCharacters are live. Allocates while the world grows past its peak (pose buffers,
+  // slot table); call it outside the hot loop.
   Result<CharacterId> spawn(std::string_view type, const SpawnParams& params = {});
-  // Removes a character; false when the id is unknown. Other characters keep their ids.
+  // Removes a character; false when the id is unknown or stale. Other characters keep their ids;
+  // this one's id is stale from now on (its slot is reused later under a new generation).
   bool despawn(CharacterId id);
   bool contains(CharacterId id) const;
   size_t num_characters() const;
@@ -249,10 +276,11 @@ class World {
   void copy_frame(WorldFrame& out) const;
 
   // ---- snapshots -------------------------------------------------------------------------------
-  // Writes the whole world state (ticks, time, ids, entities, every character's clocks, blend,
-  // FSM, life, transform and poses; queued commands too) to a binary file; restoring it into a
+  // Writes the whole world state (ticks, time, the id slot table, entities, every character's
+  // clocks, blend, FSM, life, transform and poses; queued commands too) to a binary file; restoring it into a
   // World with the same types registered gives bit-identical poses on every later tick.
-  // The format is in docs/processing.md ("guff.snapshot.v1").
+  // Restored, the world also hands out the same ids as the original would. The format is in
+  // docs/processing.md ("Snapshot format", version 3; version 2 files still load).
   Result<bool> save_snapshot(const std::string& path) const;
   Result<bool> load_snapshot(const std::string& path);
   // The same in memory.
