@@ -1,8 +1,10 @@
 // GUFF_ASSERT under the abort policy (the product's): prints file:line and the condition, then
 // aborts. This translation unit chooses the policy itself, before the header is included.
+// clang-format off
 #undef GUFF_ASSERT_POLICY
 #define GUFF_ASSERT_POLICY abort
 #include "guff/base/assert.h"
+// clang-format on
 
 #include <gtest/gtest.h>
 

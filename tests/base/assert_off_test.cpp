@@ -1,8 +1,10 @@
 // GUFF_ASSERT under the off policy: the condition is compiled away, never evaluated. This
 // translation unit chooses the policy itself, before the header is included.
+// clang-format off
 #undef GUFF_ASSERT_POLICY
 #define GUFF_ASSERT_POLICY off
 #include "guff/base/assert.h"
+// clang-format on
 
 #include <gtest/gtest.h>
 

@@ -9,6 +9,8 @@
 #include <string>
 #include <type_traits>
 
+#include "guff/base/thread_pool.h"
+
 namespace guff::test {
 namespace {
 
@@ -42,6 +44,53 @@ TEST(GuffAssert, EvaluatesTheConditionOnceAndAcceptsCommas) {
   EXPECT_EQ(calls, 1);
   GUFF_ASSERT(std::is_same_v<int, int>);  // a comma inside the condition
   EXPECT_THROW(GUFF_ASSERT(std::is_same_v<int, long>), AssertionError);
+}
+
+// Running a pool's job from inside one of its own tasks would deadlock (the workers are busy
+// running the caller) or overwrite the running job: the pool asserts instead. A one-thread pool
+// runs every task on the caller, so the exception comes back to the test.
+TEST(GuffAssert, ThreadPoolEnteredFromItsOwnTaskIsABrokenContract) {
+  ThreadPool pool(1);
+  struct Ctx {
+    ThreadPool* pool;
+    std::string what;
+    int ran = 0;
+  } ctx{&pool, {}, 0};
+  const auto nested = [](void* c, int, int) {
+    auto* x = static_cast<Ctx*>(c);
+    ++x->ran;
+    x->pool->run(
+        2, [](void*, int, int) {}, nullptr);
+  };
+  try {
+    pool.run(2, nested, &ctx);
+  } catch (const AssertionError& e) {
+    ctx.what = e.what();
+  }
+  EXPECT_EQ(ctx.ran, 1);
+  EXPECT_NE(ctx.what.find("GUFF_ASSERT(t_running != this) failed"), std::string::npos) << ctx.what;
+  ctx.what.clear();
+  try {
+    pool.run_each([](int, void* c) { static_cast<Ctx*>(c)->pool->run_each([](int, void*) {}, nullptr); },
+                  &ctx);
+  } catch (const AssertionError& e) {
+    ctx.what = e.what();
+  }
+  EXPECT_NE(ctx.what.find("t_running != this"), std::string::npos) << ctx.what;
+  // The pool is still usable afterwards, and another pool may be run from a task.
+  ThreadPool other(1);
+  ctx.pool = &other;
+  ctx.ran = 0;
+  pool.run(
+      2,
+      [](void* c, int, int) {
+        auto* x = static_cast<Ctx*>(c);
+        ++x->ran;
+        x->pool->run(
+            1, [](void*, int, int) {}, nullptr);
+      },
+      &ctx);
+  EXPECT_EQ(ctx.ran, 2);
 }
 
 #else

@@ -241,7 +241,7 @@ struct Churned {
       all.push_back(*w.spawn("soldier", p));
     }
     for (int i : {5, 1, 6}) EXPECT_TRUE(w.despawn(all[size_t(i)]));
-    all.push_back(*w.spawn("soldier"));  // slot 6, generation 1
+    all.push_back(*w.spawn("soldier"));                           // slot 6, generation 1
     for (int i : {0, 8}) EXPECT_TRUE(w.despawn(all[size_t(i)]));  // free: 2, 7, 1, 6 (gen 2)
     for (int t = 0; t < ticks; ++t) w.tick(kTick);
     w.character_ids(live);
@@ -433,6 +433,35 @@ TEST(SnapshotIds, Version2IdsBeyondTheSlotRangeAreRejectedClearly) {
   EXPECT_EQ(*b.spawn("soldier"), world::SlotTable::make_id(1, 1));
 }
 
+// Entity ids only wrap after 2^32 - 1 add_entity calls; a snapshot gets a world there at once.
+// The counter then skips 0 (kNoId) and the ids still in use.
+TEST(SnapshotIds, EntityIdsSkipZeroAndLiveIdsWhenTheCounterWraps) {
+  world::World a;
+  ASSERT_TRUE(a.add_type(soldier_type()).ok());
+  ASSERT_EQ(a.add_entity(world::EntityKind::kEnemy, Vec3(0.0f)), 1u);
+  ASSERT_EQ(a.add_entity(world::EntityKind::kPlayer, Vec3(0.0f)), 2u);
+  auto bytes = a.save_snapshot_bytes();
+  const size_t next_entity_at = kSlotTableAt + 8 + 8;  // no slots, no free list
+  ASSERT_EQ(bytes[next_entity_at], 3);
+  for (size_t i = 0; i < 4; ++i) bytes[next_entity_at + i] = 0xFF;  // next: 2^32 - 1
+  world::World b;
+  ASSERT_TRUE(b.add_type(soldier_type()).ok());
+  ASSERT_TRUE(b.load_snapshot_bytes(bytes).ok());
+  EXPECT_EQ(b.add_entity(world::EntityKind::kEnemy, Vec3(0.0f)), 0xFFFFFFFFu);
+  EXPECT_EQ(b.add_entity(world::EntityKind::kEnemy, Vec3(0.0f)), 3u);  // not 0, 1 or 2
+  ASSERT_TRUE(b.remove_entity(1));
+  const auto after = b.save_snapshot_bytes();
+  world::World c;
+  ASSERT_TRUE(c.add_type(soldier_type()).ok());
+  ASSERT_TRUE(c.load_snapshot_bytes(after).ok());  // ids above the counter are fine after a wrap
+  EXPECT_EQ(c.add_entity(world::EntityKind::kEnemy, Vec3(0.0f)), 4u);
+  // Repeated entity ids are not a state a World can reach.
+  auto twice = bytes;
+  const size_t first_entity = next_entity_at + 4 + 8;
+  twice[first_entity] = 2;  // entity 1 becomes a second entity 2
+  EXPECT_FALSE(b.load_snapshot_bytes(twice).ok());
+}
+
 TEST(SnapshotIds, UnknownVersionsNameBothReadableOnes) {
   world::World a;
   ASSERT_TRUE(a.add_type(soldier_type()).ok());
@@ -440,7 +469,8 @@ TEST(SnapshotIds, UnknownVersionsNameBothReadableOnes) {
   bytes[8] = 4;
   const auto r = a.load_snapshot_bytes(bytes);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("unsupported snapshot version 4 (this build reads 2 and 3)"), std::string::npos)
+  EXPECT_NE(r.error().message.find("unsupported snapshot version 4 (this build reads 2 and 3)"),
+            std::string::npos)
       << r.error().message;
 }
 

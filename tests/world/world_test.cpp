@@ -349,7 +349,9 @@ TEST(WorldApi, IdsSpawnDespawnFramesAndErrors) {
   EXPECT_FALSE(w.contains(a));
   EXPECT_EQ(w.view(a).type, nullptr);
   const auto d = *w.spawn("soldier");
-  EXPECT_GT(d, c);  // ids are not reused
+  EXPECT_NE(d, a);  // a's slot is reused under a new generation (world.h): a stays unknown
+  EXPECT_FALSE(w.contains(a));
+  EXPECT_NE(d, c);
   w.tick(kTick);
   EXPECT_EQ(w.num_characters(), 3u);
   world::WorldFrame frame;

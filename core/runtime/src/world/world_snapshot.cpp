@@ -75,7 +75,8 @@ const char* check_record(const CharacterState& c, const CharacterType& type) {
 std::vector<uint8_t> World::save_snapshot_bytes() const {
   const SlotTable& t = impl_->slots;
   std::vector<uint16_t> generations(t.size() - 1);
-  for (size_t s = 1; s < t.size(); ++s) generations[s - 1] = static_cast<uint16_t>(t.slot(uint32_t(s)).generation);
+  for (size_t s = 1; s < t.size(); ++s)
+    generations[s - 1] = static_cast<uint16_t>(t.slot(uint32_t(s)).generation);
   std::vector<uint32_t> free_slots;
   free_slots.reserve(t.free_count());
   t.for_each_free([&free_slots](uint32_t s) { free_slots.push_back(s); });
@@ -188,7 +189,8 @@ Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
       const CharacterState& c = p.chars[i];
       const uint32_t s = character_slot(c.id), g = character_generation(c.id);
       const uint32_t expected_g = version == kVersion && s >= 1 && s <= nslots ? generations[s - 1] : 0;
-      if (s == 0 || s > nslots || g != expected_g || used[s] != 0) return bad("invalid or repeated character id");
+      if (s == 0 || s > nslots || g != expected_g || used[s] != 0)
+        return bad("invalid or repeated character id");
       if (const char* why = check_record(c, *p.type))
         return bad("character " + std::to_string(c.id) + ": " + why);
       used[s] = 1;
@@ -215,7 +217,8 @@ Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
   table.reset(generations);
   for (size_t ti = 0; ti < pools.size(); ++ti)
     for (size_t i = 0; i < pools[ti].chars.size(); ++i)
-      table.set_live(character_slot(pools[ti].chars[i].id), static_cast<int32_t>(ti), static_cast<int32_t>(i));
+      table.set_live(character_slot(pools[ti].chars[i].id), static_cast<int32_t>(ti),
+                     static_cast<int32_t>(i));
   for (const uint32_t s : free_slots) table.push_free(s);
   tick_ = tick;
   time_ = time;

@@ -50,10 +50,12 @@ inline std::string assert_message(const char* condition, const char* file, int l
 }
 // The failure paths (cold, never return). Both always exist and neither depends on the policy, so
 // translation units compiled with different policies share them without breaking the ODR.
-[[noreturn, gnu::cold, gnu::noinline]] inline void assert_throw(const char* condition, const char* file, int line) {
+[[noreturn, gnu::cold, gnu::noinline]] inline void assert_throw(const char* condition, const char* file,
+                                                                int line) {
   throw AssertionError(assert_message(condition, file, line));
 }
-[[noreturn, gnu::cold, gnu::noinline]] inline void assert_abort(const char* condition, const char* file, int line) {
+[[noreturn, gnu::cold, gnu::noinline]] inline void assert_abort(const char* condition, const char* file,
+                                                                int line) {
   std::fprintf(stderr, "%s\n", assert_message(condition, file, line).c_str());
   std::fflush(stderr);
   std::abort();
@@ -67,9 +69,11 @@ inline std::string assert_message(const char* condition, const char* file, int l
 // commas, e.g. template arguments.)
 #define GUFF_ASSERT(...) static_cast<void>(sizeof(static_cast<bool>(__VA_ARGS__)))
 #elif GUFF_ASSERT_MODE == 2
-#define GUFF_ASSERT(...) \
-  (static_cast<bool>(__VA_ARGS__) ? static_cast<void>(0) : ::guff::detail::assert_throw(#__VA_ARGS__, __FILE__, __LINE__))
+#define GUFF_ASSERT(...)                                 \
+  (static_cast<bool>(__VA_ARGS__) ? static_cast<void>(0) \
+                                  : ::guff::detail::assert_throw(#__VA_ARGS__, __FILE__, __LINE__))
 #else
-#define GUFF_ASSERT(...) \
-  (static_cast<bool>(__VA_ARGS__) ? static_cast<void>(0) : ::guff::detail::assert_abort(#__VA_ARGS__, __FILE__, __LINE__))
+#define GUFF_ASSERT(...)                                 \
+  (static_cast<bool>(__VA_ARGS__) ? static_cast<void>(0) \
+                                  : ::guff::detail::assert_abort(#__VA_ARGS__, __FILE__, __LINE__))
 #endif
