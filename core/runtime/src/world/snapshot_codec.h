@@ -1,5 +1,5 @@
 #pragma once
-// The canonical byte codec of world snapshots ("guff.snapshot.v2", docs/processing.md): every
+// The canonical byte codec of world snapshots (version 3, docs/processing.md "Snapshot format"): every
 // record is written field by field, integers and IEEE-754 bit patterns in little-endian order, a
 // bool as one byte 0/1, no padding. So a state has exactly one byte string (two snapshots of the
 // same state are byte-identical, whatever the compiler's layout or the heap's old contents), and

@@ -293,7 +293,7 @@ class World {
 
   const WorldOptions& options() const { return options_; }
 
-  struct Impl;  // characters, pools and pose arenas (world.cpp); public for the update kernels
+  struct Impl;  // characters, id slots, pose arenas (world/world_internal.h); public for the update kernels
 
  private:
   WorldOptions options_;
