@@ -9,301 +9,13 @@
 #include <iterator>
 
 #include "guff/base/json.h"
+#include "guff/base/json_reader.h"
+#include "guff/base/suggest.h"
 
 namespace guff::server {
 namespace {
 
 namespace fs = std::filesystem;
-
-// ---- a strict JSON reader (RFC 8259) that remembers where each value and key starts -----------
-
-struct JsonMember;
-
-struct JsonValue {
-  enum class Type { kNull, kBool, kNumber, kString, kArray, kObject };
-  Type type = Type::kNull;
-  bool boolean = false;
-  double number = 0.0;
-  std::string text;                  // kString
-  std::vector<JsonValue> items;      // kArray
-  std::vector<JsonMember> members;   // kObject, in file order
-  int line = 0, column = 0;
-};
-
-struct JsonMember {
-  std::string key;
-  int line = 0, column = 0;  // of the key
-  JsonValue value;
-};
-
-class JsonReader {
- public:
-  JsonReader(std::string_view text, std::string file) : s_(text), file_(std::move(file)) {}
-
-  Result<JsonValue> document() {
-    JsonValue v;
-    skip_space();
-    if (!value(v, 0)) return error_;
-    skip_space();
-    if (i_ < s_.size()) {
-      fail("unexpected text after the JSON value");
-      return error_;
-    }
-    return v;
-  }
-
- private:
-  static constexpr int kMaxDepth = 32;
-
-  int column() const { return static_cast<int>(i_ - line_start_) + 1; }
-  bool fail(const std::string& message) {
-    error_ = Error{file_, line_, column(), "invalid JSON: " + message};
-    return false;
-  }
-  bool at_end() const { return i_ >= s_.size(); }
-  char peek() const { return s_[i_]; }
-
-  void skip_space() {
-    while (i_ < s_.size()) {
-      const char c = s_[i_];
-      if (c == '\n') {
-        ++i_;
-        ++line_;
-        line_start_ = i_;
-      } else if (c == ' ' || c == '\t' || c == '\r') {
-        ++i_;
-      } else {
-        break;
-      }
-    }
-  }
-
-  bool value(JsonValue& out, int depth) {
-    out.line = line_;
-    out.column = column();
-    if (at_end()) return fail("expected a value, got the end of the file");
-    const char c = peek();
-    if (c == '{') return object(out, depth);
-    if (c == '[') return array(out, depth);
-    if (c == '"') {
-      out.type = JsonValue::Type::kString;
-      return string(out.text);
-    }
-    if (c == '-' || (c >= '0' && c <= '9')) {
-      out.type = JsonValue::Type::kNumber;
-      return number(out.number);
-    }
-    for (const auto& [word, type, b] : {std::tuple{"true", JsonValue::Type::kBool, true},
-                                        std::tuple{"false", JsonValue::Type::kBool, false},
-                                        std::tuple{"null", JsonValue::Type::kNull, false}}) {
-      const std::string_view w(word);
-      if (s_.substr(i_, w.size()) == w) {
-        i_ += w.size();
-        out.type = type;
-        out.boolean = b;
-        return true;
-      }
-    }
-    return fail(std::string("expected a value, got '") + c + "'");
-  }
-
-  bool object(JsonValue& out, int depth) {
-    if (depth >= kMaxDepth) return fail("nested deeper than 32 levels");
-    out.type = JsonValue::Type::kObject;
-    ++i_;  // '{'
-    skip_space();
-    if (!at_end() && peek() == '}') {
-      ++i_;
-      return true;
-    }
-    while (true) {
-      skip_space();
-      JsonMember m;
-      m.line = line_;
-      m.column = column();
-      if (at_end() || peek() != '"') return fail("expected a string key");
-      if (!string(m.key)) return false;
-      for (const JsonMember& other : out.members) {
-        if (other.key == m.key) {
-          error_ = Error{file_, m.line, m.column,
-                         "duplicate key \"" + m.key + "\" (first at line " + std::to_string(other.line) + ")"};
-          return false;
-        }
-      }
-      skip_space();
-      if (at_end() || peek() != ':') return fail("expected ':' after the key");
-      ++i_;
-      skip_space();
-      if (!value(m.value, depth + 1)) return false;
-      out.members.push_back(std::move(m));
-      skip_space();
-      if (at_end()) return fail("expected ',' or '}', got the end of the file");
-      if (peek() == ',') {
-        ++i_;
-        continue;
-      }
-      if (peek() == '}') {
-        ++i_;
-        return true;
-      }
-      return fail(std::string("expected ',' or '}', got '") + peek() + "'");
-    }
-  }
-
-  bool array(JsonValue& out, int depth) {
-    if (depth >= kMaxDepth) return fail("nested deeper than 32 levels");
-    out.type = JsonValue::Type::kArray;
-    ++i_;  // '['
-    skip_space();
-    if (!at_end() && peek() == ']') {
-      ++i_;
-      return true;
-    }
-    while (true) {
-      skip_space();
-      JsonValue item;
-      if (!value(item, depth + 1)) return false;
-      out.items.push_back(std::move(item));
-      skip_space();
-      if (at_end()) return fail("expected ',' or ']', got the end of the file");
-      if (peek() == ',') {
-        ++i_;
-        continue;
-      }
-      if (peek() == ']') {
-        ++i_;
-        return true;
-      }
-      return fail(std::string("expected ',' or ']', got '") + peek() + "'");
-    }
-  }
-
-  static int hex_digit(char c) {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-  }
-
-  bool hex4(uint32_t& out) {
-    out = 0;
-    for (int k = 0; k < 4; ++k) {
-      const int d = at_end() ? -1 : hex_digit(peek());
-      if (d < 0) return fail("\\u needs four hex digits");
-      out = out * 16u + static_cast<uint32_t>(d);
-      ++i_;
-    }
-    return true;
-  }
-
-  static void append_utf8(std::string& out, uint32_t cp) {
-    if (cp < 0x80) {
-      out += static_cast<char>(cp);
-    } else if (cp < 0x800) {
-      out += static_cast<char>(0xC0 | (cp >> 6));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else if (cp < 0x10000) {
-      out += static_cast<char>(0xE0 | (cp >> 12));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    } else {
-      out += static_cast<char>(0xF0 | (cp >> 18));
-      out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
-      out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
-      out += static_cast<char>(0x80 | (cp & 0x3F));
-    }
-  }
-
-  bool string(std::string& out) {
-    ++i_;  // '"'
-    while (true) {
-      if (at_end()) return fail("unterminated string");
-      const char c = peek();
-      if (c == '"') {
-        ++i_;
-        return true;
-      }
-      if (static_cast<unsigned char>(c) < 0x20) return fail("control character in a string (escape it)");
-      if (c != '\\') {
-        out += c;
-        ++i_;
-        continue;
-      }
-      ++i_;
-      if (at_end()) return fail("unterminated string");
-      const char e = peek();
-      ++i_;
-      switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
-        case 'u': {
-          uint32_t cp = 0;
-          if (!hex4(cp)) return false;
-          if (cp >= 0xD800 && cp <= 0xDBFF) {
-            uint32_t low = 0;
-            if (s_.substr(i_, 2) != "\\u") return fail("a high surrogate must be followed by \\u and a low one");
-            i_ += 2;
-            if (!hex4(low)) return false;
-            if (low < 0xDC00 || low > 0xDFFF) return fail("a high surrogate must be followed by a low one");
-            cp = 0x10000 + ((cp - 0xD800) << 10) + (low - 0xDC00);
-          } else if (cp >= 0xDC00 && cp <= 0xDFFF) {
-            return fail("a low surrogate without a high one");
-          }
-          append_utf8(out, cp);
-          break;
-        }
-        default:
-          --i_;
-          return fail(std::string("unknown escape '\\") + e + "'");
-      }
-    }
-  }
-
-  bool number(double& out) {
-    const size_t start = i_;
-    auto digits = [&] {
-      const size_t from = i_;
-      while (!at_end() && peek() >= '0' && peek() <= '9') ++i_;
-      return i_ - from;
-    };
-    if (peek() == '-') ++i_;
-    if (!at_end() && peek() == '0') {
-      ++i_;
-    } else if (digits() == 0) {
-      return fail("a number needs digits");
-    }
-    if (!at_end() && peek() == '.') {
-      ++i_;
-      if (digits() == 0) return fail("a number needs digits after '.'");
-    }
-    if (!at_end() && (peek() == 'e' || peek() == 'E')) {
-      ++i_;
-      if (!at_end() && (peek() == '+' || peek() == '-')) ++i_;
-      if (digits() == 0) return fail("a number needs digits in its exponent");
-    }
-    const char* first = s_.data() + start;
-    const char* last = s_.data() + i_;
-    const auto [end, ec] = std::from_chars(first, last, out);
-    if (ec != std::errc() || end != last || !std::isfinite(out)) {
-      i_ = start;
-      return fail("number out of range");
-    }
-    return true;
-  }
-
-  std::string_view s_;
-  std::string file_;
-  size_t i_ = 0;
-  int line_ = 1;
-  size_t line_start_ = 0;
-  Error error_;
-};
 
 // ---- the settings --------------------------------------------------------------------------
 
@@ -354,51 +66,11 @@ std::string format_number(double d) {
   return std::string(buf, r.ptr);
 }
 
-std::string describe(const JsonValue& v) {
-  switch (v.type) {
-    case JsonValue::Type::kNull: return "null";
-    case JsonValue::Type::kBool: return v.boolean ? "true" : "false";
-    case JsonValue::Type::kNumber: return "the number " + format_number(v.number);
-    case JsonValue::Type::kString: {
-      std::string s = "the string ";
-      append_json_string(s, v.text);
-      return s;
-    }
-    case JsonValue::Type::kArray: return "an array";
-    case JsonValue::Type::kObject: return "an object";
-  }
-  return "?";
-}
-
-size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0u : 1u)});
-      diagonal = up;
-    }
-  }
-  return row[b.size()];
-}
-
 // " (did you mean \"tick_rate\"?)" for a near miss (a dash for an underscore, a typo or two).
 std::string suggestion(std::string_view key) {
-  std::string normal(key);
-  std::replace(normal.begin(), normal.end(), '-', '_');
-  const Setting* best = nullptr;
-  size_t best_distance = 3;
-  for (const Setting& s : settings()) {
-    const size_t d = edit_distance(normal, s.key);
-    if (d < best_distance) {
-      best = &s;
-      best_distance = d;
-    }
-  }
-  return best ? std::string(" (did you mean \"") + best->key + "\"?)" : std::string();
+  std::vector<std::string_view> keys;
+  for (const Setting& s : settings()) keys.emplace_back(s.key);
+  return did_you_mean(key, keys);
 }
 
 bool valid_listen(const std::string& s) {
@@ -424,8 +96,8 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
   using T = JsonValue::Type;
   switch (s.kind) {
     case Kind::kListen:
-      if (v.type != T::kString) return "expected a string HOST:PORT, got " + describe(v);
-      if (!valid_listen(v.text)) return "expected HOST:PORT with a port in 0..65535, got " + describe(v);
+      if (v.type != T::kString) return "expected a string HOST:PORT, got " + describe_json(v);
+      if (!valid_listen(v.text)) return "expected HOST:PORT with a port in 0..65535, got " + describe_json(v);
       config.*s.text = v.text;
       return {};
     case Kind::kPath:
@@ -433,16 +105,16 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
         config.*s.text = "";
         return {};
       }
-      if (v.type != T::kString) return "expected a path (a string) or null, got " + describe(v);
+      if (v.type != T::kString) return "expected a path (a string) or null, got " + describe_json(v);
       if (v.text.find('\0') != std::string::npos) return "a path cannot hold a NUL character";
       config.*s.text = resolve_path(v.text, base_dir);
       return {};
     case Kind::kPaths: {
-      if (v.type != T::kArray) return "expected an array of paths (strings), got " + describe(v);
+      if (v.type != T::kArray) return "expected an array of paths (strings), got " + describe_json(v);
       if (v.items.size() > 64) return "at most 64 character types";
       std::vector<std::string> paths;
       for (const JsonValue& item : v.items) {
-        if (item.type != T::kString || item.text.empty()) return "expected a path (a non-empty string), got " + describe(item);
+        if (item.type != T::kString || item.text.empty()) return "expected a path (a non-empty string), got " + describe_json(item);
         if (item.text.find('\0') != std::string::npos) return "a path cannot hold a NUL character";
         paths.push_back(resolve_path(item.text, base_dir));
       }
@@ -450,13 +122,13 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
       return {};
     }
     case Kind::kBool:
-      if (v.type != T::kBool) return "expected true or false, got " + describe(v);
+      if (v.type != T::kBool) return "expected true or false, got " + describe_json(v);
       config.*s.boolean = v.boolean;
       return {};
     case Kind::kNumber:
     case Kind::kInteger: {
       const bool integer = s.kind == Kind::kInteger;
-      if (v.type != T::kNumber) return std::string(integer ? "expected an integer" : "expected a number") + ", got " + describe(v);
+      if (v.type != T::kNumber) return std::string(integer ? "expected an integer" : "expected a number") + ", got " + describe_json(v);
       if (integer && v.number != std::floor(v.number)) return "expected an integer, got " + format_number(v.number);
       if (v.number < s.min || v.number > s.max)
         return "must be in [" + format_number(s.min) + ", " + format_number(s.max) + "], got " + format_number(v.number);
@@ -472,17 +144,17 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
 
 Result<GuffdConfig> parse_guffd_config(std::string_view text, const std::string& file, const std::string& base_dir,
                                        GuffdConfig config) {
-  auto doc = JsonReader(text, file).document();
+  auto doc = read_json(text, file);
   if (!doc.ok()) return doc.error();
   const JsonValue& root = *doc;
   if (root.type != JsonValue::Type::kObject)
-    return Error{file, root.line, root.column, "a guffd config is one JSON object, got " + describe(root)};
+    return Error{file, root.line, root.column, "a guffd config is one JSON object, got " + describe_json(root)};
   for (const JsonMember& m : root.members) {
     const JsonValue& v = m.value;
     if (m.key == "format") {
       if (v.type != JsonValue::Type::kString || v.text != kGuffdConfigFormat)
         return Error{file, v.line, v.column,
-                     std::string("format: expected \"") + kGuffdConfigFormat + "\", got " + describe(v)};
+                     std::string("format: expected \"") + kGuffdConfigFormat + "\", got " + describe_json(v)};
       continue;
     }
     const auto& table = settings();

@@ -14,8 +14,9 @@
 // "types" (flag: --types A.json,B.json) lists character configurations (guff.config.v1 JSON, the
 // format `guff tune plan` writes) loaded as character types besides the built-in soldier.
 //
-// Unknown keys, duplicate keys, wrong types and out-of-range values are errors naming the file,
-// line:column and key. Relative paths in a file resolve against the file's directory; relative
+// The file is read by the strict reader of guff/base/json_reader.h (RFC 8259; invalid UTF-8,
+// lone surrogates and duplicate keys are errors). Unknown keys, wrong types and out-of-range values
+// are errors naming the file, line:column and key. Relative paths in a file resolve against the file's directory; relative
 // paths in flags against the working directory; both are made absolute. An empty string or null
 // path means "not set".
 

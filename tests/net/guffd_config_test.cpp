@@ -127,6 +127,14 @@ TEST(GuffdConfig, StringEscapesDecodeToUtf8) {
   EXPECT_NE(error_of(R"({"token_file": "\ude00"})"), "");  // a lone low surrogate
 }
 
+// The reader is guff/base/json_reader.h: text that is not UTF-8 is an error where it breaks.
+TEST(GuffdConfig, InvalidUtf8IsRejected) {
+  EXPECT_EQ(error_of("{\"token_file\": \"t\xe9st\"}"), "guffd.json:1:18: invalid JSON: invalid UTF-8 (byte 0xE9)");
+  EXPECT_EQ(error_of("{\n  \"types\": [\"a\xed\xa0\x80.json\"]}"),
+            "guffd.json:2:15: invalid JSON: invalid UTF-8 (byte 0xED)");  // an encoded surrogate
+  EXPECT_EQ(error_of("{\"k\xff\": 1}"), "guffd.json:1:4: invalid JSON: invalid UTF-8 (byte 0xFF)");
+}
+
 TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   auto r = parse(R"({"tick_rate": 30, "demo": true, "token_file": "tokens.txt"})");
   ASSERT_TRUE(r.ok());
