@@ -374,7 +374,7 @@ int check_main(int argc, char** argv, int first) {
     const std::string out = config::check_report_json(report);
     std::fwrite(out.data(), 1, out.size(), stdout);
   } else {
-    for (const auto& e : report.errors) std::fprintf(stderr, "%s: %s\n", report.file.c_str(), e.to_string().c_str());
+    for (const auto& e : report.errors) std::fprintf(stderr, "%s\n", e.located(report.file).c_str());
     for (const auto& w : report.warnings)
       std::printf("warning: %s\n  fix: %s\n", w.message.c_str(), w.fix.c_str());
     if (report.errors.empty())

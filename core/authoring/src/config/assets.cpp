@@ -143,6 +143,7 @@ CheckReport check_character(const std::string& path, const tuning::Progress& pro
   }
   CharacterAssets assets;
   report.errors = load_assets(file.character, assets);
+  locate(report.errors, file.character.positions);  // "sequences[1].anim" -> where that anim is
   if (!report.errors.empty()) return report;
   analyze_character(file.character.config, assets, report, progress);
   return report;
@@ -158,7 +159,7 @@ std::string check_report_json(const CheckReport& r) {
   w.field("clean", r.errors.empty() && r.warnings.empty());
   w.key("errors").begin_array();
   for (const FieldError& e : r.errors)
-    w.begin_object().field("path", e.path).field("message", e.message).field("text", r.file + ": " + e.to_string()).end_object();
+    w.begin_object().field("path", e.path).field("message", e.message).field("text", e.located(r.file)).end_object();
   w.end_array();
   w.key("warnings").begin_array();
   for (const tuning::Warning& x : r.warnings) {

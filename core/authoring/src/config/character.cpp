@@ -8,6 +8,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "guff/base/suggest.h"
+
 namespace guff::config {
 namespace {
 
@@ -17,36 +19,10 @@ constexpr int kMaxStartFrame = 100000000;
 
 std::string in_quotes(std::string_view s) { return "\"" + std::string(s) + "\""; }
 
-// Levenshtein distance, for "did you mean" hints (names are short).
-size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diag = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t up = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diag = up;
-    }
-  }
-  return row[b.size()];
-}
-
-template <typename Names>
-std::string unknown_name(std::string_view kind, std::string_view name, const Names& names) {
-  std::string msg = "no " + std::string(kind) + " named " + in_quotes(name);
-  std::string best;
-  size_t best_d = 3;
-  for (const auto& n : names) {
-    const size_t d = edit_distance(name, n);
-    if (d < best_d && d < std::max<size_t>(n.size(), 1)) {
-      best_d = d;
-      best = n;
-    }
-  }
-  if (!best.empty()) msg += " (did you mean " + in_quotes(best) + "?)";
-  return msg;
+// "no sequence named \"runn\" (did you mean \"run\"?)".
+std::string unknown_name(std::string_view kind, std::string_view name, const std::vector<std::string>& names) {
+  std::vector<std::string_view> candidates(names.begin(), names.end());
+  return "no " + std::string(kind) + " named " + in_quotes(name) + did_you_mean(name, candidates);
 }
 
 class Validator {
@@ -213,42 +189,19 @@ class Validator {
   std::vector<FieldError> errors_;
 };
 
-// Protobuf's JSON errors read "INVALID_ARGUMENT:sequences[0]: Cannot find field." in 3.21; keep
-// the path in front when there is one and drop the status code.
-FieldError from_protobuf_status(std::string text) {
-  for (const char* code : {"INVALID_ARGUMENT:", "INVALID_ARGUMENT: "})
-    if (text.rfind(code, 0) == 0) text.erase(0, std::string_view(code).size());
-  while (!text.empty() && text.front() == ' ') text.erase(0, 1);
-  return FieldError{"", text.empty() ? "not valid JSON for a guff.config.v1.Character" : text};
-}
-
-std::string join(const std::vector<FieldError>& errors) {
-  std::string s;
-  for (size_t i = 0; i < errors.size(); ++i) {
-    if (i) s += '\n';
-    s += errors[i].to_string();
-  }
-  return s;
-}
-
 }  // namespace
-
-std::vector<FieldError> parse_character_json(std::string_view json, v1::Character& out) {
-  out.Clear();
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(std::string(json), &out, options);
-  if (!status.ok()) return {from_protobuf_status(std::string(status.message()))};
-  return {};
-}
 
 std::vector<FieldError> validate_character(const v1::Character& character) { return Validator(character).run(); }
 
 Result<v1::Character> parse_character(std::string_view json, std::string_view file_name) {
   v1::Character c;
-  auto errors = parse_character_json(json, c);
-  if (errors.empty()) errors = validate_character(c);
-  if (!errors.empty()) return Error{std::string(file_name), 0, 0, join(errors)};
+  FieldPositions positions;
+  auto errors = parse_character_json(json, c, &positions);
+  if (errors.empty()) {
+    errors = validate_character(c);
+    locate(errors, positions);
+  }
+  if (!errors.empty()) return field_errors_to_error(std::string(file_name), errors);
   return c;
 }
 
@@ -291,8 +244,11 @@ CharacterFile read_character_file(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   LoadedCharacter& c = f.character;
-  f.errors = parse_character_json(text.str(), c.config);
-  if (f.errors.empty()) f.errors = validate_character(c.config);
+  f.errors = parse_character_json(text.str(), c.config, &c.positions);
+  if (f.errors.empty()) {
+    f.errors = validate_character(c.config);
+    locate(f.errors, c.positions);
+  }
   if (!f.errors.empty()) return f;
   c.file = path;
   const std::string parent = std::filesystem::path(path).parent_path().string();
@@ -304,7 +260,7 @@ CharacterFile read_character_file(const std::string& path) {
 
 Result<LoadedCharacter> load_character(const std::string& path) {
   CharacterFile f = read_character_file(path);
-  if (!f.errors.empty()) return Error{path, 0, 0, join(f.errors)};
+  if (!f.errors.empty()) return field_errors_to_error(path, f.errors);
   return std::move(f.character);
 }
 

@@ -8,9 +8,7 @@ namespace guff::config {
 namespace {
 
 Error field_errors(const std::string& file, const std::vector<FieldError>& errors) {
-  std::string text;
-  for (const FieldError& e : errors) text += (text.empty() ? "" : "\n") + e.to_string();
-  return Error{file, 0, 0, text};
+  return field_errors_to_error(file, errors);
 }
 
 behaviour::FsmSpec fsm_spec(const v1::Character& c) {
@@ -77,7 +75,10 @@ Result<std::shared_ptr<const world::CharacterType>> load_character_type(const st
   auto loaded = load_character(json_path);
   if (!loaded) return loaded.error();
   CharacterAssets assets;
-  if (const auto errors = load_assets(*loaded, assets); !errors.empty()) return field_errors(json_path, errors);
+  if (auto errors = load_assets(*loaded, assets); !errors.empty()) {
+    locate(errors, loaded->positions);
+    return field_errors(json_path, errors);
+  }
   return build_character_type(loaded->config, assets);
 }
 
