@@ -114,7 +114,8 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
       if (v.items.size() > 64) return "at most 64 character types";
       std::vector<std::string> paths;
       for (const JsonValue& item : v.items) {
-        if (item.type != T::kString || item.text.empty()) return "expected a path (a non-empty string), got " + describe_json(item);
+        if (item.type != T::kString || item.text.empty())
+          return "expected a path (a non-empty string), got " + describe_json(item);
         if (item.text.find('\0') != std::string::npos) return "a path cannot hold a NUL character";
         paths.push_back(resolve_path(item.text, base_dir));
       }
@@ -128,7 +129,8 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
     case Kind::kNumber:
     case Kind::kInteger: {
       const bool integer = s.kind == Kind::kInteger;
-      if (v.type != T::kNumber) return std::string(integer ? "expected an integer" : "expected a number") + ", got " + describe_json(v);
+      if (v.type != T::kNumber)
+        return std::string(integer ? "expected an integer" : "expected a number") + ", got " + describe_json(v);
       if (integer && v.number != std::floor(v.number)) return "expected an integer, got " + format_number(v.number);
       if (v.number < s.min || v.number > s.max)
         return "must be in [" + format_number(s.min) + ", " + format_number(s.max) + "], got " + format_number(v.number);

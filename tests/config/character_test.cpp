@@ -318,6 +318,8 @@ TEST(ConfigFiles, AssetsAreCheckedAgainstTheConfiguration) {
               "w.json:6:56: sequences[1].segments: has 3 values but run.md5anim has 5 keyframes: give 4 values (one per "
               "keyframe pair) or none");
     EXPECT_EQ(r.exit_code(), 1);
+    const std::string json = check_report_json(r);  // guff tune check --json
+    EXPECT_NE(json.find("\"line\":6,\"column\":56,"), std::string::npos) << json;
   }
   {
     const std::string dir = make_folder(with(kValid, "\"start_frame\": 3", "\"start_frame\": 300"));

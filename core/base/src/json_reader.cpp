@@ -158,7 +158,9 @@ class Reader {
   bool too_deep() { return fail("nested deeper than " + std::to_string(max_depth_) + " levels"); }
 
   // On an error inside a member or an item, the path is built while the calls unwind.
-  void inside_key(const std::string& key) { path_ = path_.empty() || path_[0] == '[' ? key + path_ : key + "." + path_; }
+  void inside_key(const std::string& key) {
+    path_ = path_.empty() || path_[0] == '[' ? key + path_ : key + "." + path_;
+  }
   void inside_item(size_t index) {
     path_ = "[" + std::to_string(index) + "]" + (path_.empty() || path_[0] == '[' ? "" : ".") + path_;
   }

@@ -159,7 +159,13 @@ std::string check_report_json(const CheckReport& r) {
   w.field("clean", r.errors.empty() && r.warnings.empty());
   w.key("errors").begin_array();
   for (const FieldError& e : r.errors)
-    w.begin_object().field("path", e.path).field("message", e.message).field("text", e.located(r.file)).end_object();
+    w.begin_object()
+        .field("path", e.path)
+        .field("message", e.message)
+        .field("line", e.line)
+        .field("column", e.column)
+        .field("text", e.located(r.file))
+        .end_object();
   w.end_array();
   w.key("warnings").begin_array();
   for (const tuning::Warning& x : r.warnings) {

@@ -67,7 +67,8 @@ class MessageReader {
  private:
   static std::string oneof_members(const pb::OneofDescriptor* o) {
     std::string s;
-    for (int i = 0; i < o->field_count(); ++i) s += (i == 0 ? "" : i + 1 == o->field_count() ? " and " : ", ") + o->field(i)->name();
+    for (int i = 0; i < o->field_count(); ++i)
+      s += (i == 0 ? "" : i + 1 == o->field_count() ? " and " : ", ") + o->field(i)->name();
     return s;
   }
 
@@ -135,7 +136,8 @@ class MessageReader {
         const pb::EnumValueDescriptor* value = e->FindValueByName(v.text);
         if (value == nullptr) {
           const std::string hint = did_you_mean(v.text, names);
-          return fail(path, v, "unknown " + e->name() + " " + quoted(v.text) + (hint.empty() ? " (one of " + list + ")" : hint));
+          return fail(path, v,
+                      "unknown " + e->name() + " " + quoted(v.text) + (hint.empty() ? " (one of " + list + ")" : hint));
         }
         if (add) r->AddEnumValue(&out, f, value->number());
         else r->SetEnumValue(&out, f, value->number());
@@ -163,8 +165,11 @@ class MessageReader {
         const int64_t hi = wide ? std::numeric_limits<int64_t>::max() : std::numeric_limits<int32_t>::max();
         int64_t n = 0;
         if (!integer_ok(json_integer(v, lo, hi, n), v, path, std::to_string(lo), std::to_string(hi))) return;
-        if (wide) add ? r->AddInt64(&out, f, n) : r->SetInt64(&out, f, n);
-        else add ? r->AddInt32(&out, f, static_cast<int32_t>(n)) : r->SetInt32(&out, f, static_cast<int32_t>(n));
+        const auto n32 = static_cast<int32_t>(n);  // in range when !wide
+        if (wide && add) r->AddInt64(&out, f, n);
+        else if (wide) r->SetInt64(&out, f, n);
+        else if (add) r->AddInt32(&out, f, n32);
+        else r->SetInt32(&out, f, n32);
         return;
       }
       case C::CPPTYPE_UINT32:
@@ -173,8 +178,11 @@ class MessageReader {
         const uint64_t hi = wide ? std::numeric_limits<uint64_t>::max() : std::numeric_limits<uint32_t>::max();
         uint64_t n = 0;
         if (!integer_ok(json_unsigned(v, hi, n), v, path, "0", std::to_string(hi))) return;
-        if (wide) add ? r->AddUInt64(&out, f, n) : r->SetUInt64(&out, f, n);
-        else add ? r->AddUInt32(&out, f, static_cast<uint32_t>(n)) : r->SetUInt32(&out, f, static_cast<uint32_t>(n));
+        const auto n32 = static_cast<uint32_t>(n);  // in range when !wide
+        if (wide && add) r->AddUInt64(&out, f, n);
+        else if (wide) r->SetUInt64(&out, f, n);
+        else if (add) r->AddUInt32(&out, f, n32);
+        else r->SetUInt32(&out, f, n32);
         return;
       }
     }
