@@ -5,6 +5,7 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+include(GNUInstallDirs)
 
 # Every binary of every preset lands in build/<preset>/bin.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
@@ -30,6 +31,8 @@ add_subdirectory(proto)
 add_subdirectory(core)
 add_subdirectory(client)
 add_subdirectory(server)
+# find_package(guff CONFIG) for projects outside the tree: the export set and package files.
+include(cmake/GuffPackage.cmake)
 
 if(GUFF_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -5,13 +5,15 @@ add_library(guff_client STATIC ${GUFF_CLIENT_LIB_SOURCES})
 add_library(guff::client ALIAS guff_client)
 set_target_properties(guff_client PROPERTIES EXPORT_NAME client POSITION_INDEPENDENT_CODE ON)
 target_include_directories(guff_client
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include> $<INSTALL_INTERFACE:include>
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/lib/src)
+target_compile_features(guff_client PUBLIC cxx_std_20)
 target_link_libraries(guff_client PUBLIC guff::wire guff::grpc PRIVATE $<BUILD_INTERFACE:guff_options>)
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/lib/include/guff DESTINATION include)
+install(TARGETS guff_client EXPORT guffTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/lib/include/guff DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # guff: the command-line tool (offline subcommands on the layers, online ones on guff::client).
 file(GLOB GUFF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(guff ${GUFF_CLI_SOURCES})
 target_link_libraries(guff PRIVATE guff::authoring guff::client guff_options)
-install(TARGETS guff RUNTIME DESTINATION bin)
+install(TARGETS guff RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

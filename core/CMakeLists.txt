@@ -16,14 +16,21 @@ function(guff_add_layer name dir)
   add_library(guff::${name} ALIAS guff_${name})
   set_target_properties(guff_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
   target_include_directories(guff_${name}
-    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${dir}/include> $<INSTALL_INTERFACE:include>
+    PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${dir}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
     PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/src)
+  # The headers are C++20 (span, designated initialisers): say so to every consumer, installed too.
+  target_compile_features(guff_${name} PUBLIC cxx_std_20)
   target_link_libraries(guff_${name} PUBLIC ${A_PUBLIC} PRIVATE ${A_PRIVATE} $<BUILD_INTERFACE:guff_options>)
-  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/include/guff DESTINATION include)
+  install(TARGETS guff_${name} EXPORT guffTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/include/guff DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
 guff_add_layer(base base PUBLIC glm::glm Threads::Threads)
 target_compile_definitions(guff_base PUBLIC GLM_FORCE_XYZW_ONLY GLM_FORCE_SIZE_T_LENGTH)
+if(GUFF_SANITIZE)
+  # Libraries built with the sanitizers need them at link time: an installed asan build says so.
+  target_link_options(guff_base INTERFACE $<INSTALL_INTERFACE:-fsanitize=address,undefined>)
+endif()
 guff_add_layer(md5 md5 PUBLIC guff::base)
 guff_add_layer(runtime runtime PUBLIC guff::md5)
 guff_add_layer(authoring authoring PUBLIC guff::runtime guff::proto_config)

@@ -12,7 +12,7 @@ function(guff_proto_library name)
   add_library(guff::${short} ALIAS ${name})
   set_target_properties(${name} PROPERTIES EXPORT_NAME ${short} POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(${name} PUBLIC ${A_LINK} PRIVATE $<BUILD_INTERFACE:guff_options_generated>)
-  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${GUFF_PROTO_OUT}> $<INSTALL_INTERFACE:include>)
+  target_include_directories(${name} PUBLIC $<BUILD_INTERFACE:${GUFF_PROTO_OUT}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 endfunction()
 
 set(GUFF_CONFIG_PROTOS ${CMAKE_CURRENT_SOURCE_DIR}/guff/config/v1/character.proto)
@@ -32,6 +32,7 @@ protobuf_generate(TARGET guff_grpc LANGUAGE grpc PROTOS ${GUFF_V1_PROTOS}
   PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${GUFF_PROTO_OUT})
 
-install(DIRECTORY ${GUFF_PROTO_OUT}/guff DESTINATION include FILES_MATCHING PATTERN "*.pb.h")
-install(FILES ${GUFF_CONFIG_PROTOS} DESTINATION share/guff/proto/guff/config/v1)
-install(FILES ${GUFF_V1_PROTOS} DESTINATION share/guff/proto/guff/v1)
+install(TARGETS guff_proto_config guff_proto guff_grpc EXPORT guffTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${GUFF_PROTO_OUT}/guff DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.pb.h")
+install(FILES ${GUFF_CONFIG_PROTOS} DESTINATION ${CMAKE_INSTALL_DATADIR}/guff/proto/guff/config/v1)
+install(FILES ${GUFF_V1_PROTOS} DESTINATION ${CMAKE_INSTALL_DATADIR}/guff/proto/guff/v1)
