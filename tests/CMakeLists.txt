@@ -14,3 +14,30 @@ target_compile_definitions(guff_tests PRIVATE
   GUFF_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(guff_tests guff)
 gtest_discover_tests(guff_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# sdk_consumer: an installed Guff works for a project outside the tree (tests/consumer). Installs
+# this build tree into build/<preset>/sdk-consumer/prefix, builds tests/consumer against it with
+# the same compiler, generator and build type (and, under GUFF_SANITIZE, the same sanitizer flags:
+# the libraries need them at link time and the consumer's own code is checked too), runs it.
+set(GUFF_CONSUMER_FLAGS "")
+if(GUFF_SANITIZE)
+  set(GUFF_CONSUMER_FLAGS "-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer")
+endif()
+set(GUFF_CONSUMER_LAUNCHER "${CMAKE_CXX_COMPILER_LAUNCHER}")
+if(NOT GUFF_CONSUMER_LAUNCHER AND DEFINED ENV{CMAKE_CXX_COMPILER_LAUNCHER})
+  set(GUFF_CONSUMER_LAUNCHER "$ENV{CMAKE_CXX_COMPILER_LAUNCHER}")
+endif()
+add_test(NAME sdk_consumer COMMAND ${CMAKE_COMMAND}
+  -DGUFF_BUILD_DIR=${CMAKE_BINARY_DIR}
+  -DWORK_DIR=${CMAKE_BINARY_DIR}/sdk-consumer
+  -DCONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer
+  -DGENERATOR=${CMAKE_GENERATOR}
+  -DMAKE_PROGRAM=${CMAKE_MAKE_PROGRAM}
+  -DCXX_COMPILER=${CMAKE_CXX_COMPILER}
+  -DBUILD_TYPE=${CMAKE_BUILD_TYPE}
+  -DCONFIG=$<CONFIG>
+  "-DCXX_FLAGS=${GUFF_CONSUMER_FLAGS}"
+  "-DLAUNCHER=${GUFF_CONSUMER_LAUNCHER}"
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
+# Compiling against gRPC's headers takes a while on a shared 2-core machine, more under asan.
+set_tests_properties(sdk_consumer PROPERTIES TIMEOUT 900 LABELS sdk)
