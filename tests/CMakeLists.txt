@@ -41,3 +41,10 @@ add_test(NAME sdk_consumer COMMAND ${CMAKE_COMMAND}
   -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 # Compiling against gRPC's headers takes a while on a shared 2-core machine, more under asan.
 set_tests_properties(sdk_consumer PROPERTIES TIMEOUT 900 LABELS sdk)
+
+# check_layers: no layer includes a header of a layer above it (tools/check-layers.sh prints each
+# violation as file:line); check_layers_selftest: the checker fails on planted violations.
+add_test(NAME check_layers COMMAND bash ${CMAKE_SOURCE_DIR}/tools/check-layers.sh ${CMAKE_SOURCE_DIR})
+add_test(NAME check_layers_selftest
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers_test.sh ${CMAKE_SOURCE_DIR}/tools/check-layers.sh)
+set_tests_properties(check_layers check_layers_selftest PROPERTIES TIMEOUT 300 LABELS layers)
