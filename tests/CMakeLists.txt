@@ -48,3 +48,13 @@ add_test(NAME check_layers COMMAND bash ${CMAKE_SOURCE_DIR}/tools/check-layers.s
 add_test(NAME check_layers_selftest
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers_test.sh ${CMAKE_SOURCE_DIR}/tools/check-layers.sh)
 set_tests_properties(check_layers check_layers_selftest PROPERTIES TIMEOUT 300 LABELS layers)
+
+# Header self-containment (cmake/GuffHeaderCheck.cmake): built with the tests, one OBJECT library
+# per layer; each public header compiles alone with its own layer's link interface.
+include(${CMAKE_SOURCE_DIR}/cmake/GuffHeaderCheck.cmake)
+guff_add_header_check(base guff::base ${CMAKE_SOURCE_DIR}/core/base/include)
+guff_add_header_check(md5 guff::md5 ${CMAKE_SOURCE_DIR}/core/md5/include)
+guff_add_header_check(runtime guff::runtime ${CMAKE_SOURCE_DIR}/core/runtime/include)
+guff_add_header_check(authoring guff::authoring ${CMAKE_SOURCE_DIR}/core/authoring/include)
+guff_add_header_check(wire guff::wire ${CMAKE_SOURCE_DIR}/core/wire/include)
+guff_add_header_check(client guff::client ${CMAKE_SOURCE_DIR}/client/lib/include)
