@@ -80,37 +80,43 @@ for l in "${layers[@]}"; do
   [[ -d "$base_dir" ]] || continue
   for part in include src; do
     [[ -d "$base_dir/$part" ]] || continue
-    while IFS= read -r -d '' f; do
-      files=$((files + 1))
-      # "LINE:#include <x>" or "LINE:#include "x"" (trailing comments ignored).
-      while IFS= read -r hit; do
-        line="${hit%%:*}"
-        text="${hit#*:}"
-        includes=$((includes + 1))
-        if [[ "$text" =~ ^[[:space:]]*#[[:space:]]*include[[:space:]]*\<([^\>]+)\> ]]; then
-          h="${BASH_REMATCH[1]}"
-          re="${forbidden_system[$l]}"
-          if [[ -n "$re" && "$h" =~ $re ]]; then
-            report "$f" "$line" "$l includes <$h>: $l must not depend on $(
-              [[ "$h" =~ ^google/protobuf ]] && echo Protobuf || { [[ "$h" =~ ^absl ]] && echo Abseil || echo gRPC; })"
-          fi
-        elif [[ "$text" =~ ^[[:space:]]*#[[:space:]]*include[[:space:]]*\"([^\"]+)\" ]]; then
-          h="${BASH_REMATCH[1]}"
-          if [[ "$h" == guff/* ]]; then
-            owner_of "$h"
-            if [[ -z "$owner" ]]; then
-              report "$f" "$line" "\"$h\" is no layer's public header (nor a generated one with a .proto under proto/)"
-            elif [[ " ${allowed[$l]} " != *" $owner "* ]]; then
-              report "$f" "$line" "$l includes \"$h\" of $owner: $l may include only ${allowed[$l]}"
-            fi
-          elif [[ "$part" == include ]]; then
-            report "$f" "$line" "public header includes \"$h\": public headers include only \"guff/…\" (private headers are not installed)"
-          elif [[ ! -f "${f%/*}/$h" && ! -f "$base_dir/src/$h" ]]; then
-            report "$f" "$line" "\"$h\" is not a private header of $l (not beside the file nor under ${dir[$l]}/src)"
-          fi
+    files=$((files + $(find "$base_dir/$part" -type f \( -name '*.h' -o -name '*.hpp' -o -name '*.inl' -o -name '*.cpp' \
+                         -o -name '*.cc' \) | wc -l)))
+    # One grep per folder: "FILE:LINE:#include <x>" or "FILE:LINE:#include "x"" (trailing comments ignored).
+    while IFS= read -r hit; do
+      f="${hit%%:*}"
+      rest="${hit#*:}"
+      line="${rest%%:*}"
+      text="${rest#*:}"
+      includes=$((includes + 1))
+      if [[ "$text" =~ ^[[:space:]]*#[[:space:]]*include[[:space:]]*\<([^\>]+)\> ]]; then
+        h="${BASH_REMATCH[1]}"
+        re="${forbidden_system[$l]}"
+        if [[ -n "$re" && "$h" =~ $re ]]; then
+          case "$h" in
+            google/protobuf/*) what=Protobuf ;;
+            absl/*) what=Abseil ;;
+            *) what=gRPC ;;
+          esac
+          report "$f" "$line" "$l includes <$h>: $l must not depend on $what"
         fi
-      done < <(grep -nE '^[[:space:]]*#[[:space:]]*include' "$f" || true)
-    done < <(find "$base_dir/$part" -type f \( -name '*.h' -o -name '*.hpp' -o -name '*.inl' -o -name '*.cpp' -o -name '*.cc' \) -print0 | sort -z)
+      elif [[ "$text" =~ ^[[:space:]]*#[[:space:]]*include[[:space:]]*\"([^\"]+)\" ]]; then
+        h="${BASH_REMATCH[1]}"
+        if [[ "$h" == guff/* ]]; then
+          owner_of "$h"
+          if [[ -z "$owner" ]]; then
+            report "$f" "$line" "\"$h\" is no layer's public header (nor a generated one with a .proto under proto/)"
+          elif [[ " ${allowed[$l]} " != *" $owner "* ]]; then
+            report "$f" "$line" "$l includes \"$h\" of $owner: $l may include only ${allowed[$l]}"
+          fi
+        elif [[ "$part" == include ]]; then
+          report "$f" "$line" "public header includes \"$h\": public headers include only \"guff/…\" (private headers are not installed)"
+        elif [[ ! -f "${f%/*}/$h" && ! -f "$base_dir/src/$h" ]]; then
+          report "$f" "$line" "\"$h\" is not a private header of $l (not beside the file nor under ${dir[$l]}/src)"
+        fi
+      fi
+    done < <(grep -rnE --include='*.h' --include='*.hpp' --include='*.inl' --include='*.cpp' --include='*.cc' \
+               '^[[:space:]]*#[[:space:]]*include' "$base_dir/$part" | sort -t: -k1,1 -k2,2n || true)
   done
 done
 
