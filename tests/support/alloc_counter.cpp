@@ -13,10 +13,13 @@
 
 namespace {
 thread_local size_t t_allocations = 0;
+thread_local size_t t_largest = 0;
 thread_local int t_active = 0;
 
-void count_one() {
-  if (t_active > 0) ++t_allocations;
+void count_one(size_t bytes) {
+  if (t_active <= 0) return;
+  ++t_allocations;
+  if (bytes > t_largest) t_largest = bytes;
 }
 }  // namespace
 
@@ -29,7 +32,7 @@ extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(con
                                                          void (*free_hook)(const volatile void*));
 
 namespace {
-void malloc_hook(const volatile void*, size_t) { count_one(); }
+void malloc_hook(const volatile void*, size_t n) { count_one(n); }
 void free_hook(const volatile void*) {}
 [[maybe_unused]] const int kInstalled = __sanitizer_install_malloc_and_free_hooks(malloc_hook, free_hook);
 }  // namespace
@@ -38,12 +41,12 @@ void free_hook(const volatile void*) {}
 // Everywhere else the test binary replaces the global allocation functions.
 namespace {
 void* counted_alloc(std::size_t n) {
-  count_one();
+  count_one(n);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
 void* counted_aligned(std::size_t n, std::align_val_t al) {
-  count_one();
+  count_one(n);
   const std::size_t a = static_cast<std::size_t>(al);
   if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
   throw std::bad_alloc();
@@ -65,7 +68,14 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::f
 #endif
 
 namespace guff::test {
-AllocationCounter::AllocationCounter() : start_(t_allocations) { ++t_active; }
-AllocationCounter::~AllocationCounter() { --t_active; }
+AllocationCounter::AllocationCounter() : start_(t_allocations), outer_largest_(t_largest) {
+  t_largest = 0;
+  ++t_active;
+}
+AllocationCounter::~AllocationCounter() {
+  --t_active;
+  if (outer_largest_ > t_largest) t_largest = outer_largest_;
+}
 size_t AllocationCounter::count() const { return t_allocations - start_; }
+size_t AllocationCounter::largest() const { return t_largest; }
 }  // namespace guff::test
