@@ -2,13 +2,13 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <string>
 
 #include "guff/md5/md5.h"
 #include "md5/md5_test_util.h"
+#include "support/alloc_counter.h"
 #include "support/test_support.h"
 
 namespace guff::md5 {
@@ -45,6 +45,16 @@ const std::string kAnim =
     "}\n";                             // 24
 
 Result<AnimFile> parse(const std::string& text) { return parse_anim(text, "t.md5anim"); }
+
+// parse() under the counting allocator: the largest single allocation it made must stay below
+// 1 MiB (the inline test files need a few hundred bytes; a count taken at its word would need GiBs).
+constexpr size_t kMaxParseAllocation = size_t{1} << 20;
+Result<AnimFile> parse_counted(const std::string& text) {
+  ::guff::test::AllocationCounter counter;
+  Result<AnimFile> r = parse(text);
+  EXPECT_LT(counter.largest(), kMaxParseAllocation) << "the parse allocated " << counter.largest() << " bytes at once";
+  return r;
+}
 
 TEST(Md5AnimParse, ValidFile) {
   const auto r = parse(kAnim);
@@ -173,22 +183,27 @@ TEST(Md5AnimParse, NoStringConcatenation) {
                         "expected integer parent index after the joint name, found string \"ild\"");
 }
 
+// The counts claim billions of elements: the parser must reject them before reserving storage for
+// them, so no single allocation of the parse comes near what the counts would need.
 TEST(Md5AnimParse, HugeCountsFailBeforeAllocating) {
-  const auto start = std::chrono::steady_clock::now();
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numFrames 2", "numFrames 2000000000")), 3, 11,
+  {  // Control: the counter sees the parse's allocations (so a small largest() means something).
+    ::guff::test::AllocationCounter counter;
+    const auto ok = parse(kAnim);
+    ASSERT_TRUE(ok.ok()) << ok.error().to_string();
+    EXPECT_GT(counter.count(), 0u);
+    EXPECT_GT(counter.largest(), 0u);
+  }
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kAnim, "numFrames 2", "numFrames 2000000000")), 3, 11,
                         "numFrames 2000000000 is more than the rest of the file can hold");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numJoints 2", "numJoints 100000000")), 4, 11,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kAnim, "numJoints 2", "numJoints 100000000")), 4, 11,
                         "numJoints 100000000 is more than the rest of the file can hold");
   // Each count alone is plausible; frames x components is not.
   std::string text = replace_once(kAnim, "numFrames 2", "numFrames 10");
   text = replace_once(text, "numJoints 2", "numJoints 9");
   text = replace_once(text, "numAnimatedComponents 4", "numAnimatedComponents 54");
-  GUFF_EXPECT_MD5_ERROR(parse(text), 6, 23,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(text), 6, 23,
                         "numAnimatedComponents 54 with numFrames 10 and numJoints 9 is more than "
                         "the rest of the file can hold");
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                      std::chrono::steady_clock::now() - start).count();
-  EXPECT_LT(ms, 1000);
 }
 
 TEST(Md5AnimParse, BoundsAndBaseframeCounts) {

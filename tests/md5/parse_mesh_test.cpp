@@ -3,12 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <string>
 
 #include "guff/md5/md5.h"
 #include "md5/md5_test_util.h"
+#include "support/alloc_counter.h"
 
 namespace guff::md5 {
 namespace {
@@ -40,6 +40,16 @@ const std::string kMesh =
     "}\n";                                   // 21
 
 Result<MeshFile> parse(const std::string& text) { return parse_mesh(text, "t.md5mesh"); }
+
+// parse() under the counting allocator: the largest single allocation it made must stay below
+// 1 MiB (the inline test files need a few hundred bytes; a count taken at its word would need GiBs).
+constexpr size_t kMaxParseAllocation = size_t{1} << 20;
+Result<MeshFile> parse_counted(const std::string& text) {
+  ::guff::test::AllocationCounter counter;
+  Result<MeshFile> r = parse(text);
+  EXPECT_LT(counter.largest(), kMaxParseAllocation) << "the parse allocated " << counter.largest() << " bytes at once";
+  return r;
+}
 
 TEST(Md5MeshParse, ValidFile) {
   const auto r = parse(kMesh);
@@ -195,24 +205,29 @@ TEST(Md5MeshParse, ItemCountsMustMatchLines) {
                         "expected 'tri', found 'numweights' (tri 1 of 2, mesh 0)");
 }
 
+// The counts claim billions of elements: the parser must reject them before reserving storage for
+// them, so no single allocation of the parse comes near what the counts would need.
 TEST(Md5MeshParse, HugeCountsFailBeforeAllocating) {
-  const auto start = std::chrono::steady_clock::now();
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numverts 3", "numverts 2000000000")), 11, 10,
+  {  // Control: the counter sees the parse's allocations (so a small largest() means something).
+    ::guff::test::AllocationCounter counter;
+    const auto ok = parse(kMesh);
+    ASSERT_TRUE(ok.ok()) << ok.error().to_string();
+    EXPECT_GT(counter.count(), 0u);
+    EXPECT_GT(counter.largest(), 0u);
+  }
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numverts 3", "numverts 2000000000")), 11, 10,
                         "numverts 2000000000 is more than the rest of the file can hold");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numtris 1", "numtris 1000000000")), 15, 9,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numtris 1", "numtris 1000000000")), 15, 9,
                         "numtris 1000000000 is more than the rest of the file can hold");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numweights 3", "numweights 2147483647")), 17,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numweights 3", "numweights 2147483647")), 17,
                         12, "numweights 2147483647 is more than the rest of the file can hold");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numJoints 2", "numJoints 1000000000")), 3, 11,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numJoints 2", "numJoints 1000000000")), 3, 11,
                         "numJoints 1000000000 is more than the rest of the file can hold");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numMeshes 1", "numMeshes 100000")), 4, 11,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numMeshes 1", "numMeshes 100000")), 4, 11,
                         "numMeshes 100000 is more than the rest of the file can hold");
   // A count that the rest of the file can just hold passes this check and fails on content.
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numverts 3", "numverts 4")), 15, 1,
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numverts 3", "numverts 4")), 15, 1,
                         "expected 'vert', found 'numtris' (vert 3 of 4, mesh 0)");
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                      std::chrono::steady_clock::now() - start).count();
-  EXPECT_LT(ms, 1000);
 }
 
 TEST(Md5MeshParse, FloatsOutOfRangeAndNonNumbers) {
