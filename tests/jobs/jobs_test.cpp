@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -201,7 +202,15 @@ TEST_F(JobsTest, SkinRejectsShortBuffers) {
   EXPECT_FALSE(skin.run());
 }
 
+// A whole frame (sample twice, blend, local -> model, skin) allocates nothing, and every job in
+// the counted loop succeeds and computes what the same jobs compute outside it (so the zero is
+// not the zero of jobs that rejected their inputs).
 TEST_F(JobsTest, AWholeFrameAllocatesNothing) {
+  constexpr int kFrames = 100;
+  struct Out {
+    std::vector<Transform> model;
+    std::vector<Vec3> positions, normals;
+  };
   std::vector<Transform> blended(4);
   LocalToModelJob l2m;
   l2m.skeleton = model_.skeleton.get();
@@ -213,16 +222,50 @@ TEST_F(JobsTest, AWholeFrameAllocatesNothing) {
   skin.palette = palette_;
   skin.positions = positions_;
   skin.normals = normals_;
-  test::AllocationCounter counter;
-  for (int i = 0; i < 100; ++i) {
+  const auto frame = [&](int i) {
     const float p = 0.037f * float(i);
-    SampleJob{clip_.get(), p, local_}.run();
-    SampleJob{clip_.get(), 4.0f - p, other_}.run();
-    BlendJob{local_, other_, 0.01f * float(i), blended}.run();
-    l2m.run();
-    skin.run();
+    bool ok = SampleJob{clip_.get(), p, local_}.run();
+    ok = SampleJob{clip_.get(), 4.0f - p, other_}.run() && ok;
+    ok = BlendJob{local_, other_, 0.01f * float(i), blended}.run() && ok;
+    ok = l2m.run() && ok;
+    return skin.run() && ok;
+  };
+  // The reference: the same frames, run (and stored) outside the counted region.
+  std::vector<Out> want(kFrames);
+  for (int i = 0; i < kFrames; ++i) {
+    ASSERT_TRUE(frame(i)) << "reference frame " << i;
+    want[size_t(i)] = {model_pose_, positions_, normals_};
   }
-  EXPECT_EQ(counter.count(), 0u);
+  // The counted run: results go into preallocated storage (the copies do not allocate).
+  std::vector<Out> got(kFrames, Out{model_pose_, positions_, normals_});
+  std::vector<char> ok(kFrames, 0);
+  {
+    test::AllocationCounter counter;
+    for (int i = 0; i < kFrames; ++i) {
+      ok[size_t(i)] = frame(i) ? 1 : 0;
+      std::copy(model_pose_.begin(), model_pose_.end(), got[size_t(i)].model.begin());
+      std::copy(positions_.begin(), positions_.end(), got[size_t(i)].positions.begin());
+      std::copy(normals_.begin(), normals_.end(), got[size_t(i)].normals.begin());
+    }
+    EXPECT_EQ(counter.count(), 0u);
+  }
+  for (int i = 0; i < kFrames; ++i) {
+    const size_t f = size_t(i);
+    EXPECT_TRUE(ok[f]) << "frame " << i << ": a job's run() returned false";
+    for (size_t j = 0; j < want[f].model.size(); ++j) {
+      EXPECT_EQ(got[f].model[j].translation, want[f].model[j].translation) << i << " " << j;
+      EXPECT_EQ(got[f].model[j].rotation, want[f].model[j].rotation) << i << " " << j;
+    }
+    for (size_t v = 0; v < want[f].positions.size(); ++v) {
+      EXPECT_EQ(got[f].positions[v], want[f].positions[v]) << i << " " << v;
+      EXPECT_EQ(got[f].normals[v], want[f].normals[v]) << i << " " << v;
+    }
+  }
+  // The frames differ (the loop is not computing one pose a hundred times) and the skinned
+  // positions are real numbers.
+  EXPECT_NE(want.front().positions, want.back().positions);
+  for (const Out& o : want)
+    for (const Vec3& p : o.positions) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
   // And the counter does count (so the zero above means something).
   test::AllocationCounter control;
   std::vector<int> v(10);
