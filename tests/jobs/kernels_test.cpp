@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <string>
 #include <vector>
 
 #include "guff/rig/model.h"
@@ -23,10 +24,18 @@ std::vector<Transform> random_pose(std::mt19937& rng, size_t n) {
   return p;
 }
 
-TEST(JobsKernels, ReportsTheActiveBuild) {
+// The dispatcher picks the AVX2 build exactly when this CPU has AVX2 and FMA (asked here
+// independently of the dispatcher), and the baseline everywhere else.
+TEST(JobsKernels, ReportsTheBuildThisCpuSupports) {
   const std::string isa = kernels::active_isa();
-  EXPECT_TRUE(isa == "avx2+fma" || isa == "baseline") << isa;
-  std::printf("kernels: %s\n", isa.c_str());
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_cpu_init();
+  const bool avx2_fma = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  const bool avx2_fma = false;
+#endif
+  EXPECT_EQ(isa, avx2_fma ? "avx2+fma" : "baseline");
+  std::printf("kernels: %s (cpu %s AVX2+FMA)\n", isa.c_str(), avx2_fma ? "has" : "lacks");
 }
 
 TEST(JobsKernels, InterpolateMatchesBaselineAndReferenceForEverySize) {
