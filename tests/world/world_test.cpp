@@ -234,18 +234,37 @@ TEST(WorldObservers, ThirtyAndSixtyFpsSeeTheSameEndAtTheSameTime) {
   int64_t last30 = -1, last60 = -1;
   std::vector<Transform> pose(nj);
   world::ObserveScratch scratch;
+  // Between its frames (odd ticks) the 30 fps observer keeps showing its last frame, bit for bit,
+  // while the tick's own pose moves on (counted, so the comparison is not between equal poses).
+  int held_ticks = 0, held_while_moving = 0;
+  world::ObservedInfo info;
   for (int tick = 0; tick <= 120; ++tick) {
     if (tick > 0) w.tick(kTick);
     const auto v = w.view(id);
     if (o60.due(v.clock, last60)) {
-      ASSERT_TRUE(w.sample_observed(id, 60.0, scratch, pose));
+      ASSERT_TRUE(w.sample_observed(id, 60.0, scratch, pose, {}, &info));
+      EXPECT_DOUBLE_EQ(info.clock, v.clock) << tick;
+      EXPECT_DOUBLE_EQ(info.factor, 1.0);
       s60.push_back({tick, v.clock, pose, v.ended});
     }
     if (o30.due(v.clock, last30)) {
-      ASSERT_TRUE(w.sample_observed(id, 30.0, scratch, pose));
+      ASSERT_TRUE(w.sample_observed(id, 30.0, scratch, pose, {}, &info));
+      EXPECT_DOUBLE_EQ(info.clock, v.clock) << tick;
+      EXPECT_EQ(info.observer_frame, int64_t(s30.size())) << tick;
       s30.push_back({tick, v.clock, pose, v.ended});
+    } else {
+      ASSERT_FALSE(s30.empty()) << tick;
+      ASSERT_TRUE(w.sample_observed(id, 30.0, scratch, pose, {}, &info));
+      ++held_ticks;
+      EXPECT_EQ(std::memcmp(pose.data(), s30.back().pose.data(), nj * sizeof(Transform)), 0) << "tick " << tick;
+      EXPECT_DOUBLE_EQ(info.clock, s30.back().clock) << tick;
+      EXPECT_EQ(info.observer_frame, int64_t(s30.size()) - 1) << tick;
+      EXPECT_DOUBLE_EQ(info.factor, 0.5);
+      if (std::memcmp(pose.data(), s60.back().pose.data(), nj * sizeof(Transform)) != 0) ++held_while_moving;
     }
   }
+  EXPECT_EQ(held_ticks, 60);
+  EXPECT_GT(held_while_moving, 10) << "the death animation should still move on most odd ticks before it ends";
   ASSERT_EQ(s60.size(), 121u);
   ASSERT_EQ(s30.size(), 61u);  // half the frames
   // Aligned with every second frame of the 60 fps observer, pose for pose.
@@ -261,12 +280,17 @@ TEST(WorldObservers, ThirtyAndSixtyFpsSeeTheSameEndAtTheSameTime) {
   };
   EXPECT_EQ(end_tick(s30), end_tick(s60));
   EXPECT_EQ(end_tick(s60), int(type.sequences()[size_t(type.find_sequence("death"))].length()));
-  // Between its frames the 30 fps observer keeps showing its last one (quantised clock).
+  // One tick past the last frame the 30 fps observer keeps showing that frame (quantised clock):
+  // the very pose it saw at tick 120, bit for bit, and the frame's clock and grid index.
   w.tick(kTick);
-  std::vector<Transform> now(nj), held(nj);
-  world::ObservedInfo info;
+  ASSERT_DOUBLE_EQ(w.view(id).clock, 121.0);
+  std::vector<Transform> held(nj);
   ASSERT_TRUE(w.sample_observed(id, 30.0, scratch, held, {}, &info));
+  ASSERT_EQ(s30.back().tick, 120);
+  EXPECT_EQ(std::memcmp(held.data(), s30.back().pose.data(), nj * sizeof(Transform)), 0);
   EXPECT_DOUBLE_EQ(info.clock, 120.0);
+  EXPECT_DOUBLE_EQ(info.clock, s30.back().clock);
+  EXPECT_EQ(info.observer_frame, 60);
   EXPECT_DOUBLE_EQ(info.factor, 0.5);
 }
 
