@@ -42,8 +42,9 @@ class Guffd {
     }
     close(out[1]);
     out_fd_ = out[0];
-    // "listening on HOST:PORT" within 20 s (ASan builds start slowly).
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    // "listening on HOST:PORT"; the deadline only guards against a hang (ASan builds on a loaded
+    // machine start slowly): a server that never listens leaves port() 0 and the test fails on it.
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (port_ == 0 && std::chrono::steady_clock::now() < deadline) {
       pollfd p{out_fd_, POLLIN, 0};
       if (poll(&p, 1, 100) <= 0) continue;
@@ -125,6 +126,59 @@ inline std::unique_ptr<grpc::ClientContext> context(double seconds = 5.0, const 
                                                           std::chrono::duration<double>(seconds)));
   if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
   return ctx;
+}
+
+// Polls `done` every 10 ms until it holds or `seconds` pass (a hang guard, never the thing a test
+// asserts); whether it held.
+template <class Pred>
+bool wait_until(Pred done, double seconds = 60.0) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() >= deadline) return done();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return true;
+}
+
+// What a stream's frame says about its place in the stream: the server tick it was sampled
+// after and the frames the stream had lost to a slow reader when it was built.
+struct FrameMark {
+  uint64_t tick = 0;
+  uint64_t drops = 0;
+};
+
+// Checks the frames one stream received against the server's frame grid, exactly. A stream at
+// `step` ticks per frame (tick rate / fps, an integer here) gets its first frame on the first tick
+// after its report and then one on every tick that is a multiple of `step`, each sampled after
+// that tick. A frame is lost only when a newer one replaces it while it waits for a slow reader;
+// the lost frames show as gaps of whole grid steps, and a frame's drops count every loss before
+// it except the one its own arrival caused (that is counted after it was built). So the ticks
+// alone say which frames were lost, and the drops field must agree with them frame by frame.
+// `lost` (when given) receives the number of frames lost between the first and the last.
+inline ::testing::AssertionResult on_frame_grid(const std::vector<FrameMark>& got, uint64_t step,
+                                               uint64_t* lost = nullptr) {
+  if (got.size() < 2) return ::testing::AssertionFailure() << "only " << got.size() << " frames";
+  if (got[0].drops != 0) return ::testing::AssertionFailure() << "the first frame reports " << got[0].drops << " drops";
+  const uint64_t first_grid = (got[0].tick / step + 1) * step;  // the first grid tick after the first frame
+  uint64_t prev_index = 0;
+  for (size_t k = 1; k < got.size(); ++k) {
+    const FrameMark& f = got[k];
+    if (f.tick < first_grid || f.tick % step != 0)
+      return ::testing::AssertionFailure() << "frame " << k << " at tick " << f.tick << " is off the " << step
+                                           << "-tick grid (the first frame was at tick " << got[0].tick << ")";
+    const uint64_t index = 1 + (f.tick - first_grid) / step;  // which frame the server offered
+    if (index <= prev_index)
+      return ::testing::AssertionFailure() << "frame " << k << " at tick " << f.tick << " does not advance";
+    const uint64_t lost_before = index - k;
+    const uint64_t own = index - 1 > prev_index ? 1 : 0;  // the frame just before it was replaced by it
+    if (f.drops != lost_before - own)
+      return ::testing::AssertionFailure() << "frame " << k << " at tick " << f.tick << " reports " << f.drops
+                                           << " drops; the ticks say " << lost_before << " frames were lost before it"
+                                           << (own ? " (one of them replaced by this frame)" : "");
+    prev_index = index;
+  }
+  if (lost) *lost = prev_index + 1 - got.size();
+  return ::testing::AssertionSuccess();
 }
 
 inline guff::v1::ClientReport report(double fps, guff::v1::PoseFormat format = guff::v1::POSE_NONE) {

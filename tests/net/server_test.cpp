@@ -204,51 +204,101 @@ TEST(ServerE2e, EachFormatDecodesToTheCorePose) {
   EXPECT_EQ(server.stop(), 0);
 }
 
-// Two clients at 30 and 60 fps: half and all the frames, the same state change at the same tick.
+// Two clients at 30 and 60 fps on the 60 Hz server: every second tick and every tick (checked
+// frame by frame on the server's tick numbers), and the same state change at the same tick.
 TEST(ServerE2e, ThirtyAndSixtyFpsClientsSeeTheSameStateChanges) {
   Guffd server({});
   ASSERT_GT(server.port(), 0);
   auto stub = server.stub();
   const uint32_t id = spawn(*stub);
-  struct Seen {
-    int frames = 0;
-    uint64_t attack_tick = 0;
-    std::set<long> clocks;
-  };
   guff::v1::ListTypesReply types;
   ASSERT_TRUE(stub->ListTypes(context().get(), {}, &types).ok());
   const auto& states = types.types(0).states();
-  auto watch = [&](double fps, Seen& seen, std::atomic<bool>& ready) {
-    auto ctx = context(10);
+  struct Seen {
+    std::vector<FrameMark> marks;
+    std::vector<bool> attack;  // per frame: the character is attacking
+    std::set<long> clocks;
+    std::atomic<int> frames{0};
+    std::atomic<bool> failed{false};
+  };
+  constexpr int kAfterAttack = 30;  // frames each client reads once it has seen the attack
+  auto watch = [&](double fps, Seen& seen) {
+    auto ctx = context(60);  // a hang guard: the loop ends on frame counts
     auto stream = stub->Stream(ctx.get());
     stream->Write(report(fps));
     guff::v1::Frame f;
-    const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(1500);
-    while (std::chrono::steady_clock::now() < end && stream->Read(&f)) {
-      ready = true;
-      ++seen.frames;
+    int since_attack = -1;
+    while (since_attack < kAfterAttack) {
+      if (!stream->Read(&f)) {
+        seen.failed = true;
+        break;
+      }
       const auto* c = find(f, id);
-      if (!c) continue;
+      if (!c) {
+        seen.failed = true;
+        break;
+      }
+      const bool attack = states.Get(static_cast<int>(c->state_index())) == "attack";
+      seen.marks.push_back({f.tick(), f.drops()});
+      seen.attack.push_back(attack);
       seen.clocks.insert(std::lround(c->clock()));
-      if (seen.attack_tick == 0 && states.Get(static_cast<int>(c->state_index())) == "attack") seen.attack_tick = f.tick();
+      if (attack && since_attack < 0) since_attack = 0;
+      if (since_attack >= 0) ++since_attack;
+      ++seen.frames;
     }
     ctx->TryCancel();
+    (void)stream->Finish();
   };
   Seen a, b;
-  std::atomic<bool> ra{false}, rb{false};
-  std::thread t30([&] { watch(30, a, ra); });
-  std::thread t60([&] { watch(60, b, rb); });
-  while (!ra || !rb) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  ASSERT_TRUE(force_state(*stub, id, "attack").ok());
+  std::thread t30([&] { watch(30, a); });
+  std::thread t60([&] { watch(60, b); });
+  // Both streams are running (a few frames each) before the state changes.
+  const bool both = wait_until([&] { return (a.frames >= 10 || a.failed) && (b.frames >= 10 || b.failed); });
+  EXPECT_TRUE(both) << "no frames within 60 s: " << a.frames << " and " << b.frames;
+  EXPECT_TRUE(force_state(*stub, id, "attack").ok());
   t30.join();
   t60.join();
-  const double ratio = static_cast<double>(a.frames) / static_cast<double>(b.frames);
-  EXPECT_NEAR(ratio, 0.5, 0.1) << a.frames << " vs " << b.frames;
-  ASSERT_NE(a.attack_tick, 0u);
-  ASSERT_NE(b.attack_tick, 0u);
-  // The 30 fps client sees it on its next frame: at most one of its frames (2 ticks) later.
-  EXPECT_LE(a.attack_tick - b.attack_tick, 2u);
+  ASSERT_FALSE(a.failed) << "the 30 fps stream ended or lost the character after " << a.frames << " frames";
+  ASSERT_FALSE(b.failed) << "the 60 fps stream ended or lost the character after " << b.frames << " frames";
+  // Half the frames and all of them: the 30 fps client on every second server tick, the 60 fps
+  // one on every tick (any frame a slow reader lost is accounted for by the drops field).
+  uint64_t lost_a = 0, lost_b = 0;
+  EXPECT_TRUE(on_frame_grid(a.marks, 2, &lost_a));
+  EXPECT_TRUE(on_frame_grid(b.marks, 1, &lost_b));
+  std::printf("[ 30 fps: %zu frames, ticks %llu..%llu, %llu lost; 60 fps: %zu frames, ticks %llu..%llu, %llu lost ]\n",
+              a.marks.size(), static_cast<unsigned long long>(a.marks.front().tick),
+              static_cast<unsigned long long>(a.marks.back().tick), static_cast<unsigned long long>(lost_a),
+              b.marks.size(), static_cast<unsigned long long>(b.marks.front().tick),
+              static_cast<unsigned long long>(b.marks.back().tick), static_cast<unsigned long long>(lost_b));
+  // The state change: the last frame before the attack and the first one in it, per client.
+  struct Change {
+    uint64_t before = 0, first = 0;
+  };
+  const auto change = [](const Seen& s) {
+    Change c;
+    for (size_t k = 0; k < s.marks.size(); ++k) {
+      if (s.attack[k]) {
+        c.first = s.marks[k].tick;
+        c.before = k > 0 ? s.marks[k - 1].tick : 0;
+        EXPECT_GT(k, 0u) << "attacking before the command";
+        break;
+      }
+    }
+    return c;
+  };
+  const Change ca = change(a), cb = change(b);
+  ASSERT_NE(ca.first, 0u);
+  ASSERT_NE(cb.first, 0u);
+  // One change tick S explains both: each client's last frame before it is earlier than the other's
+  // first frame in it.
+  EXPECT_LT(std::max(ca.before, cb.before), std::min(ca.first, cb.first))
+      << "30 fps: " << ca.before << " -> " << ca.first << ", 60 fps: " << cb.before << " -> " << cb.first;
+  // The 60 fps client sees every tick, so (unless it lost that very frame) its first attacking
+  // frame is S; the 30 fps client sees it on its next frame: S itself or the tick after.
+  if (cb.first == cb.before + 1 && ca.first == ca.before + 2) {
+    EXPECT_GE(ca.first, cb.first);
+    EXPECT_LE(ca.first - cb.first, 1u);
+  }
   // The 30 fps client samples the clock on its own grid: every second reference frame.
   for (long clock : a.clocks) EXPECT_EQ(clock % 2, 0) << clock;
   EXPECT_EQ(server.stop(), 0);
@@ -356,26 +406,48 @@ TEST(ServerFaults, StalledReaderKeepsMemoryBoundedAndOthersAtRate) {
   Guffd server({"--demo"});
   ASSERT_GT(server.port(), 0);
   auto stub = server.stub();
-  auto stalled_ctx = context(30);
+  const auto server_tick = [&] {
+    guff::v1::ServerInfo info;
+    return stub->GetServerInfo(context().get(), {}, &info).ok() ? info.stats().tick() : 0;
+  };
+  auto stalled_ctx = context(120);
   auto stalled = stub->Stream(stalled_ctx.get());
   ASSERT_TRUE(stalled->Write(report(60, guff::v1::POSE_VERTICES_F32)));
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  // The stalled stream is registered and has been offered 30 frames (its first ~40 MB) before
+  // the baseline is taken.
+  uint64_t from = 0;
+  ASSERT_TRUE(wait_until([&] {
+    guff::v1::ServerInfo info;
+    if (!stub->GetServerInfo(context().get(), {}, &info).ok() || info.stats().streams() != 1) return false;
+    if (from == 0) from = info.stats().tick();
+    return info.stats().tick() >= from + 30;
+  })) << "the stalled stream never registered";
   const long rss_before = server.rss_kib();
-  auto ctx = context(10);
+  auto ctx = context(120);
   auto healthy = stub->Stream(ctx.get());
   ASSERT_TRUE(healthy->Write(report(30, guff::v1::POSE_JOINTS_QUANTIZED)));
+  // 60 frames after the first: 120 server ticks, each offering the stalled stream a ~1.3 MB frame.
+  constexpr int kFrames = 61;
+  std::vector<FrameMark> marks;
   guff::v1::Frame f;
-  ASSERT_TRUE(healthy->Read(&f));
-  const auto start = std::chrono::steady_clock::now();
-  int frames = 0;
-  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(2) && healthy->Read(&f)) ++frames;
+  while (static_cast<int>(marks.size()) < kFrames && healthy->Read(&f)) {
+    marks.push_back({f.tick(), f.drops()});
+    EXPECT_EQ(f.characters_size(), 12);
+  }
+  ASSERT_EQ(static_cast<int>(marks.size()), kFrames) << "the healthy stream ended";
   const long rss_after = server.rss_kib();
-  EXPECT_GE(frames, 50) << "healthy 30 fps client over 2 s";
+  // The healthy client keeps its full rate: a frame on every second tick, none lost.
+  uint64_t lost = 0;
+  EXPECT_TRUE(on_frame_grid(marks, 2, &lost));
+  EXPECT_EQ(lost, 0u);
   EXPECT_EQ(f.drops(), 0u);
-  // ~1.3 MB a frame for the stalled stream at 60 Hz would be ~160 MB in 2 s if queued.
+  EXPECT_EQ(marks.back().tick - marks[1].tick, uint64_t{2 * (kFrames - 2)});
+  EXPECT_GE(server_tick(), from + 150);
+  // ~1.3 MB a frame for the stalled stream at 60 Hz would be ~160 MB over 120 ticks if queued.
   EXPECT_LT(rss_after - rss_before, 48 * 1024) << rss_before << " -> " << rss_after << " KiB";
-  std::printf("[ stalled reader: server RSS %ld -> %ld KiB; healthy client %d frames in 2 s ]\n", rss_before,
-              rss_after, frames);
+  std::printf("[ stalled reader: server RSS %ld -> %ld KiB; healthy client %d frames over ticks %llu..%llu ]\n",
+              rss_before, rss_after, kFrames, static_cast<unsigned long long>(marks.front().tick),
+              static_cast<unsigned long long>(marks.back().tick));
   stalled_ctx->TryCancel();
   ctx->TryCancel();
   EXPECT_EQ(server.stop(), 0);
