@@ -206,17 +206,17 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
                          std::to_string(id) + " --frames " + std::to_string(kFrames) + " --json -o " + file,
                      &out, &err);
   });
-  // Once the recording has a few frames, force a state change it must capture.
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline) {
+  // Once the recording has a few frames, force a state change it must capture (the recording
+  // runs on for 40 more frames, 80 server ticks).
+  const bool started = wait_until([&] {
     rec::Reader probe;
     rec::FrameRecord fr;
     int n = 0;
     if (probe.open(file))
       while (probe.next(fr) == rec::Reader::Next::kFrame) ++n;
-    if (n >= 10) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+    return n >= 5;
+  });
+  EXPECT_TRUE(started) << "the recording had fewer than 5 frames after 60 s";
   ASSERT_TRUE(force_state(*stub, id, "attack").ok());
   recorder.join();
   live_ctx->TryCancel();
@@ -238,6 +238,11 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
   ASSERT_EQ(l.header.types.types_size(), 1);
   EXPECT_EQ(l.header.types.types(0).SerializeAsString(), soldier.SerializeAsString());
   EXPECT_EQ(l.header.request.format(), guff::v1::POSE_JOINTS_QUANTIZED);
+  // The recording is the 30 fps stream the server sent: a frame on every second tick (any frame
+  // lost to a slow reader accounted for by the drops it carries).
+  std::vector<FrameMark> marks;
+  for (const auto& fr : l.frames) marks.push_back({fr.frame.tick(), fr.frame.drops()});
+  EXPECT_TRUE(on_frame_grid(marks, 2));
   int compared = 0;
   std::vector<std::string> states;
   uint64_t last_tick = 0;
@@ -313,47 +318,90 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
   EXPECT_EQ(server.stop(), 0);
 }
 
+// --seconds bounds a recording by the client's clock, so what is asserted is what that bound
+// implies whatever the machine's load: the recorder ran at least the bound, the frames it kept
+// are the 20 fps stream on the server's grid, and they span no more server time than the
+// recording lasted. Replay pacing is checked on a synthetic recording with known server times.
 TEST(RecordE2e, SecondsBoundRealtimeReplayAndTheSummaryLine) {
   Guffd server({});
   ASSERT_GT(server.port(), 0);
   auto stub = server.stub();
   ASSERT_NE(spawn_soldier(*stub, "idle"), 0u);
-  const std::string file = temp_dir("record") + "/one-second.guffrec";
+  const std::string dir = temp_dir("record");
+  const std::string file = dir + "/one-second.guffrec";
   const std::string guff = bin_path("guff");
   std::string out, err;
-  const auto t0 = std::chrono::steady_clock::now();
   ASSERT_EQ(run_command(guff + " record --server " + server.address() + " --fps 20 --format none --seconds 1 -o " + file,
                         &out, &err),
             0)
       << err;
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(took, 8.0);
   EXPECT_TRUE(out.empty()) << out;  // the summary goes to stderr without --json
   EXPECT_NE(err.find("guff record: "), std::string::npos) << err;
   EXPECT_NE(err.find(" bytes, "), std::string::npos) << err;
   EXPECT_NE(err.find(" -> " + file), std::string::npos) << err;
+  EXPECT_EQ(err.find("(interrupted)"), std::string::npos) << err;
   const Loaded l = load(file);
   ASSERT_EQ(l.end, rec::Reader::Next::kEnd) << l.error;
-  EXPECT_GE(l.frames.size(), 10u);
-  EXPECT_LE(l.frames.size(), 30u);
+  ASSERT_GE(l.frames.size(), 2u) << err;
   for (const auto& fr : l.frames) {
     ASSERT_EQ(fr.frame.characters_size(), 1);
     EXPECT_TRUE(fr.frame.characters(0).pose().empty());
   }
-  EXPECT_NE(err.find(std::to_string(l.frames.size()) + " frames"), std::string::npos) << err;
-  // --realtime takes about the recording's server-time span.
+  // "N frames, B bytes, E s, ticks A..B -> FILE": the counts are the file's, the time is at least
+  // the bound.
+  const std::string summary = std::to_string(l.frames.size()) + " frames, ";
+  const auto at = err.find(summary);
+  ASSERT_NE(at, std::string::npos) << err;
+  const auto secs_at = err.find(" bytes, ", at);
+  ASSERT_NE(secs_at, std::string::npos) << err;
+  const double elapsed = std::stod(err.substr(secs_at + 8));
+  EXPECT_GE(elapsed, 1.0) << err;
+  EXPECT_NE(err.find("ticks " + std::to_string(l.frames.front().frame.tick()) + ".." +
+                     std::to_string(l.frames.back().frame.tick())),
+            std::string::npos)
+      << err;
+  // 20 fps on the 60 Hz server: every third tick.
+  std::vector<FrameMark> marks;
+  for (const auto& fr : l.frames) marks.push_back({fr.frame.tick(), fr.frame.drops()});
+  EXPECT_TRUE(on_frame_grid(marks, 3));
+  // The server never runs ahead of the clock (it catches up at most 100 ms after a stall), so the
+  // recorded span of server time is at most the recording's duration and that catch-up.
   const double span = l.frames.back().frame.server_time() - l.frames.front().frame.server_time();
-  ASSERT_GT(span, 0.4);
-  const auto t1 = std::chrono::steady_clock::now();
-  ASSERT_EQ(run_command(guff + " replay --realtime --json " + file, &out, &err), 0) << err;
-  const double replayed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-  EXPECT_GE(replayed, span * 0.95);
-  EXPECT_LT(replayed, span + 5.0);
+  EXPECT_NEAR(span, static_cast<double>(l.frames.back().frame.tick() - l.frames.front().frame.tick()) / 60.0, 1e-9);
+  EXPECT_LE(span, elapsed + 0.1 + 2.0 / 60.0) << err;
+
+  // --realtime waits for each frame's server time: a synthetic recording whose frames are 0.5 s
+  // apart takes at least its 1.5 s span, and prints every frame.
+  const std::string paced = dir + "/paced.guffrec";
+  {
+    rec::Writer w;
+    ASSERT_TRUE(w.open(paced, tiny_header())) << w.error();
+    for (uint64_t tick : {30u, 60u, 90u, 120u}) ASSERT_TRUE(w.write_frame(tiny_frame(tick), 0)) << w.error();
+    ASSERT_TRUE(w.close()) << w.error();
+  }
+  using Clock = std::chrono::steady_clock;
+  const auto t1 = Clock::now();
+  ASSERT_EQ(run_command("timeout 60 " + guff + " replay --realtime --json " + paced, &out, &err), 0)
+      << "a 1.5 s replay did not finish within the 60 s guard: " << err;
+  const double replayed = std::chrono::duration<double>(Clock::now() - t1).count();
+  EXPECT_GE(replayed, 1.5);
+  EXPECT_EQ(count_lines(out), 4);
+  // Without --realtime it does not wait: a recording spanning an hour of server time replays well
+  // within the 60 s guard (timeout's status 124 would say it waited).
+  const std::string hour = dir + "/hour.guffrec";
+  {
+    rec::Writer w;
+    ASSERT_TRUE(w.open(hour, tiny_header())) << w.error();
+    for (uint64_t tick : {1u, 108'000u, 216'000u}) ASSERT_TRUE(w.write_frame(tiny_frame(tick), 0)) << w.error();
+    ASSERT_TRUE(w.close()) << w.error();
+  }
+  ASSERT_EQ(run_command("timeout 60 " + guff + " replay --json " + hour, &out, &err), 0) << err;
+  EXPECT_EQ(count_lines(out), 3);
+  // And the live recording replays in real time too, one line per frame.
+  const auto t2 = Clock::now();
+  ASSERT_EQ(run_command("timeout 60 " + guff + " replay --realtime --json " + file, &out, &err), 0) << err;
+  EXPECT_GE(std::chrono::duration<double>(Clock::now() - t2).count(), span);
   EXPECT_EQ(count_lines(out), static_cast<int>(l.frames.size()));
-  // Without --realtime it does not wait.
-  const auto t2 = std::chrono::steady_clock::now();
-  ASSERT_EQ(run_command(guff + " replay --json " + file, &out, &err), 0) << err;
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t2).count(), span);
   EXPECT_EQ(server.stop(), 0);
 }
 
@@ -370,26 +418,29 @@ pid_t start_recorder(const std::string& server, const std::string& file) {
   }
   return pid;
 }
+// The frames in `file` once it holds at least n, or what it holds after the 60 s hang guard.
 size_t wait_for_frames(const std::string& file, size_t n) {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   size_t got = 0;
-  while (std::chrono::steady_clock::now() < deadline) {
+  wait_until([&] {
     rec::Reader probe;
     rec::FrameRecord fr;
     got = 0;
     if (probe.open(file))
       while (probe.next(fr) == rec::Reader::Next::kFrame) ++got;
-    if (got >= n) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+    return got >= n;
+  });
   return got;
 }
+// The child's exit status (128 + signal when killed), or -1 when it has not exited within the
+// 60 s hang guard (then it is killed).
 int wait_exit(pid_t pid) {
-  int status = 0;
-  for (int i = 0; i < 1000; ++i) {
-    if (waitpid(pid, &status, WNOHANG) == pid) return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  int status = 0, code = -1;
+  if (wait_until([&] {
+        if (waitpid(pid, &status, WNOHANG) != pid) return false;
+        code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        return true;
+      }))
+    return code;
   kill(pid, SIGKILL);
   waitpid(pid, &status, 0);
   return -1;
