@@ -11,7 +11,8 @@ target_link_libraries(guff_client PUBLIC guff::wire guff::grpc PRIVATE $<BUILD_I
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/lib/include/guff DESTINATION include)
 
 # guff: the command-line tool (offline subcommands on the layers, online ones on guff::client).
+find_package(CLI11 CONFIG REQUIRED)
 file(GLOB GUFF_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(guff ${GUFF_CLI_SOURCES})
-target_link_libraries(guff PRIVATE guff::authoring guff::client guff_options)
+target_link_libraries(guff PRIVATE guff::authoring guff::client guff_options CLI11::CLI11)
 install(TARGETS guff RUNTIME DESTINATION bin)

@@ -1,10 +1,10 @@
 // guff inspect: a model's (and an animation's) summary for people, or guff.inspect.v1 JSON.
 #include <charconv>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "args.h"
 #include "commands.h"
 #include "guff/base/json.h"
 #include "guff/jobs/jobs.h"
@@ -12,9 +12,6 @@
 
 namespace guff::cli {
 namespace {
-
-constexpr const char* kUsage =
-    "usage: guff inspect MESH.md5mesh [--anim ANIM.md5anim] [--frames 0,1,139] [--json]\n";
 
 bool parse_frames(const std::string& list, int num_frames, std::vector<int>& out, std::string& error) {
   size_t i = 0;
@@ -188,16 +185,13 @@ void print_summary(const std::string& mesh_path, const md5::MeshFile& file, cons
   }
 }
 
-}  // namespace
+struct InspectFlags {
+  std::string mesh, anim, frames;
+  bool frames_given = false, json = false;
+};
 
-int inspect_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, {"anim", "frames"}, {"json", "help"});
-  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.ok() || args.positional().size() != 1) {
-    std::fprintf(stderr, "guff inspect: %s\n%s", args.ok() ? "expected one md5mesh file" : args.error().c_str(), kUsage);
-    return 1;
-  }
-  const std::string mesh_path = args.positional()[0];
+int inspect(const InspectFlags& o) {
+  const std::string& mesh_path = o.mesh;
   auto file = md5::load_mesh(mesh_path);
   if (!file) {
     std::fprintf(stderr, "guff inspect: %s\n", file.error().to_string().c_str());
@@ -208,7 +202,7 @@ int inspect_main(int argc, char** argv, int first) {
     std::fprintf(stderr, "guff inspect: %s\n", model.error().to_string().c_str());
     return 1;
   }
-  const std::string anim_path = args.get("anim").value_or("");
+  const std::string& anim_path = o.anim;
   std::optional<md5::AnimFile> anim_file;
   std::shared_ptr<const Clip> clip;
   std::vector<int> frames;
@@ -226,29 +220,44 @@ int inspect_main(int argc, char** argv, int first) {
       return 1;
     }
     clip = *c;
-    if (auto list = args.get("frames")) {
+    if (o.frames_given) {
       std::string error;
-      if (!parse_frames(*list, clip->num_frames(), frames, error)) {
+      if (!parse_frames(o.frames, clip->num_frames(), frames, error)) {
         std::fprintf(stderr, "guff inspect: %s\n", error.c_str());
         return 1;
       }
-    } else if (args.has("json")) {
+    } else if (o.json) {
       for (int f = 0; f < clip->num_frames(); ++f) frames.push_back(f);
     } else {
       frames = {0, clip->num_frames() - 1};
       if (frames[1] == 0) frames.pop_back();
     }
-  } else if (args.has("frames")) {
+  } else if (o.frames_given) {
     std::fprintf(stderr, "guff inspect: --frames needs --anim\n");
     return 1;
   }
-  if (args.has("json")) {
+  if (o.json) {
     const std::string json = to_json(*file, *model, anim_file ? &*anim_file : nullptr, clip.get(), frames);
     std::fwrite(json.data(), 1, json.size(), stdout);
   } else {
     print_summary(mesh_path, *file, *model, anim_path, anim_file ? &*anim_file : nullptr, clip.get(), frames);
   }
   return 0;
+}
+
+}  // namespace
+
+void add_inspect(CLI::App& app, Command& chosen) {
+  auto o = std::make_shared<InspectFlags>();
+  CLI::App* cmd = add_command(app, "inspect",
+                              "summary of a model (and an animation); --json: the guff.inspect.v1 document",
+                              "offline commands (no server needed)");
+  when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected one md5mesh file");
+  add_text(*cmd, "--anim", o->anim, "an .md5anim of the mesh", "ANIM");
+  add_text(*cmd, "--frames", o->frames, "frames to show (default: first and last; with --json every frame)", "0,1,139")
+      ->each([o](const std::string&) { o->frames_given = true; });
+  add_json(*cmd, o->json, "the guff.inspect.v1 document");
+  cmd->callback([&chosen, o] { chosen = [o] { return inspect(*o); }; });
 }
 
 }  // namespace guff::cli

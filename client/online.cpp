@@ -1,4 +1,5 @@
-// guff spawn|despawn|event|snapshot|watch|load: the online subcommands, thin gRPC clients of guffd.
+// guff spawn|despawn|event|snapshot|watch|load: the online subcommands, thin gRPC clients of guffd
+// on guff::client::Connection.
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -6,109 +7,115 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "args.h"
 #include "commands.h"
 #include "guff/base/json.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "online_common.h"
+#include "progress.h"
 
 namespace guff::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-const char* format_label(guff::v1::PoseFormat f) {
-  switch (f) {
-    case guff::v1::POSE_LOCAL_F32: return "local";
-    case guff::v1::POSE_MODEL_F32: return "model";
-    case guff::v1::POSE_JOINTS_QUANTIZED: return "quantized";
-    case guff::v1::POSE_VERTICES_F32: return "vertices";
-    case guff::v1::POSE_VERTICES_Q16: return "vertices16";
-    default: return "none";
-  }
-}
+const NumberSpec kCoordinate{.lo = -1e9, .hi = 1e9};
+const NumberSpec kId{.lo = 0, .hi = 4294967295.0, .integer = true, .needs = "a character id"};
 
-}  // namespace
+// ---- spawn, despawn, event, snapshot --------------------------------------------------------------
 
-int spawn_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({"type", "x", "y", "z", "heading", "state"}), {"json"});
-  if (!args.ok()) return std::fprintf(stderr, "guff spawn: %s\n", args.error().c_str()), 1;
+struct SpawnFlags {
+  ServerFlags server;
+  std::string type = "soldier", state;
   double x = 0, y = 0, z = 0, heading = 0;
-  if (!number(args, "x", x) || !number(args, "y", y) || !number(args, "z", z) || !number(args, "heading", heading))
-    return 1;
-  Connection c = connect(args);
+  bool json = false;
+};
+
+int spawn(const SpawnFlags& o) {
+  auto c = connect(o.server);
+  if (!c) return 1;
   guff::v1::SpawnRequest req;
-  req.set_type(args.get("type").value_or("soldier"));
-  req.mutable_position()->set_x(static_cast<float>(x));
-  req.mutable_position()->set_y(static_cast<float>(y));
-  req.mutable_position()->set_z(static_cast<float>(z));
-  req.set_heading(static_cast<float>(heading));
-  req.set_state(args.get("state").value_or(""));
+  req.set_type(o.type);
+  req.mutable_position()->set_x(static_cast<float>(o.x));
+  req.mutable_position()->set_y(static_cast<float>(o.y));
+  req.mutable_position()->set_z(static_cast<float>(o.z));
+  req.set_heading(static_cast<float>(o.heading));
+  req.set_state(o.state);
   guff::v1::SpawnReply reply;
-  const grpc::Status s = c.stub->Spawn(c.context(c.timeout).get(), req, &reply);
+  const grpc::Status s = c->stub().Spawn(c->context().get(), req, &reply);
   if (!s.ok()) return fail_status("spawn", s);
-  if (args.has("json")) std::printf("{\"id\": %u}\n", reply.id());
+  if (o.json) std::printf("{\"id\": %u}\n", reply.id());
   else std::printf("%u\n", reply.id());
   return 0;
 }
 
-int despawn_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({}), {"json"});
-  uint32_t id = 0;
-  if (!args.ok() || args.positional().size() != 1 || !parse_u32(args.positional()[0], id))
-    return std::fprintf(stderr, "usage: guff despawn ID [--server HOST:PORT] [--token T]\n"), 1;
-  Connection c = connect(args);
+struct DespawnFlags {
+  ServerFlags server;
+  double id = 0;
+  bool json = false;
+};
+
+int despawn(const DespawnFlags& o) {
+  auto c = connect(o.server);
+  if (!c) return 1;
   guff::v1::DespawnRequest req;
-  req.set_id(id);
+  req.set_id(static_cast<uint32_t>(o.id));
   guff::v1::DespawnReply reply;
-  const grpc::Status s = c.stub->Despawn(c.context(c.timeout).get(), req, &reply);
+  const grpc::Status s = c->stub().Despawn(c->context().get(), req, &reply);
   if (!s.ok()) return fail_status("despawn", s);
-  if (args.has("json")) std::printf("{\"despawned\": %u}\n", id);
+  if (o.json) std::printf("{\"despawned\": %u}\n", req.id());
   return 0;
 }
 
-int event_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({"state", "damage"}), {"json"});
-  uint32_t id = 0;
-  const auto& pos = args.positional();
-  const bool shape_ok = args.ok() && !pos.empty() && parse_u32(pos[0], id) &&
-                        ((pos.size() == 2) + args.has("state") + args.has("damage")) == 1;
-  if (!shape_ok)
-    return std::fprintf(stderr, "usage: guff event ID EVENT | guff event ID --state STATE | guff event ID --damage HITS\n"), 1;
-  Connection c = connect(args);
+struct EventFlags {
+  ServerFlags server;
+  double id = 0;
+  std::string event, state;
+  long long damage = -1;
+  bool json = false;
+};
+
+int event(const EventFlags& o) {
+  if ((!o.event.empty()) + (!o.state.empty()) + (o.damage >= 0) != 1)
+    return fail("guff event", "give one of EVENT, --state STATE or --damage HITS");
+  auto c = connect(o.server);
+  if (!c) return 1;
+  const auto id = static_cast<uint32_t>(o.id);
   guff::v1::CommandRequest req;
-  if (pos.size() == 2) {
+  if (!o.event.empty()) {
     req.mutable_event()->set_id(id);
-    req.mutable_event()->set_event(pos[1]);
-  } else if (auto st = args.get("state")) {
+    req.mutable_event()->set_event(o.event);
+  } else if (!o.state.empty()) {
     req.mutable_force_state()->set_id(id);
-    req.mutable_force_state()->set_state(*st);
+    req.mutable_force_state()->set_state(o.state);
   } else {
-    uint32_t hits = 0;
-    if (!parse_u32(*args.get("damage"), hits)) return std::fprintf(stderr, "guff event: --damage needs a count\n"), 1;
     req.mutable_damage()->set_id(id);
-    req.mutable_damage()->set_hits(hits);
+    req.mutable_damage()->set_hits(static_cast<uint32_t>(o.damage));
   }
   guff::v1::CommandReply reply;
-  const grpc::Status s = c.stub->Command(c.context(c.timeout).get(), req, &reply);
+  const grpc::Status s = c->stub().Command(c->context().get(), req, &reply);
   if (!s.ok()) return fail_status("event", s);
-  if (args.has("json")) std::printf("{\"ok\": true}\n");
+  if (o.json) std::printf("{\"ok\": true}\n");
   return 0;
 }
 
-int snapshot_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({}), {"json"});
-  if (!args.ok()) return std::fprintf(stderr, "guff snapshot: %s\n", args.error().c_str()), 1;
-  Connection c = connect(args);
+struct SnapshotFlags {
+  ServerFlags server;
+  bool json = false;
+};
+
+int snapshot(const SnapshotFlags& o) {
+  auto c = connect(o.server);
+  if (!c) return 1;
   guff::v1::Snapshot snap;
-  const grpc::Status s = c.stub->GetSnapshot(c.context(c.timeout).get(), {}, &snap);
+  const grpc::Status s = c->stub().GetSnapshot(c->context().get(), {}, &snap);
   if (!s.ok()) return fail_status("snapshot", s);
-  if (args.has("json")) {
+  if (o.json) {
     std::string out = "{\"tick\": " + std::to_string(snap.tick()) + ", \"time\": " + std::to_string(snap.time()) +
                       ", \"characters\": [";
     for (int i = 0; i < snap.characters_size(); ++i) {
@@ -138,30 +145,32 @@ int snapshot_main(int argc, char** argv, int first) {
   return 0;
 }
 
-int watch_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({"fps", "format", "ids", "seconds"}), {"json"});
-  if (!args.ok()) return std::fprintf(stderr, "guff watch: %s\n", args.error().c_str()), 1;
+struct WatchFlags {
+  ServerFlags server;
   double fps = 30, seconds = 0;
-  if (!number(args, "fps", fps) || !number(args, "seconds", seconds)) return 1;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
-  if (auto f = args.get("format"); f && !parse_format(*f, format))
-    return std::fprintf(stderr, "guff watch: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
-  Connection c = connect(args);
+  std::vector<uint32_t> ids;
+  bool json = false;
+};
+
+int watch(const WatchFlags& o) {
+  auto c = connect(o.server);
+  if (!c) return 1;
   guff::v1::ListTypesReply types;
-  if (grpc::Status s = c.stub->ListTypes(c.context(c.timeout).get(), {}, &types); !s.ok()) return fail_status("watch", s);
+  if (grpc::Status s = c->stub().ListTypes(c->context().get(), {}, &types); !s.ok()) return fail_status("watch", s);
   guff::v1::ClientReport report;
-  report.set_fps(fps);
-  report.set_format(format);
-  if (auto ids = args.get("ids"); ids && !parse_id_list(*ids, report))
-    return std::fprintf(stderr, "guff watch: bad --ids\n"), 1;
+  report.set_fps(o.fps);
+  report.set_format(o.format);
+  for (uint32_t id : o.ids) report.mutable_interest()->mutable_ids()->add_ids(id);
+  const double seconds = o.seconds;
   grpc::ClientContext ctx;
-  if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
+  c->authorize(ctx);
   if (seconds > 0)
     ctx.set_deadline(std::chrono::system_clock::now() +
                      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds + 10)));
-  auto stream = c.stub->Stream(&ctx);
+  auto stream = c->stub().Stream(&ctx);
   stream->Write(report);
-  const bool json = args.has("json");
+  const bool json = o.json;
   const auto start = Clock::now();
   auto window = start;
   int window_frames = 0;
@@ -190,7 +199,7 @@ int watch_main(int argc, char** argv, int first) {
     } else {
       // A live view: redraw in place (ANSI home + clear).
       std::printf("\x1b[H\x1b[2Jguff watch %s  tick %llu  %.1f fps  %.1f KiB/s  latency %.2f ms  drops %llu\n\n",
-                  c.server.c_str(), static_cast<unsigned long long>(f.tick()), shown_fps, shown_bps / 1024.0,
+                  o.server.server.c_str(), static_cast<unsigned long long>(f.tick()), shown_fps, shown_bps / 1024.0,
                   latency_ms, static_cast<unsigned long long>(f.drops()));
       std::printf("  %5s %-8s %-12s %8s %22s\n", "id", "state", "sequence", "frame", "position");
       for (const auto& ch : f.characters()) {
@@ -213,28 +222,25 @@ int watch_main(int argc, char** argv, int first) {
   return 0;
 }
 
-int load_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, with_common({"clients", "characters", "fps", "seconds", "format", "watch"}),
-            {"json", "any-host"});
-  if (!args.ok()) return std::fprintf(stderr, "guff load: %s\n", args.error().c_str()), 1;
-  double clients = 4, characters = 0, fps = 30, seconds = 5, watch = 0;
-  if (!number(args, "clients", clients) || !number(args, "characters", characters) || !number(args, "fps", fps) ||
-      !number(args, "seconds", seconds) || !number(args, "watch", watch))
-    return 1;
-  if (watch < 0 || watch > 10000 || watch != std::floor(watch))
-    return std::fprintf(stderr, "guff load: --watch is a count of characters per client, 0..10000 (0: all)\n"), 1;
-  // Bounded in time and count, loopback unless asked otherwise.
-  if (clients < 1 || clients > 1000 || characters < 0 || characters > 20000 || seconds <= 0 || seconds > 600 ||
-      !(fps > 0 && fps <= 1000))
-    return std::fprintf(stderr, "guff load: --clients 1..1000, --characters 0..20000, --seconds (0, 600], --fps (0, 1000]\n"), 1;
+struct LoadFlags {
+  ServerFlags server;
+  long long clients = 4, characters = 0, watch = 0;
+  double fps = 30, seconds = 5;
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
-  if (auto f = args.get("format"); f && !parse_format(*f, format))
-    return std::fprintf(stderr, "guff load: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
-  Connection c = connect(args);
-  const std::string host = c.server.substr(0, c.server.rfind(':'));
-  if (!args.has("any-host") && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
+  bool json = false, any_host = false;
+};
+
+int load(const LoadFlags& o) {
+  auto conn = connect(o.server);
+  if (!conn) return 1;
+  const client::Connection& c = *conn;
+  const double clients = static_cast<double>(o.clients), characters = static_cast<double>(o.characters);
+  const double fps = o.fps, seconds = o.seconds, watch = static_cast<double>(o.watch);
+  const guff::v1::PoseFormat format = o.format;
+  const std::string host = o.server.server.substr(0, o.server.server.rfind(':'));
+  if (!o.any_host && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
     return std::fprintf(stderr, "guff load: refusing a non-loopback server without --any-host\n"), 1;
-  const bool json = args.has("json");
+  const bool json = o.json;
   std::vector<uint32_t> spawned;
   for (int i = 0; i < static_cast<int>(characters); ++i) {
     guff::v1::SpawnRequest req;
@@ -243,7 +249,7 @@ int load_main(int argc, char** argv, int first) {
     req.mutable_position()->set_y(static_cast<float>((i / 100) * 150));
     req.set_state(i % 2 ? "idle" : "patrol");
     guff::v1::SpawnReply reply;
-    const grpc::Status s = c.stub->Spawn(c.context(c.timeout).get(), req, &reply);
+    const grpc::Status s = c.stub().Spawn(c.context().get(), req, &reply);
     if (!s.ok()) return fail_status("load (spawn)", s);
     spawned.push_back(reply.id());
   }
@@ -252,7 +258,7 @@ int load_main(int argc, char** argv, int first) {
   std::vector<uint32_t> pool = spawned;
   if (watch > 0 && pool.empty()) {
     guff::v1::Snapshot snap;
-    const grpc::Status s = c.stub->GetSnapshot(c.context(std::max(30.0, c.timeout)).get(), {}, &snap);
+    const grpc::Status s = c.stub().GetSnapshot(c.context(std::max(30.0, o.server.timeout)).get(), {}, &snap);
     if (!s.ok()) return fail_status("load (snapshot)", s);
     for (const auto& ch : snap.characters()) pool.push_back(ch.id());
     if (pool.empty()) return std::fprintf(stderr, "guff load: --watch needs characters (the server has none)\n"), 1;
@@ -267,12 +273,12 @@ int load_main(int argc, char** argv, int first) {
   std::mutex mu;
   std::vector<double> latencies;
   std::vector<double> client_fps;
-  std::atomic<uint64_t> frames{0}, bytes{0}, errors{0}, character_frames{0}, drops{0};
+  std::atomic<uint64_t> frames{0}, frames_seen{0}, bytes{0}, errors{0}, character_frames{0}, drops{0};
   std::atomic<bool> measuring{false};
   std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
   for (int i = 0; i < static_cast<int>(clients); ++i) {
     contexts.push_back(std::make_unique<grpc::ClientContext>());
-    if (!c.token.empty()) contexts.back()->AddMetadata("authorization", "Bearer " + c.token);
+    c.authorize(*contexts.back());
     contexts.back()->set_deadline(std::chrono::system_clock::now() +
                                   std::chrono::seconds(static_cast<long>(seconds) + 30));
   }
@@ -302,6 +308,7 @@ int load_main(int argc, char** argv, int first) {
         counted = true;
         drops_now = f.drops();
         bytes.fetch_add(f.ByteSizeLong());
+        frames_seen.fetch_add(1);
         character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
         mine.push_back(static_cast<double>(unix_ns_now() - f.sampled_unix_ns()) * 1e-6);
       }
@@ -320,25 +327,25 @@ int load_main(int argc, char** argv, int first) {
   std::this_thread::sleep_for(std::chrono::seconds(1));
   measuring = true;
   const auto t0 = Clock::now();
+  Progress progress("load", "frames", progress_wanted(stderr_is_tty(), json));
+  progress.set_time_limit(seconds);
   while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(500L, static_cast<long>(seconds * 1000.0))));
-    if (!json)
-      std::fprintf(stderr, "\rguff load: %.1f s of %.0f, %llu bytes", std::chrono::duration<double>(Clock::now() - t0).count(),
-                   seconds, static_cast<unsigned long long>(bytes.load()));
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(250L, static_cast<long>(seconds * 1000.0))));
+    progress.update(static_cast<double>(frames_seen.load()));
   }
+  progress.finish();
   measuring = false;
   window = std::chrono::duration<double>(Clock::now() - t0).count();
   guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
-  const bool have_info = c.stub->GetServerInfo(c.context(c.timeout).get(), {}, &info).ok();
+  const bool have_info = c.stub().GetServerInfo(c.context().get(), {}, &info).ok();
   const auto& st = info.stats();
   for (auto& ctx : contexts) ctx->TryCancel();
   for (auto& t : threads) t.join();
-  if (!json) std::fputc('\n', stderr);
   for (uint32_t id : spawned) {
     guff::v1::DespawnRequest req;
     req.set_id(id);
     guff::v1::DespawnReply reply;
-    (void)c.stub->Despawn(c.context(c.timeout).get(), req, &reply);
+    (void)c.stub().Despawn(c.context().get(), req, &reply);
   }
   const double elapsed = window;
   for (double& f : client_fps) f /= elapsed;
@@ -359,13 +366,87 @@ int load_main(int argc, char** argv, int first) {
                 "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
                 "\"fan_out_ms\": %.2f, \"late_ticks\": %llu}}\n",
                 static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
-                format_label(format), elapsed, static_cast<unsigned long long>(frames.load()), fps_total, fps_min,
+                format_name(format), elapsed, static_cast<unsigned long long>(frames.load()), fps_total, fps_min,
                 fps_median, static_cast<unsigned long long>(drops.load()),
                 static_cast<unsigned long long>(errors.load()), static_cast<double>(bytes.load()) / elapsed,
                 per_character, p50, p90, p99, mx, have_info ? st.characters() : 0u, have_info ? st.streams() : 0u,
                 st.tick_budget_ms(), st.world_ms(), st.fan_out_ms(), static_cast<unsigned long long>(st.late_ticks()));
   std::fputs(buf, stdout);
   return errors.load() == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+void add_online(CLI::App& app, Command& chosen) {
+  {
+    auto o = std::make_shared<SpawnFlags>();
+    CLI::App* cmd = add_command(app, "spawn", "spawns a character; prints its id", kOnline);
+    add_text(*cmd, "--type", o->type, "character type (default soldier; guffd --types adds more)", "TYPE");
+    add_number(*cmd, "x", o->x, kCoordinate, "position", "X");
+    add_number(*cmd, "y", o->y, kCoordinate, "position", "Y");
+    add_number(*cmd, "z", o->z, kCoordinate, "position", "Z");
+    add_number(*cmd, "heading", o->heading, {.lo = -1e6, .hi = 1e6}, "heading in radians", "RAD");
+    add_text(*cmd, "--state", o->state, "initial state (default: the type's first)", "S");
+    add_json(*cmd, o->json, "print {\"id\": ID}");
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return spawn(*o); }; });
+  }
+  {
+    auto o = std::make_shared<DespawnFlags>();
+    CLI::App* cmd = add_command(app, "despawn", "removes a character", kOnline);
+    add_number(*cmd, "ID", o->id, kId, "the character", "ID")->required();
+    add_json(*cmd, o->json, "print {\"despawned\": ID}");
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return despawn(*o); }; });
+  }
+  {
+    auto o = std::make_shared<EventFlags>();
+    CLI::App* cmd = add_command(app, "event", "sends an event (ID EVENT), forces a state (--state) or damage (--damage)",
+                                kOnline);
+    add_number(*cmd, "ID", o->id, kId, "the character", "ID")->required();
+    add_text(*cmd, "EVENT", o->event, "the event (as the type's transitions name it)", "EVENT");
+    add_text(*cmd, "--state", o->state, "force this state", "STATE");
+    add_integer(*cmd, "damage", o->damage, {.lo = 0, .hi = 1e6, .needs = "a count of hits"}, "hits", "HITS");
+    add_json(*cmd, o->json, "print {\"ok\": true}");
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return event(*o); }; });
+  }
+  {
+    auto o = std::make_shared<SnapshotFlags>();
+    CLI::App* cmd = add_command(app, "snapshot", "every character's state, sequence, frame, life, position", kOnline);
+    add_json(*cmd, o->json);
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return snapshot(*o); }; });
+  }
+  {
+    auto o = std::make_shared<WatchFlags>();
+    CLI::App* cmd = add_command(app, "watch", "live view of one stream (--json: one JSON line per frame)", kOnline);
+    add_fps(*cmd, o->fps, "frames per second asked for (default 30)");
+    add_format(*cmd, o->format, "pose format: none|local|model|quantized|vertices|vertices16 (default none)");
+    add_ids(*cmd, o->ids, "watch only these characters");
+    add_seconds(*cmd, o->seconds, "stop after S seconds (default: until Ctrl-C)");
+    add_json(*cmd, o->json, "one JSON line per frame");
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return watch(*o); }; });
+  }
+  {
+    auto o = std::make_shared<LoadFlags>();
+    CLI::App* cmd = add_command(app, "load",
+                                "load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max;\n"
+                                "--watch K: each client watches K characters (spawned, or the server's)",
+                                kOnline);
+    add_integer(*cmd, "clients", o->clients, {.lo = 1, .hi = 1000}, "concurrent streams (default 4)", "C");
+    add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000}, "characters spawned for the run (default 0)");
+    add_fps(*cmd, o->fps, "frames per second per client (default 30)");
+    add_number(*cmd, "seconds", o->seconds, {.lo = 0, .hi = 600, .lo_open = true}, "the measured window (default 5)", "S");
+    add_integer(*cmd, "watch", o->watch, {.lo = 0, .hi = 10000, .needs = "a count of characters per client"},
+                "characters each client watches (0: all)", "K");
+    add_format(*cmd, o->format, "pose format (default quantized)");
+    add_json(*cmd, o->json, "the summary as JSON (and no progress line)");
+    cmd->add_flag("--any-host", o->any_host, "allow a server that is not on loopback");
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return load(*o); }; });
+  }
 }
 
 }  // namespace guff::cli

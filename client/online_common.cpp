@@ -4,122 +4,106 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <iterator>
 
 #include "guff/base/json.h"
 
 namespace guff::cli {
 
-std::unique_ptr<grpc::ClientContext> Connection::context(double seconds) const {
-  auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(std::chrono::system_clock::now() +
-                    std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds)));
-  if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
-  return ctx;
+void add_server_flags(CLI::App& app, ServerFlags& f) {
+  const std::string g = "Connection";
+  add_text(app, "--server", f.server, "the guffd to talk to (default 127.0.0.1:7777)", "HOST:PORT")->group(g);
+  add_text(app, "--token", f.token, "bearer token (guffd --token-file)", "TOKEN")->group(g);
+  add_number(app, "timeout", f.timeout, {.lo = 0, .hi = 3600, .lo_open = true, .needs = "seconds in (0, 3600]"},
+             "deadline of unary calls in seconds (default 10)", "S")
+      ->group(g);
+  add_text(app, "--tls-ca", f.tls_ca, "TLS with these trust roots", "PEM")->group(g);
+  add_text(app, "--tls-server-name", f.tls_server_name, "TLS, checking this name in the certificate", "NAME")->group(g);
 }
 
-std::shared_ptr<grpc::Channel> Connection::new_channel() const {
-  grpc::ChannelArguments ch;
-  ch.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);  // a connection of its own
-  ch.SetMaxReceiveMessageSize(64 << 20);
-  if (!tls) return grpc::CreateCustomChannel(server, grpc::InsecureChannelCredentials(), ch);
-  grpc::SslCredentialsOptions ssl;
-  ssl.pem_root_certs = tls_roots_pem;
-  if (!tls_server_name.empty()) ch.SetSslTargetNameOverride(tls_server_name);
-  return grpc::CreateCustomChannel(server, grpc::SslCredentials(ssl), ch);
-}
-
-const std::set<std::string> kCommonValues = {"server", "token", "timeout", "tls-ca", "tls-server-name"};
-
-std::set<std::string> with_common(std::set<std::string> flags) {
-  flags.insert(kCommonValues.begin(), kCommonValues.end());
-  return flags;
-}
-
-Connection connect(const Args& args) {
-  Connection c;
-  c.server = args.get("server").value_or(c.server);
-  c.token = args.get("token").value_or("");
-  if (auto t = args.get("timeout")) {
-    char* end = nullptr;
-    const double v = std::strtod(t->c_str(), &end);
-    if (t->empty() || end != t->c_str() + t->size() || !(v > 0.0 && v <= 3600.0)) {
-      std::fprintf(stderr, "guff: --timeout needs seconds in (0, 3600], got '%s'\n", t->c_str());
-      std::exit(1);
+std::optional<client::Connection> connect(const ServerFlags& f) {
+  client::ConnectOptions o;
+  o.address = f.server;
+  o.token = f.token;
+  o.timeout = f.timeout;
+  o.tls_server_name = f.tls_server_name;
+  o.tls = !f.tls_server_name.empty();
+  if (!f.tls_ca.empty()) {
+    auto pem = client::read_tls_roots(f.tls_ca);
+    if (!pem.ok()) {
+      std::fprintf(stderr, "guff: --tls-ca '%s': %s\n", f.tls_ca.c_str(), pem.error().message.c_str());
+      return std::nullopt;
     }
-    c.timeout = v;
+    o.tls_roots_pem = std::move(*pem);
+    o.tls = true;
   }
-  c.tls_server_name = args.get("tls-server-name").value_or("");
-  c.tls = !c.tls_server_name.empty();
-  if (auto ca = args.get("tls-ca")) {
-    std::ifstream in(*ca, std::ios::binary);
-    c.tls_roots_pem.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    if (!in.good() && !in.eof()) c.tls_roots_pem.clear();
-    if (c.tls_roots_pem.find("-----BEGIN CERTIFICATE-----") == std::string::npos) {
-      std::fprintf(stderr, "guff: --tls-ca '%s': %s\n", ca->c_str(),
-                   in.is_open() ? "holds no PEM certificate" : "cannot read the file");
-      std::exit(1);
-    }
-    c.tls = true;
+  auto c = client::Connection::open(std::move(o));
+  if (!c.ok()) {
+    std::fprintf(stderr, "guff: %s\n", c.error().message.c_str());
+    return std::nullopt;
   }
-  c.channel = c.new_channel();
-  c.stub = guff::v1::Guff::NewStub(c.channel);
-  return c;
+  return std::move(*c);
+}
+
+CLI::Option* add_format(CLI::App& app, guff::v1::PoseFormat& format, const std::string& help) {
+  return app
+      .add_option_function<std::string>(
+          "--format",
+          [&format](const std::string& s) {
+            if (s == "none") format = guff::v1::POSE_NONE;
+            else if (s == "local") format = guff::v1::POSE_LOCAL_F32;
+            else if (s == "model") format = guff::v1::POSE_MODEL_F32;
+            else if (s == "quantized") format = guff::v1::POSE_JOINTS_QUANTIZED;
+            else if (s == "vertices") format = guff::v1::POSE_VERTICES_F32;
+            else if (s == "vertices16") format = guff::v1::POSE_VERTICES_Q16;
+            else throw CLI::ValidationError("--format is none|local|model|quantized|vertices|vertices16, got '" + s + "'");
+          },
+          help)
+      ->type_name("F")
+      ->take_last();
+}
+
+CLI::Option* add_ids(CLI::App& app, std::vector<uint32_t>& ids, const std::string& help) {
+  return app
+      .add_option_function<std::string>(
+          "--ids",
+          [&ids](const std::string& s) {
+            std::vector<uint32_t> read;
+            if (!parse_id_list(s, read)) throw CLI::ValidationError("bad --ids '" + s + "' (expected ids like 1,2,3)");
+            ids = std::move(read);
+          },
+          help)
+      ->type_name("1,2,...")
+      ->take_last();
+}
+
+const char* format_name(guff::v1::PoseFormat f) {
+  switch (f) {
+    case guff::v1::POSE_NONE: return "none";
+    case guff::v1::POSE_LOCAL_F32: return "local";
+    case guff::v1::POSE_MODEL_F32: return "model";
+    case guff::v1::POSE_JOINTS_QUANTIZED: return "quantized";
+    case guff::v1::POSE_VERTICES_F32: return "vertices";
+    case guff::v1::POSE_VERTICES_Q16: return "vertices16";
+    default: return "unknown";
+  }
+}
+
+bool parse_id_list(const std::string& s, std::vector<uint32_t>& ids) {
+  size_t at = 0;
+  while (at <= s.size()) {
+    const size_t comma = std::min(s.find(',', at), s.size());
+    const auto id = parse_number(s.substr(at, comma - at), true);
+    if (!id || *id < 0 || *id > 4294967295.0) return false;
+    ids.push_back(static_cast<uint32_t>(*id));
+    at = comma + 1;
+  }
+  return true;
 }
 
 int fail_status(const char* what, const grpc::Status& s) {
   std::fprintf(stderr, "guff %s: %s (%d): %s\n", what, s.error_code() == grpc::StatusCode::UNAVAILABLE ? "unavailable" : "error",
                static_cast<int>(s.error_code()), s.error_message().c_str());
   return 1;
-}
-
-bool number(const Args& args, const std::string& flag, double& out) {
-  const auto v = args.get(flag);
-  if (!v) return true;
-  try {
-    size_t used = 0;
-    out = std::stod(*v, &used);
-    if (used == v->size()) return true;
-  } catch (...) {
-  }
-  std::fprintf(stderr, "guff: --%s needs a number, got '%s'\n", flag.c_str(), v->c_str());
-  return false;
-}
-
-bool parse_u32(const std::string& s, uint32_t& out) {
-  try {
-    size_t used = 0;
-    const unsigned long v = std::stoul(s, &used);
-    if (used != s.size() || v > 0xffffffffUL) return false;
-    out = static_cast<uint32_t>(v);
-    return true;
-  } catch (...) {
-    return false;
-  }
-}
-
-bool parse_id_list(const std::string& s, guff::v1::ClientReport& report) {
-  size_t at = 0;
-  while (at <= s.size()) {
-    const size_t comma = std::min(s.find(',', at), s.size());
-    uint32_t id = 0;
-    if (!parse_u32(s.substr(at, comma - at), id)) return false;
-    report.mutable_interest()->mutable_ids()->add_ids(id);
-    at = comma + 1;
-  }
-  return true;
-}
-
-bool parse_format(const std::string& s, guff::v1::PoseFormat& f) {
-  if (s == "none") f = guff::v1::POSE_NONE;
-  else if (s == "local") f = guff::v1::POSE_LOCAL_F32;
-  else if (s == "model") f = guff::v1::POSE_MODEL_F32;
-  else if (s == "quantized") f = guff::v1::POSE_JOINTS_QUANTIZED;
-  else if (s == "vertices") f = guff::v1::POSE_VERTICES_F32;
-  else if (s == "vertices16") f = guff::v1::POSE_VERTICES_Q16;
-  else return false;
-  return true;
 }
 
 int64_t unix_ns_now() {

@@ -1,54 +1,47 @@
 #pragma once
-// What every online subcommand shares: the connection (server, token, stub), common flags, and
-// small parsers. client/online.cpp, client/record.cpp and the others use it.
-#include <grpcpp/grpcpp.h>
-
-#include <chrono>
-#include <memory>
-#include <set>
+// What the online subcommands share: the connection flags (--server, --token, --timeout, --tls-ca,
+// --tls-server-name) turned into a guff::client::Connection, the stream flags (--format, --ids),
+// the gRPC error line, and the watch/replay JSON frame line. client/online.cpp, client/record.cpp.
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "args.h"
+#include "cli.h"
+#include "guff/client/connection.h"
 #include "guff/v1/guff.grpc.pb.h"
 
 namespace guff::cli {
 
-struct Connection {
+// The help group of the online commands.
+inline constexpr const char* kOnline =
+    "online commands (a running guffd; --server HOST:PORT, default 127.0.0.1:7777; --token T;\n"
+    "  TLS: --tls-ca PEM [--tls-server-name NAME]; --timeout S for unary calls)";
+
+// The connection flags' values (defaults: 127.0.0.1:7777, no token, 10 s, no TLS).
+struct ServerFlags {
   std::string server = "127.0.0.1:7777";
   std::string token;
-  double timeout = 10.0;  // seconds, the deadline of unary calls (--timeout)
-  // TLS (on with --tls-ca or --tls-server-name): the trust roots' PEM text (empty: the system's)
-  // and the name checked against the server's certificate (empty: the host of --server).
-  bool tls = false;
-  std::string tls_roots_pem;
-  std::string tls_server_name;
-  std::shared_ptr<grpc::Channel> channel;
-  std::unique_ptr<guff::v1::Guff::Stub> stub;
-
-  // A context with a deadline `seconds` from now and the bearer token when one was given.
-  std::unique_ptr<grpc::ClientContext> context(double seconds) const;
-  // A fresh channel to the same server with the same credentials (load opens one per client).
-  std::shared_ptr<grpc::Channel> new_channel() const;
+  double timeout = 10.0;  // seconds, the deadline of unary calls
+  std::string tls_ca;     // PEM file of trust roots; turns TLS on
+  std::string tls_server_name;  // the name checked against the certificate; turns TLS on (system roots)
 };
+// Adds the connection flags (help group "Connection") to an online command.
+void add_server_flags(CLI::App& app, ServerFlags& flags);
+// Opens the connection the flags describe. A --tls-ca file that cannot be read or holds no
+// certificate is reported on stderr ("guff: --tls-ca 'FILE': ...") and gives nullopt.
+std::optional<client::Connection> connect(const ServerFlags& flags);
 
-// The flags every online command takes (--server, --token, --timeout, --tls-ca, --tls-server-name)
-// added to `flags`.
-std::set<std::string> with_common(std::set<std::string> flags);
-// The connection the common flags describe. --tls-ca PEM (trust roots) turns TLS on; so does
-// --tls-server-name NAME alone (with the system's roots). A --tls-ca file that cannot be read or
-// holds no certificate is reported on stderr and the process exits 1.
-Connection connect(const Args& args);
+// --format none|local|model|quantized|vertices|vertices16 into `format`.
+CLI::Option* add_format(CLI::App& app, guff::v1::PoseFormat& format, const std::string& help);
+// --ids 1,2,3 into `ids` (checked as it is read: "bad --ids '1,x' (expected ids like 1,2,3)").
+CLI::Option* add_ids(CLI::App& app, std::vector<uint32_t>& ids, const std::string& help);
+const char* format_name(guff::v1::PoseFormat f);
+// "1,2,3" into ids; false on a malformed list (an empty item, a non-number, more than 32 bits).
+bool parse_id_list(const std::string& s, std::vector<uint32_t>& ids);
 
 // Prints "guff WHAT: error (CODE): message" to stderr; returns 1.
 int fail_status(const char* what, const grpc::Status& s);
-// Reads --flag as a number into `out` when present; false (after a message) when malformed.
-bool number(const Args& args, const std::string& flag, double& out);
-bool parse_u32(const std::string& s, uint32_t& out);
-// "1,2,3" into report's interest id list; false on a malformed id.
-bool parse_id_list(const std::string& s, guff::v1::ClientReport& report);
-// none|local|model|quantized|vertices|vertices16
-bool parse_format(const std::string& s, guff::v1::PoseFormat& f);
 int64_t unix_ns_now();
 // One line of `guff watch --json` and `guff replay --json` for a frame, newline-terminated:
 // {"tick", "server_time", "latency_ms", "drops", "bytes", "characters": [{"id", "state", "sequence",

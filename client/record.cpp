@@ -4,6 +4,7 @@
 #include <grpcpp/grpcpp.h>
 #include <pthread.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -12,62 +13,33 @@
 #include <cstdio>
 #include <ctime>
 #include <map>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
 
-#include "args.h"
 #include "commands.h"
 #include "guff/base/json.h"
 #include "guff/v1/guff.grpc.pb.h"
-#include "online_common.h"
 #include "guff/wire/recording.h"
+#include "online_common.h"
+#include "progress.h"
 
 namespace guff::cli {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr const char* kRecordUsage =
-    "usage: guff record [--server HOST:PORT] [--token T] [--fps N] [--format none|local|model|quantized|vertices|vertices16]\n"
-    "                   [--ids 1,2] [--seconds S] [--frames N] [--json] -o FILE\n"
-    "  Writes every Frame of one stream (default 30 fps, format quantized) to FILE, a Guff recording.\n"
+constexpr const char* kRecordAbout =
+    "Writes every Frame of one stream (default 30 fps, format quantized) to FILE, a Guff recording.\n"
     "  Stops after --seconds or --frames, whichever comes first; without either it records until\n"
-    "  Ctrl-C (SIGINT/SIGTERM always stop it cleanly). Summary on stderr; --json: summary on stdout.\n"
-    "  Also --timeout S (server calls), --tls-ca PEM, --tls-server-name NAME as for the other online commands.\n";
+    "  Ctrl-C (SIGINT/SIGTERM always stop it cleanly). Summary on stderr; --json: summary on stdout.";
 
-constexpr const char* kReplayUsage =
-    "usage: guff replay FILE [--summary] [--json] [--realtime] [--strict]\n"
-    "  (default) --summary   header (server, tick rate, types), frames, ticks, duration, poses decoded,\n"
-    "                        per-character state changes; with --json as one JSON object\n"
-    "  --json                one JSON line per frame, as `guff watch --json` prints it\n"
-    "  --realtime            per-frame output paced by the frames' server_time\n"
-    "  --strict              a truncated last record is an error (exit 1) instead of a warning\n"
-    "  Exit 0 (a truncated tail is a warning naming the offset), 1 for a malformed recording.\n";
-
-const char* format_name(guff::v1::PoseFormat f) {
-  switch (f) {
-    case guff::v1::POSE_NONE: return "none";
-    case guff::v1::POSE_LOCAL_F32: return "local";
-    case guff::v1::POSE_MODEL_F32: return "model";
-    case guff::v1::POSE_JOINTS_QUANTIZED: return "quantized";
-    case guff::v1::POSE_VERTICES_F32: return "vertices";
-    case guff::v1::POSE_VERTICES_Q16: return "vertices16";
-    default: return "unknown";
-  }
-}
-
-// argv with "-o X" spelled "--output X" so Args reads it.
-std::vector<char*> with_output_flag(int argc, char** argv, std::vector<std::string>& storage) {
-  storage.assign(argv, argv + argc);
-  for (auto& a : storage)
-    if (a == "-o") a = "--output";
-    else if (a.rfind("-o=", 0) == 0) a = "--output=" + a.substr(3);
-  std::vector<char*> out;
-  for (auto& a : storage) out.push_back(a.data());
-  out.push_back(nullptr);
-  return out;
-}
+constexpr const char* kReplayAbout =
+    "Reads a recording back (offline), every pose decoded: by default (--summary) the header (server,\n"
+    "  tick rate, types), frames, ticks, duration, poses decoded, per-character state changes; --json\n"
+    "  alone: one JSON line per frame as `guff watch --json` prints it. Exit 0 (a truncated tail is a\n"
+    "  warning naming the offset), 1 for a malformed recording.";
 
 std::string utc_text(int64_t unix_ns) {
   const std::time_t t = static_cast<std::time_t>(unix_ns / 1000000000);
@@ -98,39 +70,26 @@ std::string interest_text(const guff::v1::ClientReport& r) {
 
 }  // namespace
 
-int record_main(int argc, char** argv, int first) {
-  std::vector<std::string> storage;
-  std::vector<char*> av = with_output_flag(argc, argv, storage);
-  Args args(argc, av.data(), first, with_common({"fps", "format", "ids", "seconds", "frames", "output"}),
-            {"json", "help"});
-  if (args.has("help")) return std::fputs(kRecordUsage, stdout), 0;
-  if (!args.ok() || !args.positional().empty() || !args.get("output")) {
-    std::fprintf(stderr, "guff record: %s\n%s",
-                 !args.ok() ? args.error().c_str()
-                 : !args.positional().empty() ? ("unexpected argument '" + args.positional()[0] + "'").c_str()
-                                              : "-o FILE is required",
-                 kRecordUsage);
-    return 1;
-  }
-  double fps = 30, seconds = 0, timeout = 10;
-  if (!number(args, "fps", fps) || !number(args, "seconds", seconds) || !number(args, "timeout", timeout)) return 1;
-  if (!(fps > 0 && fps <= 1000)) return std::fprintf(stderr, "guff record: --fps must be in (0, 1000]\n"), 1;
-  if (!(seconds >= 0 && seconds <= 1e7) || (args.has("seconds") && seconds == 0))
-    return std::fprintf(stderr, "guff record: --seconds must be a positive number of seconds\n"), 1;
-  if (!(timeout > 0)) return std::fprintf(stderr, "guff record: --timeout must be positive\n"), 1;
-  uint32_t max_frames = 0;
-  if (auto n = args.get("frames"); n && (!parse_u32(*n, max_frames) || max_frames == 0))
-    return std::fprintf(stderr, "guff record: --frames needs a positive count, got '%s'\n", n->c_str()), 1;
+struct RecordFlags {
+  ServerFlags server;
+  double fps = 30, seconds = 0;
+  long long frames = 0;
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
-  if (auto f = args.get("format"); f && !parse_format(*f, format))
-    return std::fprintf(stderr, "guff record: --format is none|local|model|quantized|vertices|vertices16\n"), 1;
+  std::vector<uint32_t> ids;
+  std::string output;
+  bool json = false;
+};
+
+int record(const RecordFlags& o) {
+  const double fps = o.fps, seconds = o.seconds;
+  const auto max_frames = static_cast<uint64_t>(o.frames);
+  const guff::v1::PoseFormat format = o.format;
   guff::v1::ClientReport report;
   report.set_fps(fps);
   report.set_format(format);
-  if (auto ids = args.get("ids"); ids && !parse_id_list(*ids, report))
-    return std::fprintf(stderr, "guff record: bad --ids '%s' (expected ids like 1,2,3)\n", ids->c_str()), 1;
-  const std::string output = *args.get("output");
-  const bool json = args.has("json");
+  for (uint32_t id : o.ids) report.mutable_interest()->mutable_ids()->add_ids(id);
+  const std::string& output = o.output;
+  const bool json = o.json;
 
   // SIGINT/SIGTERM are taken by a watcher thread (blocked here, before gRPC starts its threads, so
   // every thread inherits the mask): the stream is cancelled and the file closed cleanly.
@@ -140,23 +99,26 @@ int record_main(int argc, char** argv, int first) {
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
-  Connection c = connect(args);
+  auto conn = connect(o.server);
+  if (!conn) return 1;
+  const client::Connection& c = *conn;
+  const std::string& server = o.server.server;
   rec::Header header;
-  header.server = c.server;
+  header.server = server;
   header.request = report;
-  if (grpc::Status s = c.stub->GetServerInfo(c.context(timeout).get(), {}, &header.info); !s.ok())
+  if (grpc::Status s = c.stub().GetServerInfo(c.context().get(), {}, &header.info); !s.ok())
     return fail_status("record", s);
-  if (grpc::Status s = c.stub->ListTypes(c.context(timeout).get(), {}, &header.types); !s.ok())
+  if (grpc::Status s = c.stub().ListTypes(c.context().get(), {}, &header.types); !s.ok())
     return fail_status("record", s);
   header.started_unix_ns = unix_ns_now();
   rec::Writer writer;
   if (!writer.open(output, header)) return std::fprintf(stderr, "guff record: %s\n", writer.error().c_str()), 1;
   if (seconds == 0 && max_frames == 0)
-    std::fprintf(stderr, "guff record: recording %s to %s until Ctrl-C (no --seconds or --frames)\n", c.server.c_str(),
+    std::fprintf(stderr, "guff record: recording %s to %s until Ctrl-C (no --seconds or --frames)\n", server.c_str(),
                  output.c_str());
 
   grpc::ClientContext ctx;
-  if (!c.token.empty()) ctx.AddMetadata("authorization", "Bearer " + c.token);
+  c.authorize(ctx);
   if (seconds > 0)
     ctx.set_deadline(std::chrono::system_clock::now() +
                      std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds + 30)));
@@ -178,7 +140,10 @@ int record_main(int argc, char** argv, int first) {
       }
     }
   });
-  auto stream = c.stub->Stream(&ctx);
+  Progress progress("record", "frames", progress_wanted(stderr_is_tty(), json));
+  progress.set_time_limit(seconds);
+  progress.set_count_limit(static_cast<double>(max_frames));
+  auto stream = c.stub().Stream(&ctx);
   stream->Write(report);
   guff::v1::Frame f;
   uint64_t first_tick = 0, last_tick = 0, drops = 0;
@@ -194,6 +159,7 @@ int record_main(int argc, char** argv, int first) {
     if (writer.frames() == 1) first_tick = f.tick();
     last_tick = f.tick();
     drops = f.drops();
+    progress.update(static_cast<double>(writer.frames()));
     if (max_frames > 0 && writer.frames() >= max_frames) {
       by_frames = true;
       ctx.TryCancel();
@@ -204,6 +170,7 @@ int record_main(int argc, char** argv, int first) {
   ctx.TryCancel();
   const grpc::Status status = stream->Finish();
   watcher.join();
+  progress.finish();
   // The mask stays: a signal arriving now is left pending instead of killing the process before the
   // file is closed and the summary printed (the process ends when this returns).
   const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
@@ -224,7 +191,7 @@ int record_main(int argc, char** argv, int first) {
     JsonWriter w(out);
     w.begin_object()
         .field("file", output)
-        .field("server", c.server)
+        .field("server", server)
         .field("format", format_name(format))
         .field("fps", fps)
         .field("frames", static_cast<unsigned long long>(writer.frames()))
@@ -405,21 +372,17 @@ void print_summary_json(const std::string& file, const rec::Reader& reader, cons
 
 }  // namespace
 
-int replay_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, {}, {"json", "realtime", "summary", "strict", "help"});
-  if (args.has("help")) return std::fputs(kReplayUsage, stdout), 0;
-  if (!args.ok() || args.positional().size() != 1) {
-    std::fprintf(stderr, "guff replay: %s\n%s",
-                 !args.ok() ? args.error().c_str() : args.positional().empty() ? "expected a recording FILE"
-                                                                               : "expected exactly one FILE",
-                 kReplayUsage);
-    return 1;
-  }
-  const bool json = args.has("json"), realtime = args.has("realtime"), strict = args.has("strict");
-  if (realtime && args.has("summary"))
-    return std::fprintf(stderr, "guff replay: --realtime paces per-frame output; it does not combine with --summary\n"), 1;
-  const bool summary = args.has("summary") || (!json && !realtime);
-  const std::string file = args.positional()[0];
+struct ReplayFlags {
+  std::string file;
+  bool json = false, realtime = false, summary = false, strict = false;
+};
+
+int replay(const ReplayFlags& o) {
+  const bool json = o.json, realtime = o.realtime, strict = o.strict;
+  if (realtime && o.summary)
+    return fail("guff replay", "--realtime paces per-frame output; it does not combine with --summary");
+  const bool summary = o.summary || (!json && !realtime);
+  const std::string& file = o.file;
   rec::Reader reader;
   if (!reader.open(file)) return std::fprintf(stderr, "guff replay: %s\n", reader.error().c_str()), 1;
   const rec::Header& h = reader.header();
@@ -428,6 +391,9 @@ int replay_main(int argc, char** argv, int first) {
   rec::DecodedPose pose;
   std::string why;
   const auto start = Clock::now();
+  // Progress only where the pacing makes a replay long (and not under the JSON lines).
+  Progress progress("replay", "frames", realtime && progress_wanted(stderr_is_tty(), json));
+  const bool stdout_tty = isatty(STDOUT_FILENO) == 1;
   rec::Reader::Next n;
   while ((n = reader.next(r)) == rec::Reader::Next::kFrame) {
     const guff::v1::Frame& f = r.frame;
@@ -475,14 +441,20 @@ int replay_main(int argc, char** argv, int first) {
       if (ahead > 0)
         std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ahead)));
     }
+    if (stdout_tty) progress.clear();  // the line would share the terminal with the frames
     if (json) {
       const double latency_ms = static_cast<double>(r.received_unix_ns - f.sampled_unix_ns()) * 1e-6;
       std::fputs(frame_json_line(f, h.types, latency_ms).c_str(), stdout);
     } else {
       print_text_frame(f, h.types);
     }
-    if (realtime) std::fflush(stdout);
+    if (realtime) {
+      std::fflush(stdout);
+      progress.update(static_cast<double>(st.frames),
+                      reader.file_size() ? static_cast<double>(reader.offset()) / static_cast<double>(reader.file_size()) : -1.0);
+    }
   }
+  progress.finish();
   if (n == rec::Reader::Next::kError) return std::fprintf(stderr, "guff replay: %s\n", reader.error().c_str()), 1;
   std::string tail;
   if (n == rec::Reader::Next::kTruncated) {
@@ -497,6 +469,32 @@ int replay_main(int argc, char** argv, int first) {
     else print_summary_text(file, reader, st, tail);
   }
   return 0;
+}
+
+void add_record(CLI::App& app, Command& chosen) {
+  auto o = std::make_shared<RecordFlags>();
+  CLI::App* cmd = add_command(app, "record", kRecordAbout, kOnline);
+  add_fps(*cmd, o->fps, "frames per second asked for (default 30)");
+  add_format(*cmd, o->format, "pose format: none|local|model|quantized|vertices|vertices16 (default quantized)");
+  add_ids(*cmd, o->ids, "record only these characters");
+  add_seconds(*cmd, o->seconds, "stop after S seconds");
+  add_integer(*cmd, "frames", o->frames, {.lo = 1, .hi = 4294967295.0, .needs = "a positive count", .must = "a positive count"},
+              "stop after N frames");
+  add_json(*cmd, o->json, "the summary as JSON on stdout (and no progress line)");
+  add_output(*cmd, o->output, "the recording to write");
+  add_server_flags(*cmd, o->server);
+  cmd->callback([&chosen, o] { chosen = [o] { return record(*o); }; });
+}
+
+void add_replay(CLI::App& app, Command& chosen) {
+  auto o = std::make_shared<ReplayFlags>();
+  CLI::App* cmd = add_command(app, "replay", kReplayAbout, kOnline);
+  when_missing(cmd->add_option("FILE", o->file, "the recording")->required(), "expected a recording FILE");
+  cmd->add_flag("--summary", o->summary, "header, frames, ticks, poses, state changes (the default without --json)");
+  add_json(*cmd, o->json, "one JSON line per frame; with --summary the summary as one JSON object");
+  cmd->add_flag("--realtime", o->realtime, "per-frame output paced by the frames' server_time");
+  cmd->add_flag("--strict", o->strict, "a truncated last record is an error (exit 1) instead of a warning");
+  cmd->callback([&chosen, o] { chosen = [o] { return replay(*o); }; });
 }
 
 }  // namespace guff::cli

@@ -1,24 +1,22 @@
 // guff sample: writes the built-in sample soldier as real MD5 files.
 #include <cstdio>
+#include <memory>
 
-#include "args.h"
 #include "commands.h"
 #include "guff/config/sample_character.h"
 #include "guff/sample/soldier.h"
 
 namespace guff::cli {
 
-int sample_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, {}, {"help", "quiet"});
-  if (args.has("help")) {
-    std::puts("usage: guff sample [DIR] [--quiet]\n  writes soldier.md5mesh, its md5anims and soldier.character.json into DIR (default ./guff-sample)");
-    return 0;
-  }
-  if (!args.ok() || args.positional().size() > 1) {
-    std::fprintf(stderr, "guff sample: %s\n", args.ok() ? "expected at most one directory" : args.error().c_str());
-    return 1;
-  }
-  const std::string dir = args.positional().empty() ? "guff-sample" : args.positional()[0];
+namespace {
+
+struct SampleFlags {
+  std::string dir = "guff-sample";
+  bool quiet = false;
+};
+
+int sample_run(const SampleFlags& o) {
+  const std::string& dir = o.dir;
   auto written = sample::write_soldier(dir);
   if (!written) {
     std::fprintf(stderr, "guff sample: %s\n", written.error().to_string().c_str());
@@ -31,9 +29,22 @@ int sample_main(int argc, char** argv, int first) {
     return 1;
   }
   written->push_back(*config);
-  if (!args.has("quiet"))
+  if (!o.quiet)
     for (const auto& path : *written) std::printf("%s\n", path.c_str());
   return 0;
+}
+
+}  // namespace
+
+void add_sample(CLI::App& app, Command& chosen) {
+  auto o = std::make_shared<SampleFlags>();
+  CLI::App* cmd = add_command(app, "sample",
+                              "writes the built-in sample soldier (md5mesh + md5anims) into DIR (default: ./guff-sample)\n"
+                              "and its configuration soldier.character.json",
+                              "offline commands (no server needed)");
+  cmd->add_option("DIR", o->dir, "where to write (default ./guff-sample)");
+  cmd->add_flag("--quiet", o->quiet, "do not list the files written");
+  cmd->callback([&chosen, o] { chosen = [o] { return sample_run(*o); }; });
 }
 
 }  // namespace guff::cli

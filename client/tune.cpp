@@ -4,10 +4,12 @@
 //   reduce   keyframe reduction: a smaller md5anim plus its segment plan
 //   check    validates a configuration and prints the transition warnings (exit 0 / 2 / 1)
 //   plot     the paper's figures 9 and 10 as SVG
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -21,30 +23,17 @@
 namespace guff::cli {
 namespace tune {
 
-int plot_main(int argc, char** argv, int first);  // tune_plot.cpp
-
 namespace {
 
-constexpr const char* kUsage = R"(usage: guff tune COMMAND ...
+constexpr const char* kTuneAbout =
+    "the intermediate configuration stage (paper sections 3 and 4): segment tables, plans,\n"
+    "keyframe reduction, transition checks, the paper's figures 9 and 10";
 
-  analyze MESH ANIM [--json] [PLAN FLAGS]
-      the segment table: keyframe pair, distance, normalised distance, intermediate frames under
-      Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)
-  plan MESH ANIM... [--uniformity] [--evolution CURVE] [PLAN FLAGS] [--name N] [--cycles A,B|none] -o FILE
-      writes a character configuration; without --uniformity and --evolution: Doom's default plan
-  reduce ANIM [--mesh MESH] [--tolerance X] [--json] -o OUT.md5anim
-      drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the
-      model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)
-  check CHARACTER.json [--json]
-      validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors
-  plot MESH ANIM [PLAN FLAGS] -o PLOT.svg
-      figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)
-
-PLAN FLAGS: --evolution none|sine|parabola|cubic (analyze/plot default cubic) --timing T (1)
-  --total N | --mean M (default: Doom's total, fps_ref/frameRate - 1 per segment) --min N --max N
-  --middle W (evolution weight of the middle relative to the ends, default 0.25)
-  --exponent E (uniformity relation exponent, default 1) --fps-ref F (60) --no-uniformity
-)";
+constexpr const char* kPlanFlagsHelp = R"(plan flags (analyze, plan, plot): --evolution none|sine|parabola|cubic (analyze/plot default
+  cubic) --timing T (1) --total N | --mean M (default: Doom's total, fps_ref/frameRate - 1 per
+  segment) --min N --max N --middle W (evolution weight of the middle relative to the ends,
+  default 0.25) --exponent E (uniformity relation exponent, default 1) --fps-ref F (60)
+  --uniformity | --no-uniformity)";
 
 bool write_file(const std::string& cmd, const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
@@ -74,17 +63,17 @@ std::string folder_of(const std::string& path) {
 
 // ---- analyze ------------------------------------------------------------------------------------
 
-int analyze_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, kPlanValueFlags, {"json", "help", "uniformity", "no-uniformity"});
-  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.ok() || args.positional().size() != 2) {
-    std::fprintf(stderr, "guff tune analyze: %s\n%s", args.ok() ? "expected MESH and ANIM" : args.error().c_str(), kUsage);
-    return 1;
-  }
+struct AnalyzeFlags {
+  std::string mesh, anim;
+  PlanArgs plan;
+  bool json = false;
+};
+
+int analyze(const AnalyzeFlags& o) {
   PlanFlags flags;
-  if (!read_plan_flags("analyze", args, true, tuning::Curve::kCubic, flags)) return 1;
+  if (!read_plan_flags("analyze", o.plan, true, tuning::Curve::kCubic, flags)) return 1;
   Analysed a;
-  if (!load_analysed("analyze", args.positional()[0], args.positional()[1], nullptr, a)) return 1;
+  if (!load_analysed("analyze", o.mesh, o.anim, nullptr, o.json, a)) return 1;
   const int segments = a.clip->num_frames() - 1;
   const tuning::PlanRequest request = request_for(flags, segments);
   const tuning::SegmentTable table =
@@ -97,7 +86,7 @@ int analyze_main(int argc, char** argv, int first) {
     distance_sum += r.distance;
   }
   const double size = tuning::shape_size(a.shapes);
-  if (args.has("json")) {
+  if (o.json) {
     std::string out;
     JsonWriter w(out);
     w.begin_object();
@@ -163,40 +152,38 @@ std::vector<std::string> split_list(const std::string& s) {
   return out;
 }
 
-int plan_main(int argc, char** argv, int first) {
-  std::set<std::string> value_flags = kPlanValueFlags;
-  value_flags.insert({"output", "name", "cycles"});
-  Args args(argc, argv, first, value_flags, {"help", "uniformity", "no-uniformity"});
-  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.ok() || args.positional().size() < 2 || !args.get("output")) {
-    std::fprintf(stderr, "guff tune plan: %s\n%s",
-                 !args.ok() ? args.error().c_str() : args.positional().size() < 2 ? "expected MESH and at least one ANIM" : "-o FILE is required",
-                 kUsage);
-    return 1;
-  }
+struct PlanCommandFlags {
+  std::string mesh;
+  std::vector<std::string> anims;
+  PlanArgs plan;
+  std::string output, name, cycles;
+  bool cycles_given = false;
+};
+
+int plan(const PlanCommandFlags& o) {
   PlanFlags flags;
-  if (!read_plan_flags("plan", args, false, tuning::Curve::kNone, flags)) return 1;
-  const std::string output = *args.get("output");
+  if (!read_plan_flags("plan", o.plan, false, tuning::Curve::kNone, flags)) return 1;
+  const std::string& output = o.output;
   const std::string out_dir = folder_of(output);
-  const std::string mesh_path = args.positional()[0];
+  const std::string& mesh_path = o.mesh;
   auto model = load_model(mesh_path);
   if (!model) {
     std::fprintf(stderr, "guff tune plan: %s\n", model.error().to_string().c_str());
     return 1;
   }
   std::optional<std::vector<std::string>> cycles;
-  if (auto c = args.get("cycles")) cycles = *c == "none" ? std::vector<std::string>{} : split_list(*c);
+  if (o.cycles_given) cycles = o.cycles == "none" ? std::vector<std::string>{} : split_list(o.cycles);
 
   config::v1::Character character;
-  character.set_name(args.get("name").value_or(std::filesystem::path(mesh_path).stem().string()));
+  character.set_name(!o.name.empty() ? o.name : std::filesystem::path(mesh_path).stem().string());
   character.set_mesh(relative_to(mesh_path, out_dir));
   character.mutable_fsm()->set_fps_ref(flags.fps_ref);
   config::PlanOptions options;
   options.timing = flags.timing;
   options.fps_ref = flags.fps_ref;
-  for (size_t i = 1; i < args.positional().size(); ++i) {
+  for (const std::string& anim_path : o.anims) {
     Analysed a;
-    if (!load_analysed("plan", mesh_path, args.positional()[i], &*model, a)) return 1;
+    if (!load_analysed("plan", mesh_path, anim_path, &*model, false, a)) return 1;
     const std::string name = a.clip->name();
     if (config::find_sequence(character, name) >= 0) {
       std::fprintf(stderr, "guff tune plan: two anims are called \"%s\"\n", name.c_str());
@@ -239,36 +226,23 @@ std::string find_mesh_for(const std::string& anim_path, const md5::AnimFile& ani
   return fits.size() == 1 ? fits.front() : std::string();
 }
 
-int reduce_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, {"output", "tolerance", "mesh", "fps-ref"}, {"help", "json"});
-  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.ok() || args.positional().size() != 1 || !args.get("output")) {
-    std::fprintf(stderr, "guff tune reduce: %s\n%s",
-                 !args.ok() ? args.error().c_str() : args.positional().size() != 1 ? "expected one ANIM" : "-o OUT.md5anim is required",
-                 kUsage);
-    return 1;
-  }
-  const std::string anim_path = args.positional()[0];
-  const std::string output = *args.get("output");
-  double fps_ref = 60.0, tolerance = -1.0;
-  const auto number = [&](const char* flag, double& v) {
-    if (auto s = args.get(flag)) {
-      char* end = nullptr;
-      v = std::strtod(s->c_str(), &end);
-      if (s->empty() || *end != '\0' || !std::isfinite(v) || !(v > 0.0)) {
-        std::fprintf(stderr, "guff tune reduce: --%s: '%s' must be a number > 0\n", flag, s->c_str());
-        return false;
-      }
-    }
-    return true;
-  };
-  if (!number("tolerance", tolerance) || !number("fps-ref", fps_ref)) return 1;
+struct ReduceFlags {
+  std::string anim, output, mesh;
+  double tolerance = -1.0, fps_ref = 60.0;
+  bool json = false;
+};
+
+int reduce(const ReduceFlags& o) {
+  const std::string& anim_path = o.anim;
+  const std::string& output = o.output;
+  const double fps_ref = o.fps_ref;
+  double tolerance = o.tolerance;
   auto anim = md5::load_anim(anim_path);
   if (!anim) {
     std::fprintf(stderr, "guff tune reduce: %s\n", anim.error().to_string().c_str());
     return 1;
   }
-  const std::string mesh_path = args.get("mesh").value_or(find_mesh_for(anim_path, *anim));
+  const std::string mesh_path = !o.mesh.empty() ? o.mesh : find_mesh_for(anim_path, *anim);
   Model model;
   if (!mesh_path.empty()) {
     auto m = load_model(mesh_path);
@@ -303,11 +277,11 @@ int reduce_main(int argc, char** argv, int first) {
   }
   const Mesh* mesh = mesh_path.empty() ? nullptr : model.mesh.get();
   tuning::PoseShaper shaper(*model.skeleton, mesh);
-  const tuning::KeyframeShapes shapes = tuning::shape_keyframes(shaper, **clip, progress_for("skinning keyframes"));
+  const tuning::KeyframeShapes shapes = tuning::shape_keyframes(shaper, **clip, progress_for("skinning keyframes", "keyframes", o.json));
   if (tolerance < 0.0) tolerance = tuning::default_tolerance(tuning::shape_size(shapes));
   const auto input = tuning::doom_default_plan((*clip)->num_frames() - 1, (*clip)->frame_rate(), fps_ref);
   const tuning::ReductionResult r =
-      tuning::reduce_keyframes(**clip, shaper, shapes, input, tolerance, progress_for("reducing keyframes"));
+      tuning::reduce_keyframes(**clip, shaper, shapes, input, tolerance, progress_for("reducing keyframes", "keyframes", o.json));
   const md5::AnimFile reduced = tuning::reduced_anim(*anim, r.kept);
   if (!write_file("reduce", output, md5::write_anim(reduced))) return 1;
   // The plan: a guff.config.v1.Sequence naming the written file.
@@ -328,7 +302,7 @@ int reduce_main(int argc, char** argv, int first) {
   std::string plan_path = (out_path.parent_path() / (out_path.stem().string() + ".plan.json")).string();
   if (!write_file("reduce", plan_path, plan_json)) return 1;
   const long long before_frames = tuning::playback_length(input), after_frames = tuning::playback_length(r.segments);
-  if (args.has("json")) {
+  if (o.json) {
     std::string out;
     JsonWriter w(out);
     w.begin_object();
@@ -362,15 +336,14 @@ int reduce_main(int argc, char** argv, int first) {
 
 // ---- check --------------------------------------------------------------------------------------
 
-int check_main(int argc, char** argv, int first) {
-  Args args(argc, argv, first, {}, {"help", "json"});
-  if (args.has("help")) { std::fputs(kUsage, stdout); return 0; }
-  if (!args.ok() || args.positional().size() != 1) {
-    std::fprintf(stderr, "guff tune check: %s\n%s", args.ok() ? "expected one CHARACTER.json" : args.error().c_str(), kUsage);
-    return 1;
-  }
-  const config::CheckReport report = config::check_character(args.positional()[0], progress_for("skinning sequences"));
-  if (args.has("json")) {
+struct CheckFlags {
+  std::string file;
+  bool json = false;
+};
+
+int check(const CheckFlags& o) {
+  const config::CheckReport report = config::check_character(o.file, progress_for("skinning sequences", "sequences", o.json));
+  if (o.json) {
     const std::string out = config::check_report_json(report);
     std::fwrite(out.data(), 1, out.size(), stdout);
   } else {
@@ -386,28 +359,68 @@ int check_main(int argc, char** argv, int first) {
 }
 
 }  // namespace
+
+void add_commands(CLI::App& tune, Command& chosen) {
+  {
+    auto o = std::make_shared<AnalyzeFlags>();
+    CLI::App* cmd = add_command(tune, "analyze",
+                                "the segment table: keyframe pair, distance, normalised distance, intermediate frames under\n"
+                                "Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)",
+                                kTuneGroup);
+    when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
+    when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected MESH and ANIM");
+    add_json(*cmd, o->json, "the guff.tune.analyze.v1 document");
+    add_plan_flags(*cmd, o->plan);
+    cmd->callback([&chosen, o] { chosen = [o] { return analyze(*o); }; });
+  }
+  {
+    auto o = std::make_shared<PlanCommandFlags>();
+    CLI::App* cmd = add_command(tune, "plan",
+                                "writes a character configuration; without --uniformity and --evolution: Doom's default plan",
+                                kTuneGroup);
+    when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and at least one ANIM");
+    when_missing(cmd->add_option("ANIM", o->anims, "the .md5anims")->required(), "expected MESH and at least one ANIM");
+    add_text(*cmd, "--name", o->name, "the character's name (default: the mesh's file name)", "N");
+    add_text(*cmd, "--cycles", o->cycles, "the cyclic sequences (default: guessed from the poses)", "A,B|none")
+        ->each([o](const std::string&) { o->cycles_given = true; });
+    add_output(*cmd, o->output, "the character configuration to write");
+    add_plan_flags(*cmd, o->plan);
+    cmd->callback([&chosen, o] { chosen = [o] { return plan(*o); }; });
+  }
+  {
+    auto o = std::make_shared<ReduceFlags>();
+    CLI::App* cmd = add_command(tune, "reduce",
+                                "drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the\n"
+                                "model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)",
+                                kTuneGroup);
+    when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected one ANIM");
+    add_text(*cmd, "--mesh", o->mesh, "measure on this mesh's vertices (default: the one mesh beside ANIM that fits)",
+             "MESH");
+    add_number(*cmd, "tolerance", o->tolerance, {.lo = 0, .hi = 1e9, .lo_open = true}, "the error allowed", "X");
+    add_number(*cmd, "fps-ref", o->fps_ref, {.lo = 0, .hi = 1000, .lo_open = true}, "the reference frame rate (default 60)",
+               "F");
+    add_json(*cmd, o->json, "the guff.tune.reduce.v1 document");
+    add_output(*cmd, o->output, "the reduced animation to write", "OUT.md5anim");
+    cmd->callback([&chosen, o] { chosen = [o] { return reduce(*o); }; });
+  }
+  {
+    auto o = std::make_shared<CheckFlags>();
+    CLI::App* cmd = add_command(tune, "check",
+                                "validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors", kTuneGroup);
+    when_missing(cmd->add_option("CHARACTER.json", o->file, "the character configuration")->required(),
+                 "expected one CHARACTER.json");
+    add_json(*cmd, o->json, "the guff.tune.check.v1 document");
+    cmd->callback([&chosen, o] { chosen = [o] { return check(*o); }; });
+  }
+  add_plot(tune, chosen);
+}
+
 }  // namespace tune
 
-int tune_main(int argc, char** argv, int first) {
-  tune::Argv rewritten(argc, argv);
-  argc = rewritten.argc();
-  argv = rewritten.argv();
-  if (first >= argc) {
-    std::fputs(tune::kUsage, stderr);
-    return 1;
-  }
-  const std::string sub = argv[first];
-  if (sub == "analyze") return tune::analyze_main(argc, argv, first + 1);
-  if (sub == "plan") return tune::plan_main(argc, argv, first + 1);
-  if (sub == "reduce") return tune::reduce_main(argc, argv, first + 1);
-  if (sub == "check") return tune::check_main(argc, argv, first + 1);
-  if (sub == "plot") return tune::plot_main(argc, argv, first + 1);
-  if (sub == "help" || sub == "--help" || sub == "-h") {
-    std::fputs(tune::kUsage, stdout);
-    return 0;
-  }
-  std::fprintf(stderr, "guff tune: unknown command '%s'\n%s", sub.c_str(), tune::kUsage);
-  return 1;
+void add_tune(CLI::App& app, Command& chosen) {
+  CLI::App* tune = add_command(app, "tune", tune::kTuneAbout, "offline commands (no server needed)");
+  tune->footer(tune::kPlanFlagsHelp);
+  tune::add_commands(*tune, chosen);
 }
 
 }  // namespace guff::cli

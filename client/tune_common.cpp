@@ -1,32 +1,25 @@
 #include "tune_common.h"
 
-#include <unistd.h>
-
-#include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <memory>
+
+#include "progress.h"
 
 namespace guff::cli::tune {
 
-Argv::Argv(int argc, char** argv) {
-  for (int i = 0; i < argc; ++i) {
-    const std::string a = argv[i];
-    storage.push_back(a == "-o" ? "--output" : a);
-  }
-  for (std::string& s : storage) pointers.push_back(s.data());
-}
-
-tuning::Progress progress_for(const std::string& what) {
-  if (!isatty(STDERR_FILENO)) return {};
-  return [what](int done, int total) {
-    std::fprintf(stderr, "\rguff tune: %s %d/%d", what.c_str(), done, total);
-    if (done >= total) std::fputs("\n", stderr);
-    std::fflush(stderr);
+tuning::Progress progress_for(const std::string& what, const std::string& unit, bool json) {
+  if (!progress_wanted(stderr_is_tty(), json)) return {};
+  auto line = std::make_shared<Progress>("tune " + what, unit, true);
+  return [line](int done, int total) {
+    line->set_count_limit(total);
+    line->update(done);
+    if (done >= total) line->finish();
   };
 }
 
 bool load_analysed(const std::string& cmd, const std::string& mesh_path, const std::string& anim_path,
-                   const Model* shared_model, Analysed& out) {
+                   const Model* shared_model, bool json, Analysed& out) {
   out.mesh_path = mesh_path;
   out.anim_path = anim_path;
   if (shared_model != nullptr) {
@@ -54,59 +47,63 @@ bool load_analysed(const std::string& cmd, const std::string& mesh_path, const s
   }
   out.clip = *clip;
   tuning::PoseShaper shaper(*out.model.skeleton, out.model.mesh.get());
-  out.shapes = tuning::shape_keyframes(shaper, *out.clip, progress_for("skinning " + stem + " keyframes"));
+  out.shapes = tuning::shape_keyframes(shaper, *out.clip, progress_for("skinning " + stem, "keyframes", json));
   out.distances = tuning::segment_distances(out.shapes);
   return true;
 }
 
-namespace {
-
-bool parse_number(const std::string& text, double& out) {
-  const char* end = text.data() + text.size();
-  const auto r = std::from_chars(text.data(), end, out);
-  return !text.empty() && r.ec == std::errc() && r.ptr == end && std::isfinite(out);
+void add_plan_flags(CLI::App& cmd, PlanArgs& a) {
+  const std::string g = "Plan flags";
+  add_text(cmd, "--evolution", a.evolution, "none|sine|parabola|cubic (analyze/plot default cubic)", "CURVE",
+           [](const std::string& e) {
+             tuning::Curve c{};
+             return tuning::parse_curve(e, c) ? std::string()
+                                              : "--evolution: '" + e + "' is not one of none, sine, parabola, cubic";
+           })
+      ->group(g);
+  cmd.add_flag("--uniformity", a.uniformity, "uniformity on (plan's default is Doom's plan)")->group(g);
+  cmd.add_flag("--no-uniformity", a.no_uniformity, "uniformity off")->group(g);
+  add_number(cmd, "timing", a.timing, {.lo = 0, .hi = 100, .lo_open = true}, "playback time factor (default 1)", "T")
+      ->group(g);
+  add_number(cmd, "total", a.total, {.lo = 0, .hi = 1e9}, "intermediate frames in all (default: Doom's total)")
+      ->group(g);
+  add_number(cmd, "mean", a.mean, {.lo = 0, .hi = 100000}, "intermediate frames per segment on average", "M")->group(g);
+  add_number(cmd, "min", a.min, {.lo = 0, .hi = 100000}, "fewest intermediate frames of a segment")->group(g);
+  add_number(cmd, "max", a.max, {.lo = 0, .hi = 100000}, "most intermediate frames of a segment")->group(g);
+  add_number(cmd, "middle", a.middle, {.lo = 0, .hi = 1, .lo_open = true},
+             "evolution weight of the middle relative to the ends (default 0.25)", "W")
+      ->group(g);
+  add_number(cmd, "exponent", a.exponent, {.lo = 0, .hi = 16, .lo_open = true},
+             "uniformity relation exponent (default 1)", "E")
+      ->group(g);
+  add_number(cmd, "fps-ref", a.fps_ref, {.lo = 0, .hi = 1000, .lo_open = true}, "the reference frame rate (default 60)",
+             "F")
+      ->group(g);
 }
 
-}  // namespace
-
-bool read_plan_flags(const std::string& cmd, const Args& args, bool uniformity_default,
+bool read_plan_flags(const std::string& cmd, const PlanArgs& a, bool uniformity_default,
                      tuning::Curve evolution_default, PlanFlags& out) {
   const auto fail = [&](const std::string& m) {
     std::fprintf(stderr, "guff tune %s: %s\n", cmd.c_str(), m.c_str());
     return false;
   };
   out.request.uniformity = uniformity_default;
-  if (args.has("uniformity")) out.request.uniformity = true;
-  if (args.has("no-uniformity")) out.request.uniformity = false;
+  if (a.uniformity && a.no_uniformity) return fail("give --uniformity or --no-uniformity, not both");
+  if (a.uniformity) out.request.uniformity = true;
+  if (a.no_uniformity) out.request.uniformity = false;
   out.request.evolution = evolution_default;
-  if (auto e = args.get("evolution"))
-    if (!tuning::parse_curve(*e, out.request.evolution))
-      return fail("--evolution: '" + *e + "' is not one of none, sine, parabola, cubic");
-  const auto number = [&](const char* flag, double lo, double hi, bool lo_open, double& value) {
-    auto v = args.get(flag);
-    if (!v) return true;
-    double d = 0.0;
-    if (!parse_number(*v, d) || (lo_open ? !(d > lo) : !(d >= lo)) || d > hi) {
-      fail(std::string("--") + flag + ": '" + *v + "' must be a number " + (lo_open ? "> " : ">= ") +
-           std::to_string(lo) + " and <= " + std::to_string(hi));
-      return false;
-    }
-    value = d;
-    return true;
-  };
-  double total = -1.0, min = 0.0, max = -1.0;
-  if (!number("timing", 0.0, 100.0, true, out.timing) || !number("fps-ref", 0.0, 1000.0, true, out.fps_ref) ||
-      !number("total", 0.0, 1e9, false, total) || !number("mean", 0.0, 100000.0, false, out.mean) ||
-      !number("min", 0.0, 100000.0, false, min) || !number("max", 0.0, 100000.0, false, max) ||
-      !number("middle", 0.0, 1.0, true, out.request.middle) ||
-      !number("exponent", 0.0, 16.0, true, out.request.exponent))
-    return false;
-  if (args.has("total") && args.has("mean")) return fail("give --total or --mean, not both");
-  if (total >= 0.0) out.request.total = static_cast<long long>(std::llround(total));
-  out.request.min_frames = static_cast<int>(min);
-  if (max >= 0.0) {
-    if (max < min) return fail("--max must be >= --min");
-    out.request.max_frames = static_cast<int>(max);
+  if (!a.evolution.empty()) tuning::parse_curve(a.evolution, out.request.evolution);  // checked when read
+  out.timing = a.timing;
+  out.fps_ref = a.fps_ref;
+  out.mean = a.mean;
+  out.request.middle = a.middle;
+  out.request.exponent = a.exponent;
+  if (a.total >= 0.0 && a.mean >= 0.0) return fail("give --total or --mean, not both");
+  if (a.total >= 0.0) out.request.total = static_cast<long long>(std::llround(a.total));
+  out.request.min_frames = static_cast<int>(a.min);
+  if (a.max >= 0.0) {
+    if (a.max < a.min) return fail("--max must be >= --min");
+    out.request.max_frames = static_cast<int>(a.max);
   }
   return true;
 }

@@ -1,13 +1,13 @@
 #pragma once
-// Shared by the `guff tune` subcommands: argument preprocessing, loading a mesh + anim, the plan
-// flags, progress on a terminal.
+// Shared by the `guff tune` subcommands: loading a mesh + anim, the plan flags, progress on a
+// terminal.
 #include <filesystem>
 #include <memory>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "args.h"
+#include "cli.h"
 #include "guff/md5/md5.h"
 #include "guff/rig/model.h"
 #include "guff/tuning/plan.h"
@@ -15,17 +15,14 @@
 
 namespace guff::cli::tune {
 
-// argv with "-o X" rewritten as "--output X" (Args only knows --flags).
-struct Argv {
-  std::vector<std::string> storage;
-  std::vector<char*> pointers;
-  Argv(int argc, char** argv);
-  int argc() const { return static_cast<int>(pointers.size()); }
-  char** argv() { return pointers.data(); }
-};
+inline constexpr const char* kTuneGroup = "tune commands";
 
-// Prints "\rguff tune: <what> done/total" on stderr, only when stderr is a terminal.
-tuning::Progress progress_for(const std::string& what);
+// guff tune plot (tune_plot.cpp), added to `tune`.
+void add_plot(CLI::App& tune, Command& chosen);
+
+// A progress line "tune <what>: 1.2 s, 40 keyframes (33.3/s), 2.1 s left" on stderr, only on a
+// terminal and without --json (client/progress.h).
+tuning::Progress progress_for(const std::string& what, const std::string& unit, bool json);
 
 // A model and one clip with its keyframe shapes and segment distances.
 struct Analysed {
@@ -36,23 +33,30 @@ struct Analysed {
   tuning::KeyframeShapes shapes;
   std::vector<double> distances;
 };
-// Loads and analyses; on failure prints "guff tune <cmd>: <error>" and returns false.
+// Loads and analyses; on failure prints "guff tune <cmd>: <error>" and returns false. `json`:
+// whether the command's output is JSON (no progress line then).
 bool load_analysed(const std::string& cmd, const std::string& mesh_path, const std::string& anim_path,
-                   const Model* shared_model, Analysed& out);
+                   const Model* shared_model, bool json, Analysed& out);
 
-// The flags every planning command takes.
-inline const std::set<std::string> kPlanValueFlags = {"evolution", "timing", "total", "mean", "min", "max",
-                                                      "middle", "exponent", "fps-ref"};
+// The plan flags as given (every planning command takes them; checked as they are read).
+struct PlanArgs {
+  std::string evolution;  // "" not given
+  bool uniformity = false, no_uniformity = false;
+  double timing = 1.0, fps_ref = 60.0;
+  double total = -1.0, mean = -1.0, min = 0.0, max = -1.0;  // < 0: not given
+  double middle = tuning::PlanRequest{}.middle, exponent = tuning::PlanRequest{}.exponent;
+};
+void add_plan_flags(CLI::App& cmd, PlanArgs& args);
 struct PlanFlags {
   tuning::PlanRequest request;
   double timing = 1.0;
   double fps_ref = 60.0;
   double mean = -1.0;  // per-segment mean requested (total = round(mean * segments)), < 0: none
 };
-// Reads the plan flags; `uniformity_default` is whether uniformity is on without --uniformity /
-// --no-uniformity. Prints the error and returns false on a bad value.
-bool read_plan_flags(const std::string& cmd, const Args& args, bool uniformity_default, tuning::Curve evolution_default,
-                     PlanFlags& out);
+// The plan from the flags; `uniformity_default` is whether uniformity is on without --uniformity /
+// --no-uniformity. Prints the error and returns false on flags that do not go together.
+bool read_plan_flags(const std::string& cmd, const PlanArgs& args, bool uniformity_default,
+                     tuning::Curve evolution_default, PlanFlags& out);
 // The request for one clip (resolves --mean against its segment count).
 tuning::PlanRequest request_for(const PlanFlags& flags, int segments);
 

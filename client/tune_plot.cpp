@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -124,24 +125,16 @@ class Chart {
   double x_, y_, w_, h_;
 };
 
-}  // namespace
+struct PlotFlags {
+  std::string mesh, anim, output;
+  PlanArgs plan;
+};
 
-int plot_main(int argc, char** argv, int first) {
-  std::set<std::string> value_flags = kPlanValueFlags;
-  value_flags.insert("output");
-  Args args(argc, argv, first, value_flags, {"help", "uniformity", "no-uniformity"});
-  if (args.has("help") || !args.ok() || args.positional().size() != 2 || !args.get("output")) {
-    const bool help = args.has("help");
-    if (!help)
-      std::fprintf(stderr, "guff tune plot: %s\n",
-                   !args.ok() ? args.error().c_str() : args.positional().size() != 2 ? "expected MESH and ANIM" : "-o PLOT.svg is required");
-    std::fputs("usage: guff tune plot MESH ANIM [PLAN FLAGS] -o PLOT.svg\n", help ? stdout : stderr);
-    return help ? 0 : 1;
-  }
+int plot(const PlotFlags& o) {
   PlanFlags flags;
-  if (!read_plan_flags("plot", args, true, tuning::Curve::kCubic, flags)) return 1;
+  if (!read_plan_flags("plot", o.plan, true, tuning::Curve::kCubic, flags)) return 1;
   Analysed a;
-  if (!load_analysed("plot", args.positional()[0], args.positional()[1], nullptr, a)) return 1;
+  if (!load_analysed("plot", o.mesh, o.anim, nullptr, false, a)) return 1;
   const tuning::PlanRequest request = request_for(flags, a.clip->num_frames() - 1);
   const tuning::SegmentTable t =
       tuning::analyze_segments(a.distances, request, flags.timing, a.clip->frame_rate(), flags.fps_ref);
@@ -168,7 +161,7 @@ int plot_main(int argc, char** argv, int first) {
   Chart(90, 440, 830, 290).draw(svg, "Fig. 10: intermediate frames per segment, uniformity and evolution combined",
                                 "intermediate frames", {unif, sine, parab, cubic}, false, true);
   svg += "</svg>\n";
-  const std::string output = *args.get("output");
+  const std::string& output = o.output;
   std::ofstream f(output, std::ios::binary | std::ios::trunc);
   if (f) f << svg;
   if (f) f.close();
@@ -178,6 +171,20 @@ int plot_main(int argc, char** argv, int first) {
   }
   std::printf("%s\n", output.c_str());
   return 0;
+}
+
+}  // namespace
+
+void add_plot(CLI::App& tune, Command& chosen) {
+  auto o = std::make_shared<PlotFlags>();
+  CLI::App* cmd = add_command(tune, "plot",
+                              "figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)",
+                              kTuneGroup);
+  when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
+  when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected MESH and ANIM");
+  add_output(*cmd, o->output, "the SVG to write", "PLOT.svg");
+  add_plan_flags(*cmd, o->plan);
+  cmd->callback([&chosen, o] { chosen = [o] { return plot(*o); }; });
 }
 
 }  // namespace guff::cli::tune

@@ -9,9 +9,9 @@ target_link_libraries(guff_server PUBLIC guff::authoring guff::wire guff::grpc B
 target_compile_definitions(guff_server PRIVATE GUFF_VERSION="${PROJECT_VERSION}")
 
 # guffd: the daemon.
-add_executable(guffd ${CMAKE_CURRENT_SOURCE_DIR}/guffd_main.cpp ${CMAKE_SOURCE_DIR}/client/args.cpp)
-target_include_directories(guffd PRIVATE ${CMAKE_SOURCE_DIR}/client)
-target_link_libraries(guffd PRIVATE guff_server guff_options)
+find_package(CLI11 CONFIG REQUIRED)
+add_executable(guffd ${CMAKE_CURRENT_SOURCE_DIR}/guffd_main.cpp)
+target_link_libraries(guffd PRIVATE guff_server guff_options CLI11::CLI11)
 install(TARGETS guffd RUNTIME DESTINATION bin)
 # The generated CallbackService also declares the sync-API overload of each method; overriding the
 # callback ones hides those on purpose (never called on a callback service), which GCC reports in

@@ -307,7 +307,7 @@ class JsonReader {
 
 // ---- the settings --------------------------------------------------------------------------
 
-enum class Kind { kListen, kPath, kPaths, kNumber, kInteger, kBool };
+enum class Kind { kListen, kPath, kPaths, kNumber, kInteger, kBool, kLogLevel };
 
 struct Setting {
   const char* key;   // in the config file
@@ -332,6 +332,7 @@ const std::vector<Setting>& settings() {
        .integer = &GuffdConfig::max_streams},
       {.key = "threads", .flag = "threads", .kind = Kind::kInteger, .min = 1, .max = 64,
        .integer = &GuffdConfig::threads},
+      {.key = "log_level", .flag = "log-level", .kind = Kind::kLogLevel, .text = &GuffdConfig::log_level},
       {.key = "demo", .flag = "demo", .kind = Kind::kBool, .boolean = &GuffdConfig::demo},
       {.key = "demo_soldiers", .flag = "demo-soldiers", .kind = Kind::kInteger, .min = 0, .max = 10000,
        .integer = &GuffdConfig::demo_soldiers},
@@ -449,6 +450,13 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
       config.*s.list = std::move(paths);
       return {};
     }
+    case Kind::kLogLevel:
+      for (const char* level : {"trace", "debug", "info", "warn", "error", "off"})
+        if (v.type == T::kString && v.text == level) {
+          config.*s.text = v.text;
+          return {};
+        }
+      return "expected one of trace, debug, info, warn, error, off, got " + describe(v);
     case Kind::kBool:
       if (v.type != T::kBool) return "expected true or false, got " + describe(v);
       config.*s.boolean = v.boolean;
@@ -510,71 +518,6 @@ Result<GuffdConfig> load_guffd_config(const std::string& path, GuffdConfig confi
   return parse_guffd_config(text, path, dir, std::move(config));
 }
 
-std::vector<std::string> guffd_value_flags() {
-  std::vector<std::string> r;
-  for (const Setting& s : settings())
-    if (s.kind != Kind::kBool) r.emplace_back(s.flag);
-  return r;
-}
-
-std::vector<std::string> guffd_bool_flags() {
-  std::vector<std::string> r;
-  for (const Setting& s : settings()) {
-    if (s.kind != Kind::kBool) continue;
-    r.emplace_back(s.flag);
-    r.push_back(std::string("no-") + s.flag);
-  }
-  return r;
-}
-
-Result<bool> apply_guffd_flag(GuffdConfig& config, const std::string& flag, const std::string& value) {
-  const bool negated = flag.rfind("no-", 0) == 0;
-  const std::string name = negated ? flag.substr(3) : flag;
-  const auto& table = settings();
-  const auto it = std::find_if(table.begin(), table.end(), [&](const Setting& s) { return name == s.flag; });
-  if (it == table.end() || (negated && it->kind != Kind::kBool)) return Error{"", 0, 0, "unknown option --" + flag};
-  JsonValue v;
-  switch (it->kind) {
-    case Kind::kBool:
-      v.type = JsonValue::Type::kBool;
-      v.boolean = !negated;
-      break;
-    case Kind::kListen:
-    case Kind::kPath:
-      v.type = JsonValue::Type::kString;
-      v.text = value;
-      break;
-    case Kind::kPaths: {  // comma-separated on the command line
-      v.type = JsonValue::Type::kArray;
-      size_t at = 0;
-      while (at <= value.size() && !value.empty()) {
-        const size_t comma = std::min(value.find(',', at), value.size());
-        JsonValue item;
-        item.type = JsonValue::Type::kString;
-        item.text = value.substr(at, comma - at);
-        v.items.push_back(std::move(item));
-        at = comma + 1;
-      }
-      break;
-    }
-    case Kind::kNumber:
-    case Kind::kInteger: {
-      v.type = JsonValue::Type::kNumber;
-      const char* first = value.data();
-      const char* last = first + value.size();
-      const auto [end, ec] = std::from_chars(first, last, v.number);
-      if (value.empty() || ec != std::errc() || end != last || !std::isfinite(v.number))
-        return Error{"", 0, 0, "--" + flag + " needs a number, got '" + value + "'"};
-      break;
-    }
-  }
-  std::error_code ec;
-  const std::string cwd = fs::current_path(ec).string();
-  const std::string problem = assign(*it, v, cwd, config);
-  if (!problem.empty()) return Error{"", 0, 0, "--" + flag + ": " + problem};
-  return true;
-}
-
 Result<bool> check_guffd_config(const GuffdConfig& config, const std::string& source) {
   if (config.tls_cert.empty() != config.tls_key.empty())
     return Error{source, 0, 0,
@@ -591,7 +534,8 @@ std::string guffd_config_json(const GuffdConfig& config) {
     append_json_string(out, s.key);
     out += ": ";
     switch (s.kind) {
-      case Kind::kListen: append_json_string(out, config.*s.text); break;
+      case Kind::kListen:
+      case Kind::kLogLevel: append_json_string(out, config.*s.text); break;
       case Kind::kPath:
         if ((config.*s.text).empty()) out += "null";
         else append_json_string(out, config.*s.text);
@@ -634,6 +578,7 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.max_fps = config.max_fps;
   o.max_streams = config.max_streams;
   o.world_threads = config.threads;
+  o.log_level = config.log_level;
   o.demo = config.demo;
   o.demo_soldiers = config.demo_soldiers;
   o.tokens = std::move(tokens);

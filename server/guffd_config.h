@@ -7,7 +7,7 @@
 // present, must be "guff.guffd.config.v1"):
 //
 //   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
-//     "max_streams": 256, "threads": 1, "demo": false, "demo_soldiers": 12,
+//     "max_streams": 256, "threads": 1, "log_level": "info", "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
 //     "snapshot_in": null, "snapshot_out": null, "types": ["trooper/trooper.character.json"] }
 //
@@ -36,6 +36,7 @@ struct GuffdConfig {
   double max_fps = ServerOptions{}.max_fps;
   int max_streams = ServerOptions{}.max_streams;
   int threads = ServerOptions{}.world_threads;
+  std::string log_level = ServerOptions{}.log_level;  // trace|debug|info|warn|error|off
   bool demo = ServerOptions{}.demo;
   int demo_soldiers = ServerOptions{}.demo_soldiers;
   std::string token_file;  // one token per line; empty: no authentication
@@ -52,14 +53,6 @@ Result<GuffdConfig> parse_guffd_config(std::string_view text, const std::string&
                                        GuffdConfig config = {});
 // Reads and parses FILE (relative paths against its directory).
 Result<GuffdConfig> load_guffd_config(const std::string& path, GuffdConfig config = {});
-
-// The command-line names of the settings (without "--"): those taking a value, and the boolean
-// ones ("demo", and "no-demo" to switch off a file's demo).
-std::vector<std::string> guffd_value_flags();
-std::vector<std::string> guffd_bool_flags();
-// Applies one flag (a name from the lists above; booleans take an empty value) with the same
-// validation as the file.
-Result<bool> apply_guffd_flag(GuffdConfig& config, const std::string& flag, const std::string& value);
 
 // Checks across settings (tls_cert and tls_key go together). `source` names where the settings
 // came from in the message (the config file, or empty).

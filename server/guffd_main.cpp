@@ -1,93 +1,94 @@
 // guffd: the Guff server. Holds authoritative characters and streams their animation to clients
 // (proto/guff/v1/guff.proto; docs/network.md).
+#include <CLI/CLI.hpp>
+
 #include <cstdio>
-#include <set>
+#include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
-#include "args.h"
 #include "guff_server.h"
 #include "guffd_config.h"
+#include "guffd_flags.h"
 
 namespace {
 
-constexpr const char* kUsage = R"(guffd — the Guff character-animation server
+constexpr const char* kAbout = "guffd — the Guff character-animation server";
+constexpr const char* kFooter = R"(The settings come from --config FILE (JSON, keys as the flags with '_' for '-', e.g.
+{"tick_rate": 30, "token_file": "tokens.txt"}; relative paths resolve against the file's
+directory), then from the flags over it in command-line order (the last of repeated or opposite
+flags wins; relative paths against the working directory). --print-config prints the result as
+a config file and exits.
 
-usage: guffd [--config FILE] [--print-config] [--listen HOST:PORT] [--tick-rate HZ]
-             [--max-fps FPS] [--max-streams N] [--demo | --no-demo] [--demo-soldiers N]
-             [--token-file FILE] [--tls-cert PEM --tls-key PEM]
-             [--snapshot-in FILE] [--snapshot-out FILE] [--threads N] [--types A.json,B.json]
+Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.)";
 
-  --config FILE        read the settings from a JSON file (keys as below with '_' for '-',
-                       e.g. {"tick_rate": 30, "token_file": "tokens.txt"}; relative paths
-                       resolve against the file's directory); flags override the file
-  --print-config       print the effective settings as a config file and exit
-
-  --listen HOST:PORT   where to serve (default 127.0.0.1:7777; port 0 picks a free port)
-  --tick-rate HZ       world ticks per second (default 60)
-  --max-fps FPS        the highest rate a stream is served at (default 120)
-  --max-streams N      concurrent streams (default 256)
-  --demo               a dozen sample soldiers and an enemy that wanders and shoots
-                       (--demo-soldiers N of them, default 12; --no-demo overrides a file)
-  --token-file FILE    one token per line; clients send 'authorization: Bearer TOKEN'
-  --tls-cert/--tls-key PEM files: serve TLS
-  --snapshot-in FILE   load a world snapshot at start; --snapshot-out: write one at shutdown
-  --threads N          threads that tick the world and encode its frames (default 1)
-  --types A.json,...   character configurations (as `guff tune plan` writes them, with their
-                       md5mesh/md5anims) to serve besides the built-in soldier
-
-Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.
-)";
+int fail(const std::string& message) {
+  std::fprintf(stderr, "guffd: %s\n", message.c_str());
+  return 1;
+}
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::set<std::string> value_flags = {"config"}, bool_flags = {"help", "print-config"};
-  for (const std::string& f : guff::server::guffd_value_flags()) value_flags.insert(f);
-  for (const std::string& f : guff::server::guffd_bool_flags()) bool_flags.insert(f);
-  guff::cli::Args args(argc, argv, 1, value_flags, bool_flags);
-  if (!args.ok()) {
-    std::fprintf(stderr, "guffd: %s\n%s", args.error().c_str(), kUsage);
-    return 1;
+  CLI::App app(kAbout, "guffd");
+  app.allow_extras();  // reported below, in our words
+  app.set_help_flag("-h,--help", "this help");
+  app.footer(kFooter);
+  std::string config_file;
+  bool print_config = false;
+  app.add_option("--config", config_file, "read the settings from a JSON file first")->type_name("FILE")->take_last();
+  app.add_flag("--print-config", print_config, "print the effective settings as a config file and exit");
+  // Every setting's flag keeps all its values: they are applied below in the order given.
+  std::map<const CLI::Option*, std::string> setting_of;
+  for (const guff::server::GuffdFlag& f : guff::server::guffd_flags()) {
+    CLI::Option* o = f.kind == guff::server::GuffdFlag::Kind::kSwitch ? app.add_flag("--" + f.name, f.help)
+                                                                       : app.add_option("--" + f.name, f.help)->type_name(f.value_name);
+    o->group("Settings")->take_all();
+    setting_of[o] = f.name;
   }
-  if (args.has("help")) {
-    std::fputs(kUsage, stdout);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp&) {
+    std::fputs(app.help().c_str(), stdout);
     return 0;
+  } catch (const CLI::ParseError& e) {
+    return fail(std::string(e.what()) + " (see 'guffd --help')");
   }
-  if (!args.positional().empty()) {
-    std::fprintf(stderr, "guffd: unexpected argument '%s'\n", args.positional()[0].c_str());
-    return 1;
+  if (const auto extras = app.remaining(); !extras.empty()) {
+    const std::string& x = extras.front();
+    return fail(x.size() > 1 && x[0] == '-' ? "unknown option " + x.substr(0, x.find('='))
+                                            : "unexpected argument '" + x + "'");
+  }
+  // The settings' flags in command-line order, each with its value.
+  std::vector<std::pair<std::string, std::string>> flags;
+  std::map<const CLI::Option*, size_t> used;
+  for (const CLI::Option* o : app.parse_order()) {
+    const auto it = setting_of.find(o);
+    if (it == setting_of.end()) continue;
+    const size_t i = used[o]++;
+    const bool has_value = o->get_type_size() > 0 && i < o->results().size();
+    flags.emplace_back(it->second, has_value ? o->results()[i] : std::string());
   }
   // The file first, then the flags over it, then the checks across settings.
   guff::server::GuffdConfig config;
-  const std::string config_file = args.get("config").value_or("");
-  auto fail = [](const guff::Error& e) {
-    std::fprintf(stderr, "guffd: %s\n", e.to_string().c_str());
-    return 1;
-  };
   if (!config_file.empty()) {
     auto loaded = guff::server::load_guffd_config(config_file);
-    if (!loaded.ok()) return fail(loaded.error());
+    if (!loaded.ok()) return fail(loaded.error().to_string());
     config = std::move(*loaded);
   }
-  for (const std::string& f : guff::server::guffd_value_flags()) {
-    if (auto v = args.get(f)) {
-      if (auto applied = guff::server::apply_guffd_flag(config, f, *v); !applied.ok()) return fail(applied.error());
-    }
-  }
-  for (const std::string& f : guff::server::guffd_bool_flags()) {
-    if (!args.has(f)) continue;
-    if (auto applied = guff::server::apply_guffd_flag(config, f, ""); !applied.ok()) return fail(applied.error());
-  }
-  if (auto checked = guff::server::check_guffd_config(config, config_file); !checked.ok()) return fail(checked.error());
-  if (args.has("print-config")) {
+  if (auto applied = guff::server::apply_guffd_flags(config, flags); !applied.ok())
+    return fail(applied.error().to_string());
+  auto fail_with = [](const guff::Error& e) { return fail(e.to_string()); };
+  if (auto checked = guff::server::check_guffd_config(config, config_file); !checked.ok()) return fail_with(checked.error());
+  if (print_config) {
     std::fputs(guff::server::guffd_config_json(config).c_str(), stdout);
     return 0;
   }
   std::vector<std::string> tokens;
   if (!config.token_file.empty()) {
     auto read = guff::server::read_token_file(config.token_file);
-    if (!read.ok()) return fail(read.error());
+    if (!read.ok()) return fail_with(read.error());
     tokens = std::move(*read);
   }
   guff::server::ServerOptions o = guff::server::to_server_options(config, std::move(tokens));

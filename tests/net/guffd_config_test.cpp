@@ -1,6 +1,9 @@
-// guffd's config file and flags: the parser (server/guffd_config.h) and the real guffd reading one.
+// guffd's config file and flags: the parser (server/guffd_config.h), the flags over it
+// (server/guffd_flags.h) and the real guffd reading both.
 #include "guffd_config.h"
+#include "guffd_flags.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -154,10 +157,45 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   EXPECT_EQ(bad("threads", "1.5"), "--threads: expected an integer, got 1.5");
   EXPECT_EQ(bad("listen", "nowhere"), "--listen: expected HOST:PORT with a port in 0..65535, got the string \"nowhere\"");
   EXPECT_EQ(bad("no-threads", ""), "unknown option --no-threads");
-  // Every setting has a flag.
+  EXPECT_EQ(bad("threads", " 2"), "--threads needs a number, got ' 2'");
+  EXPECT_EQ(bad("tick-rate", "nan"), "--tick-rate needs a number, got 'nan'");
+  EXPECT_EQ(bad("log-level", "loud"),
+            "--log-level: expected one of trace, debug, info, warn, error, off, got the string \"loud\"");
+  ASSERT_TRUE(server::apply_guffd_flag(c, "log-level", "debug").ok());
+  EXPECT_EQ(c.log_level, "debug");
+  EXPECT_EQ(server::to_server_options(c, {}).log_level, "debug");
+  // Every setting has a flag: each key the printed config holds, with '-' for '_'.
   const auto values = server::guffd_value_flags();
   const auto bools = server::guffd_bool_flags();
-  EXPECT_EQ(values.size() + bools.size(), 14u);  // 12 with values, --demo and --no-demo
+  EXPECT_EQ(values.size() + bools.size(), 15u);  // 13 with values, --demo and --no-demo
+  const std::string printed = server::guffd_config_json(GuffdConfig{});
+  int keys = 0;
+  for (size_t at = printed.find("\n  \""); at != std::string::npos; at = printed.find("\n  \"", at + 1)) {
+    std::string key = printed.substr(at + 4, printed.find('"', at + 4) - at - 4);
+    if (key == "format") continue;
+    ++keys;
+    std::replace(key.begin(), key.end(), '_', '-');
+    EXPECT_TRUE(std::find(values.begin(), values.end(), key) != values.end() ||
+                std::find(bools.begin(), bools.end(), key) != bools.end())
+        << key;
+  }
+  EXPECT_EQ(keys, 14);
+}
+
+TEST(GuffdConfig, FlagsApplyInCommandLineOrder) {
+  GuffdConfig c;
+  ASSERT_TRUE(server::apply_guffd_flags(c, {{"no-demo", ""}, {"demo", ""}}).ok());
+  EXPECT_TRUE(c.demo);  // the later one wins
+  ASSERT_TRUE(server::apply_guffd_flags(c, {{"demo", ""}, {"no-demo", ""}}).ok());
+  EXPECT_FALSE(c.demo);
+  ASSERT_TRUE(server::apply_guffd_flags(c, {{"tick-rate", "20"}, {"max-fps", "50"}, {"tick-rate", "30"}}).ok());
+  EXPECT_EQ(c.tick_rate, 30.0);
+  EXPECT_EQ(c.max_fps, 50.0);
+  // The first bad flag stops it, naming itself; the flags before it were applied.
+  auto bad = server::apply_guffd_flags(c, {{"threads", "2"}, {"threads", "0"}, {"threads", "3"}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().to_string(), "--threads: must be in [1, 64], got 0");
+  EXPECT_EQ(c.threads, 2);
 }
 
 TEST(GuffdConfig, TlsCertAndKeyGoTogether) {
@@ -260,6 +298,35 @@ TEST(GuffdConfigE2e, FlagsOverrideTheFile) {
   ASSERT_TRUE(server.stub()->GetSnapshot(context().get(), {}, &snap).ok());
   EXPECT_EQ(snap.characters_size(), 0);  // --no-demo beat "demo": true
   EXPECT_EQ(server.stop(), 0);
+}
+
+TEST(GuffdConfigE2e, LaterFlagsWinWhereverTheConfigFlagIs) {
+  const std::string dir = temp_dir("guffd-config-order");
+  write(dir + "/guffd.json", R"({"tick_rate": 30, "demo": false})");
+  const std::string guffd = bin_path("guffd");
+  std::string out, err;
+  auto printed = [&](const std::string& flags) {
+    EXPECT_EQ(run_command(guffd + " " + flags + " --print-config", &out, &err), 0) << flags << ": " << err;
+    auto c = server::parse_guffd_config(out, "printed", "/unused");
+    EXPECT_TRUE(c.ok()) << out;
+    return c.ok() ? *c : GuffdConfig{};
+  };
+  EXPECT_TRUE(printed("--no-demo --demo").demo);
+  EXPECT_FALSE(printed("--demo --no-demo").demo);
+  EXPECT_EQ(printed("--tick-rate 20 --tick-rate 40").tick_rate, 40.0);
+  // The file comes first even when --config is last on the command line.
+  const GuffdConfig c = printed("--demo --tick-rate 50 --config " + dir + "/guffd.json");
+  EXPECT_TRUE(c.demo);
+  EXPECT_EQ(c.tick_rate, 50.0);
+  EXPECT_EQ(printed("--config " + dir + "/guffd.json").tick_rate, 30.0);
+  EXPECT_EQ(printed("--log-level warn").log_level, "warn");
+  // Unknown options and stray arguments are errors.
+  EXPECT_EQ(run_command(guffd + " --no-threads --print-config", &out, &err), 1);
+  EXPECT_NE(err.find("guffd: unknown option --no-threads"), std::string::npos) << err;
+  EXPECT_EQ(run_command(guffd + " extra --print-config", &out, &err), 1);
+  EXPECT_NE(err.find("guffd: unexpected argument 'extra'"), std::string::npos) << err;
+  EXPECT_EQ(run_command(guffd + " --threads 1.5 --print-config", &out, &err), 1);
+  EXPECT_NE(err.find("guffd: --threads: expected an integer, got 1.5"), std::string::npos) << err;
 }
 
 TEST(GuffdConfigE2e, BadFilesExitOneWithTheMessage) {

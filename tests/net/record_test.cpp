@@ -437,7 +437,7 @@ TEST(RecordCli, BadFlagsAndUnreachableServerExitOneWithAMessage) {
   const std::pair<std::string, std::string> cases[] = {
       {"record --frames 3", "-o FILE is required"},
       {"record --frames 3 --format bogus -o " + dir + "/x", "--format is none|local"},
-      {"record --frames 0 -o " + dir + "/x", "--frames needs a positive count"},
+      {"record --frames 0 -o " + dir + "/x", "--frames must be a positive count, got 0"},
       {"record --frames many -o " + dir + "/x", "--frames needs a positive count"},
       {"record --fps -5 --frames 3 -o " + dir + "/x", "--fps must be in (0, 1000]"},
       {"record --seconds soon -o " + dir + "/x", "--seconds needs a number"},
@@ -446,7 +446,7 @@ TEST(RecordCli, BadFlagsAndUnreachableServerExitOneWithAMessage) {
       {"record --bogus -o " + dir + "/x", "unknown option --bogus"},
       {"record --frames 3 extra -o " + dir + "/x", "unexpected argument 'extra'"},
       {"replay", "expected a recording FILE"},
-      {"replay a b", "expected exactly one FILE"},
+      {"replay a b", "guff replay: unexpected argument 'b'"},
       {"replay " + dir + "/x --nope", "unknown option --nope"},
       {"replay " + dir + "/x --realtime --summary", "does not combine with --summary"},
       {"replay " + dir + "/missing.guffrec", "cannot open"},

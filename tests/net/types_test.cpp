@@ -5,6 +5,7 @@
 #include <string>
 
 #include "guffd_config.h"
+#include "guffd_flags.h"
 #include "net/net_support.h"
 #include "guff/wire/pose_codec.h"
 
