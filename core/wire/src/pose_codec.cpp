@@ -110,6 +110,85 @@ bool decode_joints_f32(std::string_view in, std::span<Transform> out) {
   return true;
 }
 
+namespace {
+
+// The decoder's value of code q on the grid lo + (hi - lo) * q / steps, exactly as decoders compute
+// it (float32, each operation rounded; docs/wire-format.md). Encoders compare candidates with it.
+float grid_value(uint32_t q, float lo, float hi, uint32_t steps) { return dequantize_unit(q, lo, hi, steps); }
+
+// The code whose decoded value is nearest to v (v within [lo, hi]); ties keep the lower code. The
+// float estimate `guess` is within one step of it, so only its neighbours are compared: this makes
+// the error at most half a step plus the decoder's own rounding, whatever the encoder's rounding.
+uint32_t nearest_code(float v, float lo, float hi, uint32_t steps, uint32_t guess) {
+  uint32_t best = std::min(guess, steps);
+  float best_err = std::fabs(grid_value(best, lo, hi, steps) - v);
+  for (uint32_t q : {best - 1u, best + 1u}) {
+    if (q > steps) continue;  // also catches best - 1 wrapping below 0
+    const float err = std::fabs(grid_value(q, lo, hi, steps) - v);
+    if (err < best_err || (err == best_err && q < best)) {
+      best = q;
+      best_err = err;
+    }
+  }
+  return best;
+}
+
+// Smallest-three rotation: returns the 2 + 3 * kRotationBits bits (index of the dropped component,
+// then the three others in x y z w order). The rotation is normalised first (a zero or non-finite
+// one is sent as the identity) and flipped so that the dropped component is >= 0, which the decoder
+// rebuilds as +sqrt(1 - sum of squares). Each kept component has two neighbouring grid codes; of
+// the 8 combinations the encoder takes the one whose rebuilt rotation is nearest to first order:
+// an error d in the kept components a moves the rebuilt one by -(a . d) / c, so it minimises
+// |d|^2 + (a . d)^2 / c^2. Rounding each component alone can be 1.7 times worse (0.55 degrees
+// against 0.32; docs/wire-format.md "Error bounds").
+uint32_t rotation_word(const Quat& rotation) {
+  float c[4] = {rotation.x, rotation.y, rotation.z, rotation.w};
+  const float n2 = (c[0] * c[0] + c[1] * c[1]) + (c[2] * c[2] + c[3] * c[3]);
+  if (!(n2 > 0.0f) || !std::isfinite(n2)) {
+    c[0] = c[1] = c[2] = 0.0f;
+    c[3] = 1.0f;
+  } else {
+    const float n = std::sqrt(n2);
+    for (float& v : c) v /= n;
+  }
+  uint32_t largest = 0;
+  for (uint32_t i = 1; i < 4; ++i)
+    if (std::fabs(c[i]) > std::fabs(c[largest])) largest = i;
+  const float sign = c[largest] < 0.0f ? -1.0f : 1.0f;
+  const float big = std::fabs(c[largest]);  // >= 1/2 for a unit quaternion
+  const float inv_big2 = 1.0f / (big * big);
+  const float scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
+  float a[3], d[3][2];
+  uint32_t lo_code[3];
+  for (uint32_t i = 0, k = 0; i < 4; ++i) {
+    if (i == largest) continue;
+    a[k] = std::clamp(sign * c[i], -kInvSqrt2, kInvSqrt2);
+    lo_code[k] = std::min(static_cast<uint32_t>((a[k] + kInvSqrt2) * scale), kRotationMax - 1u);
+    d[k][0] = grid_value(lo_code[k], -kInvSqrt2, kInvSqrt2, kRotationMax) - a[k];
+    d[k][1] = grid_value(lo_code[k] + 1u, -kInvSqrt2, kInvSqrt2, kRotationMax) - a[k];
+    ++k;
+  }
+  uint32_t best = 0;
+  float best_cost = INFINITY;
+  for (uint32_t m = 0; m < 8; ++m) {
+    const float d0 = d[0][m & 1u], d1 = d[1][(m >> 1) & 1u], d2 = d[2][(m >> 2) & 1u];
+    const float along = a[0] * d0 + a[1] * d1 + a[2] * d2;
+    const float cost = (d0 * d0 + d1 * d1 + d2 * d2) + along * along * inv_big2;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = m;
+    }
+  }
+  uint32_t word = largest;
+  for (uint32_t k = 0; k < 3; ++k) word |= (lo_code[k] + ((best >> k) & 1u)) << (2 + k * kRotationBits);
+  return word;
+}
+
+// Below this, R is raised so that the translation grid's arithmetic stays in normal floats.
+constexpr float kMinRange = 0x1p-64f;
+
+}  // namespace
+
 void encode_joints_quantized(std::span<const Transform> local, std::span<const Transform> bind_local,
                              std::string& out) {
   const size_t n = std::min<size_t>(local.size(), 0xffff);
@@ -125,8 +204,10 @@ void encode_joints_quantized(std::span<const Transform> local, std::span<const T
     if (!is_sent(j)) continue;
     ++sent_count;
     const Vec3 a = glm::abs(local[j].translation);
-    if (finite(a)) range = std::max(range, std::max(a.x, std::max(a.y, a.z)));
+    for (int c = 0; c < 3; ++c)
+      if (std::isfinite(a[c])) range = std::max(range, a[c]);
   }
+  if (sent_count > 0) range = std::max(range, kMinRange);
   // Pass 2 writes straight into the string, sized once: 6 header bytes, then per joint
   // 1 + 2 + 3 * kRotationBits bits, plus 48 bits per sent translation.
   const size_t bits_total = n * (3 + 3 * kRotationBits) + sent_count * 48;
@@ -149,44 +230,20 @@ void encode_joints_quantized(std::span<const Transform> local, std::span<const T
       count -= 32;
     }
   };
-  // Rounded quantisation of v in [lo, hi] to [0, steps]; t >= 0, so +0.5 and truncation round.
-  const auto quantize = [](float v, float lo, float scale) {
-    return static_cast<uint32_t>((v - lo) * scale + 0.5f);
-  };
-  const float rot_scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
   const float r = range > 0.0f ? range : 1.0f;
   const float t_scale = 65535.0f / (2.0f * r);
   for (size_t j = 0; j < n; ++j) {
     const bool sent = is_sent(j);
-    const Quat& q = local[j].rotation;
-    const float c[4] = {q.x, q.y, q.z, q.w};
-    uint32_t largest = 0;
-    for (uint32_t i = 1; i < 4; ++i)
-      if (std::fabs(c[i]) > std::fabs(c[largest])) largest = i;
-    // q and -q are the same rotation: make the dropped component positive so the decoder can
-    // recover it as +sqrt(1 - sum of squares).
-    const float sign = c[largest] < 0.0f ? -1.0f : 1.0f;
-    uint32_t word = (sent ? 1u : 0u) | (largest << 1);
-    int shift = 3;
-    for (uint32_t i = 0; i < 4; ++i) {
-      if (i == largest) continue;
-      const float v = std::clamp(sign * c[i], -kInvSqrt2, kInvSqrt2);  // NaN-safe below
-      word |= quantize(v == v ? v : 0.0f, -kInvSqrt2, rot_scale) << shift;
-      shift += kRotationBits;
-    }
-    put(word, shift);
+    put((sent ? 1u : 0u) | (rotation_word(local[j].rotation) << 1), 3 + 3 * kRotationBits);
     if (sent) {
       const Vec3& t = local[j].translation;
-      uint32_t xy = 0;
-      int k = 0;
-      for (float v : {t.x, t.y, t.z}) {
-        const float w = std::clamp(std::isfinite(v) ? v : 0.0f, -r, r);
-        const uint32_t qv = quantize(w, -r, t_scale);
-        if (k == 0) xy = qv;
-        else if (k == 1) put(xy | (qv << 16), 32);
-        else put(qv, 16);
-        ++k;
+      uint32_t code[3];
+      for (int c = 0; c < 3; ++c) {
+        const float v = std::clamp(std::isfinite(t[c]) ? t[c] : 0.0f, -r, r);
+        code[c] = nearest_code(v, -r, r, 0xffffu, static_cast<uint32_t>((v + r) * t_scale + 0.5f));
       }
+      put(code[0] | (code[1] << 16), 32);
+      put(code[2], 16);
     }
   }
   while (count > 0) {
@@ -222,7 +279,10 @@ bool decode_joints_quantized(std::string_view in, std::span<const Transform> bin
       sum += c[i] * c[i];
     }
     c[largest] = std::sqrt(std::max(0.0f, 1.0f - sum));
-    out[j].rotation = glm::normalize(Quat(c[3], c[0], c[1], c[2]));
+    // Spelled out (not glm::normalize) so that every decoder can reproduce the bits: the length
+    // is sqrt(((x*x + y*y) + z*z) + w*w), each component divided by it.
+    const float len = std::sqrt(((c[0] * c[0] + c[1] * c[1]) + c[2] * c[2]) + c[3] * c[3]);
+    out[j].rotation = Quat(c[3] / len, c[0] / len, c[1] / len, c[2] / len);
     if (sent != 0) {
       float t[3];
       for (float& v : t) {
@@ -266,7 +326,9 @@ void encode_vertices_q16(std::span<const Vec3> positions, std::string& out) {
     for (int c = 0; c < 3; ++c) {
       const float lo = box.min[c], hi = box.max[c];
       const float v = std::isfinite(p[c]) ? p[c] : lo;
-      put_u16(out, hi > lo ? static_cast<uint16_t>(quantize_unit(v, lo, hi, 0xffffu)) : uint16_t{0});
+      put_u16(out, hi > lo ? static_cast<uint16_t>(nearest_code(std::clamp(v, lo, hi), lo, hi, 0xffffu,
+                                                                 quantize_unit(v, lo, hi, 0xffffu)))
+                           : uint16_t{0});
     }
   }
 }
