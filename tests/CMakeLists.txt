@@ -14,3 +14,12 @@ target_compile_definitions(guff_tests PRIVATE
   GUFF_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(guff_tests guff)
 gtest_discover_tests(guff_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# The JavaScript pose decoder (client/web/src/wire.js) against the golden vectors, with plain node.
+find_program(GUFF_NODE node)
+if(GUFF_NODE)
+  add_test(NAME JsWire.GoldenVectors COMMAND ${GUFF_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/js/wire_golden_test.mjs)
+else()
+  add_test(NAME JsWire.GoldenVectors
+           COMMAND sh -c "echo 'JsWire.GoldenVectors skipped: node not found (tools/install-deps.sh installs nodejs)'; exit 77")
+  set_tests_properties(JsWire.GoldenVectors PROPERTIES SKIP_RETURN_CODE 77)
+endif()

@@ -15,6 +15,7 @@ packages=(
   libcli11-dev                        # the guff and guffd command lines
   clang-format                        # the format check
   openssl                             # the TLS tests make their certificates with the openssl CLI
+  nodejs                              # tests/js: the JavaScript pose decoder against the golden vectors (v18 in Debian 12)
 )
 missing=()
 for p in "${packages[@]}"; do
