@@ -85,13 +85,14 @@ void check_joints(const Asset& a) {
       const float angle = rotation_angle_between(out[j].rotation, s.local[j].rotation);
       worst_angle = std::max(worst_angle, angle);
       EXPECT_LE(angle, kMaxRotationError) << s.label << " joint " << j << " " << names[j];
-      const bool sent = glm::any(glm::greaterThan(glm::abs(s.local[j].translation - bind[j].translation),
-                                                  Vec3(kStaticTolerance)));
+      const bool sent = glm::any(
+          glm::greaterThan(glm::abs(s.local[j].translation - bind[j].translation), Vec3(kStaticTolerance)));
       for (int c = 0; c < 3; ++c) {
         const double e = std::fabs(static_cast<double>(out[j].translation[c]) - s.local[j].translation[c]);
         if (sent) {
           worst_t_ratio = std::max(worst_t_ratio, static_cast<float>(e / static_cast<double>(range)));
-          EXPECT_LE(e, t_bound) << s.label << " joint " << j << " " << names[j] << " component " << c << " R " << range;
+          EXPECT_LE(e, t_bound) << s.label << " joint " << j << " " << names[j] << " component " << c << " R "
+                                << range;
         } else {
           worst_unsent = std::max(worst_unsent, static_cast<float>(e));
           EXPECT_LE(e, kStaticTolerance) << s.label << " joint " << j << " " << names[j] << " (not sent)";
@@ -99,11 +100,12 @@ void check_joints(const Asset& a) {
       }
     }
   }
-  std::printf("[ %s: %zu poses; rotation max %.5f rad (%.3f deg), bound %.5f rad (%.3f deg); sent translation max "
-              "%.4f x R/65535, bound %.4f x R/65535; unsent max %.2g, bound %.2g ]\n",
-              a.name.c_str(), poses, double(worst_angle), double(worst_angle) * 57.2957795, double(kMaxRotationError),
-              double(kMaxRotationError) * 57.2957795, double(worst_t_ratio) * 65535.0,
-              double(kTranslationErrorOfRange) * 65535.0, double(worst_unsent), double(kStaticTolerance));
+  std::printf(
+      "[ %s: %zu poses; rotation max %.5f rad (%.3f deg), bound %.5f rad (%.3f deg); sent translation max "
+      "%.4f x R/65535, bound %.4f x R/65535; unsent max %.2g, bound %.2g ]\n",
+      a.name.c_str(), poses, double(worst_angle), double(worst_angle) * 57.2957795, double(kMaxRotationError),
+      double(kMaxRotationError) * 57.2957795, double(worst_t_ratio) * 65535.0,
+      double(kTranslationErrorOfRange) * 65535.0, double(worst_unsent), double(kStaticTolerance));
 }
 
 void check_vertices(const Asset& a) {
@@ -163,8 +165,8 @@ Asset real_asset(const std::string& mesh, const std::string& anim) {
 
 TEST(WireBounds, BobAndBoarManJointsAndVerticesQ16) {
   GUFF_REQUIRE_MD5_DATA();
-  for (const auto& [mesh, anim] : {std::pair<std::string, std::string>{"Bob.md5mesh", "Bob.md5anim"},
-                                   {"BoarMan.md5mesh", ""}}) {
+  for (const auto& [mesh, anim] :
+       {std::pair<std::string, std::string>{"Bob.md5mesh", "Bob.md5anim"}, {"BoarMan.md5mesh", ""}}) {
     SCOPED_TRACE(mesh);
     const Asset a = real_asset(mesh, anim);
     ASSERT_TRUE(a.model.skeleton && a.model.mesh);
@@ -195,8 +197,8 @@ TEST(WireBounds, RandomAndWorstCaseRotations) {
     ASSERT_LE(angle, kMaxRotationError) << "rotation " << in[0].rotation.x << " " << in[0].rotation.y << " "
                                         << in[0].rotation.z << " " << in[0].rotation.w;
   }
-  std::printf("[ 300000 rotations: max %.5f rad (%.3f deg), bound %.5f rad ]\n", double(worst), double(worst) * 57.2957795,
-              double(kMaxRotationError));
+  std::printf("[ 300000 rotations: max %.5f rad (%.3f deg), bound %.5f rad ]\n", double(worst),
+              double(worst) * 57.2957795, double(kMaxRotationError));
 }
 
 // Translations anywhere in [-R, R] for ranges from tiny to large: the bound holds with the float32
@@ -218,10 +220,12 @@ TEST(WireBounds, RandomTranslations) {
       for (int c = 0; c < 3; ++c) {
         const double e = std::fabs(double(out[j].translation[c]) - in[j].translation[c]);
         worst = std::max(worst, e / range * 65535.0);
-        ASSERT_LE(e, double(range) * double(kTranslationErrorOfRange)) << "R " << range << " value " << in[j].translation[c];
+        ASSERT_LE(e, double(range) * double(kTranslationErrorOfRange))
+            << "R " << range << " value " << in[j].translation[c];
       }
   }
-  std::printf("[ random translations: max %.5f x R/65535, bound %.5f ]\n", worst, double(kTranslationErrorOfRange) * 65535.0);
+  std::printf("[ random translations: max %.5f x R/65535, bound %.5f ]\n", worst,
+              double(kTranslationErrorOfRange) * 65535.0);
 }
 
 }  // namespace
