@@ -76,10 +76,6 @@ class BitReader {
 constexpr float kInvSqrt2 = 0.70710678118654752f;
 constexpr uint32_t kRotationMax = (1u << kRotationBits) - 1u;
 
-uint32_t quantize_unit(float v, float lo, float hi, uint32_t steps) {
-  const float t = (std::clamp(v, lo, hi) - lo) / (hi - lo);
-  return static_cast<uint32_t>(std::lround(t * static_cast<float>(steps)));
-}
 float dequantize_unit(uint32_t q, float lo, float hi, uint32_t steps) {
   return lo + (hi - lo) * static_cast<float>(q) / static_cast<float>(steps);
 }
@@ -112,75 +108,92 @@ bool decode_joints_f32(std::string_view in, std::span<Transform> out) {
 
 namespace {
 
-// The decoder's value of code q on the grid lo + (hi - lo) * q / steps, exactly as decoders compute
-// it (float32, each operation rounded; docs/wire-format.md). Encoders compare candidates with it.
-float grid_value(uint32_t q, float lo, float hi, uint32_t steps) { return dequantize_unit(q, lo, hi, steps); }
-
-// The code whose decoded value is nearest to v (v within [lo, hi]); ties keep the lower code. The
-// float estimate `guess` is within one step of it, so only its neighbours are compared: this makes
-// the error at most half a step plus the decoder's own rounding, whatever the encoder's rounding.
-uint32_t nearest_code(float v, float lo, float hi, uint32_t steps, uint32_t guess) {
-  uint32_t best = std::min(guess, steps);
-  float best_err = std::fabs(grid_value(best, lo, hi, steps) - v);
-  for (uint32_t q : {best - 1u, best + 1u}) {
-    if (q > steps) continue;  // also catches best - 1 wrapping below 0
-    const float err = std::fabs(grid_value(q, lo, hi, steps) - v);
-    if (err < best_err || (err == best_err && q < best)) {
-      best = q;
-      best_err = err;
-    }
-  }
-  return best;
+// The code for v in [lo, hi] on the grid lo + (hi - lo) * q / steps; scale = steps / (hi - lo).
+// t = (v - lo) * scale is within ~0.01 of its exact value, so q0 = round(t) is the exact rounding
+// except when t lies within 0.05 of a midpoint; there the neighbour on that side is compared by
+// its value as decoders compute it (dequantize_unit), the nearer one kept (ties: the lower code).
+// Either way the kept code is the exact rounding or decodes nearer than it, so the error is at most
+// half a step plus the decoder's own rounding (docs/wire-format.md "Error bounds"); and only about
+// one value in ten costs the two divisions of a decode.
+uint32_t grid_code(float v, float lo, float hi, float scale, uint32_t steps) {
+  const float t = (v - lo) * scale + 0.5f;
+  const uint32_t q0 = std::min(static_cast<uint32_t>(std::max(t, 0.0f)), steps);
+  const float frac = t - static_cast<float>(q0);
+  uint32_t other = q0;
+  if (frac < 0.05f && q0 > 0) other = q0 - 1;
+  else if (frac > 0.95f && q0 < steps) other = q0 + 1;
+  if (other == q0) return q0;
+  const float e0 = std::fabs(dequantize_unit(q0, lo, hi, steps) - v);
+  const float e1 = std::fabs(dequantize_unit(other, lo, hi, steps) - v);
+  return e1 < e0 || (e1 == e0 && other < q0) ? other : q0;
 }
 
 // Smallest-three rotation: returns the 2 + 3 * kRotationBits bits (index of the dropped component,
 // then the three others in x y z w order). The rotation is normalised first (a zero or non-finite
 // one is sent as the identity) and flipped so that the dropped component is >= 0, which the decoder
-// rebuilds as +sqrt(1 - sum of squares). Each kept component has two neighbouring grid codes; of
-// the 8 combinations the encoder takes the one whose rebuilt rotation is nearest to first order:
-// an error d in the kept components a moves the rebuilt one by -(a . d) / c, so it minimises
-// |d|^2 + (a . d)^2 / c^2. Rounding each component alone can be 1.7 times worse (0.55 degrees
-// against 0.32; docs/wire-format.md "Error bounds").
+// rebuilds as +sqrt(1 - sum of squares). An error d in the kept components a moves the rebuilt one
+// by -(a . d) / c, so the rebuilt rotation's first-order error is |d|^2 + (a . d)^2 / c^2. Each kept
+// component is rounded; where that error is large, the encoder takes the best of the 8 combinations
+// of neighbouring codes instead. Rounding alone can be 1.7 times worse (0.55 degrees against 0.32;
+// docs/wire-format.md "Error bounds"). No division on the common path: this runs once per joint of
+// every encoded pose.
+// (0.9 s)^2 with s = sqrt2 / 511 the grid step: the first-order squared error above which the
+// encoder searches the 8 neighbouring combinations.
+constexpr float kSearchAbove = 0.81f * (2.0f * kInvSqrt2 / 511.0f) * (2.0f * kInvSqrt2 / 511.0f);
+
 uint32_t rotation_word(const Quat& rotation) {
   float c[4] = {rotation.x, rotation.y, rotation.z, rotation.w};
   const float n2 = (c[0] * c[0] + c[1] * c[1]) + (c[2] * c[2] + c[3] * c[3]);
   if (!(n2 > 0.0f) || !std::isfinite(n2)) {
     c[0] = c[1] = c[2] = 0.0f;
     c[3] = 1.0f;
-  } else {
-    const float n = std::sqrt(n2);
-    for (float& v : c) v /= n;
+  } else if (std::fabs(n2 - 1.0f) > 0x1p-16f) {  // unit within 2^-17 (poses' are): left as is
+    const float inv = 1.0f / std::sqrt(n2);
+    for (float& v : c) v *= inv;
   }
   uint32_t largest = 0;
   for (uint32_t i = 1; i < 4; ++i)
     if (std::fabs(c[i]) > std::fabs(c[largest])) largest = i;
   const float sign = c[largest] < 0.0f ? -1.0f : 1.0f;
   const float big = std::fabs(c[largest]);  // >= 1/2 for a unit quaternion
-  const float inv_big2 = 1.0f / (big * big);
-  const float scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
-  float a[3], d[3][2];
-  uint32_t lo_code[3];
-  for (uint32_t i = 0, k = 0; i < 4; ++i) {
-    if (i == largest) continue;
-    a[k] = std::clamp(sign * c[i], -kInvSqrt2, kInvSqrt2);
-    lo_code[k] = std::min(static_cast<uint32_t>((a[k] + kInvSqrt2) * scale), kRotationMax - 1u);
-    d[k][0] = grid_value(lo_code[k], -kInvSqrt2, kInvSqrt2, kRotationMax) - a[k];
-    d[k][1] = grid_value(lo_code[k] + 1u, -kInvSqrt2, kInvSqrt2, kRotationMax) - a[k];
-    ++k;
+  const float big2 = big * big;
+  constexpr float scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
+  constexpr float step = 2.0f * kInvSqrt2 / static_cast<float>(kRotationMax);
+  // Costs are scaled by c^2 (same order, no division): c^2 |d|^2 + (a . d)^2.
+  const auto cost = [big2](const float (&x)[3], const float (&e)[3]) {
+    const float along = (x[0] * e[0] + x[1] * e[1]) + x[2] * e[2];
+    return big2 * ((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]) + along * along;
+  };
+  static constexpr uint32_t kKept[4][3] = {{1, 2, 3}, {0, 2, 3}, {0, 1, 3}, {0, 1, 2}};
+  float a[3], d[3];
+  uint32_t code[3];
+  for (uint32_t k = 0; k < 3; ++k) {
+    a[k] = std::clamp(sign * c[kKept[largest][k]], -kInvSqrt2, kInvSqrt2);
+    code[k] = std::min(static_cast<uint32_t>((a[k] + kInvSqrt2) * scale + 0.5f), kRotationMax);
+    d[k] = (static_cast<float>(code[k]) * step - kInvSqrt2) - a[k];  // first order: no exact decode
   }
-  uint32_t best = 0;
-  float best_cost = INFINITY;
-  for (uint32_t m = 0; m < 8; ++m) {
-    const float d0 = d[0][m & 1u], d1 = d[1][(m >> 1) & 1u], d2 = d[2][(m >> 2) & 1u];
-    const float along = a[0] * d0 + a[1] * d1 + a[2] * d2;
-    const float cost = (d0 * d0 + d1 * d1 + d2 * d2) + along * along * inv_big2;
-    if (cost < best_cost) {
-      best_cost = cost;
-      best = m;
+  // Rounding each component is good enough (within 0.9 of the worst case's first-order error) for
+  // most rotations, the small ones joints mostly have; only the others pay for the search.
+  if (cost(a, d) > kSearchAbove * big2) {
+    uint32_t lo_code[3];
+    float lo[3];
+    for (uint32_t k = 0; k < 3; ++k) {
+      lo_code[k] = std::min(static_cast<uint32_t>((a[k] + kInvSqrt2) * scale), kRotationMax - 1u);
+      lo[k] = (static_cast<float>(lo_code[k]) * step - kInvSqrt2) - a[k];
+    }
+    float best_cost = INFINITY;
+    for (uint32_t m = 0; m < 8; ++m) {
+      const float dm[3] = {lo[0] + ((m & 1u) ? step : 0.0f), lo[1] + ((m & 2u) ? step : 0.0f),
+                           lo[2] + ((m & 4u) ? step : 0.0f)};
+      const float cm = cost(a, dm);
+      if (cm < best_cost) {
+        best_cost = cm;
+        for (uint32_t k = 0; k < 3; ++k) code[k] = lo_code[k] + ((m >> k) & 1u);
+      }
     }
   }
   uint32_t word = largest;
-  for (uint32_t k = 0; k < 3; ++k) word |= (lo_code[k] + ((best >> k) & 1u)) << (2 + k * kRotationBits);
+  for (uint32_t k = 0; k < 3; ++k) word |= code[k] << (2 + k * kRotationBits);
   return word;
 }
 
@@ -240,7 +253,7 @@ void encode_joints_quantized(std::span<const Transform> local, std::span<const T
       uint32_t code[3];
       for (int c = 0; c < 3; ++c) {
         const float v = std::clamp(std::isfinite(t[c]) ? t[c] : 0.0f, -r, r);
-        code[c] = nearest_code(v, -r, r, 0xffffu, static_cast<uint32_t>((v + r) * t_scale + 0.5f));
+        code[c] = grid_code(v, -r, r, t_scale, 0xffffu);
       }
       put(code[0] | (code[1] << 16), 32);
       put(code[2], 16);
@@ -322,13 +335,13 @@ void encode_vertices_q16(std::span<const Vec3> positions, std::string& out) {
   if (box.empty()) box = Aabb{Vec3(0.0f), Vec3(0.0f)};
   for (float v : {box.min.x, box.min.y, box.min.z, box.max.x, box.max.y, box.max.z}) put_f32(out, v);
   out.reserve(out.size() + positions.size() * 6);
+  Vec3 scale;
+  for (int c = 0; c < 3; ++c) scale[c] = box.max[c] > box.min[c] ? 65535.0f / (box.max[c] - box.min[c]) : 0.0f;
   for (const Vec3& p : positions) {
     for (int c = 0; c < 3; ++c) {
       const float lo = box.min[c], hi = box.max[c];
-      const float v = std::isfinite(p[c]) ? p[c] : lo;
-      put_u16(out, hi > lo ? static_cast<uint16_t>(nearest_code(std::clamp(v, lo, hi), lo, hi, 0xffffu,
-                                                                 quantize_unit(v, lo, hi, 0xffffu)))
-                           : uint16_t{0});
+      const float v = std::isfinite(p[c]) ? std::clamp(p[c], lo, hi) : lo;
+      put_u16(out, hi > lo ? static_cast<uint16_t>(grid_code(v, lo, hi, scale[c], 0xffffu)) : uint16_t{0});
     }
   }
 }
