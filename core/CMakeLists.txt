@@ -35,3 +35,5 @@ guff_add_layer(md5 md5 PUBLIC guff::base)
 guff_add_layer(runtime runtime PUBLIC guff::md5)
 guff_add_layer(authoring authoring PUBLIC guff::runtime guff::proto_config)
 guff_add_layer(wire wire PUBLIC guff::runtime guff::proto)
+# The golden vectors (tests/data/wire) are exact float32 results: no fused multiply-add contraction.
+target_compile_options(guff_wire PRIVATE -ffp-contract=off)

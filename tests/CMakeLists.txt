@@ -59,3 +59,13 @@ guff_add_header_check(runtime guff::runtime ${CMAKE_SOURCE_DIR}/core/runtime/inc
 guff_add_header_check(authoring guff::authoring ${CMAKE_SOURCE_DIR}/core/authoring/include)
 guff_add_header_check(wire guff::wire ${CMAKE_SOURCE_DIR}/core/wire/include)
 guff_add_header_check(client guff::client ${CMAKE_SOURCE_DIR}/client/lib/include)
+
+# The JavaScript pose decoder (client/web/src/wire.js) against the golden vectors, with plain node.
+find_program(GUFF_NODE node)
+if(GUFF_NODE)
+  add_test(NAME JsWire.GoldenVectors COMMAND ${GUFF_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/js/wire_golden_test.mjs)
+else()
+  add_test(NAME JsWire.GoldenVectors
+           COMMAND sh -c "echo 'JsWire.GoldenVectors skipped: node not found (tools/install-deps.sh installs nodejs)'; exit 77")
+  set_tests_properties(JsWire.GoldenVectors PROPERTIES SKIP_RETURN_CODE 77)
+endif()
