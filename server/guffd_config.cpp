@@ -129,7 +129,7 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
           config.*s.text = v.text;
           return {};
         }
-      return "expected one of trace, debug, info, warn, error, off, got " + describe(v);
+      return "expected one of trace, debug, info, warn, error, off, got " + describe_json(v);
     case Kind::kBool:
       if (v.type != T::kBool) return "expected true or false, got " + describe_json(v);
       config.*s.boolean = v.boolean;
