@@ -1,11 +1,12 @@
-# guff_server: the service (world on an Asio io_context, gRPC callback reactors) and guffd's
-# settings (config file and flags). Not installed: guffd is the product, not a library.
+# guff_server: the service (world on an Asio io_context, gRPC callback reactors, the publisher,
+# logs through spdlog) and guffd's settings (config file and flags). Not installed: guffd is the product, not a library.
 file(GLOB GUFF_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM GUFF_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/guffd_main.cpp)
+find_package(spdlog REQUIRED)
 add_library(guff_server STATIC ${GUFF_SERVER_SOURCES})
 target_include_directories(guff_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(guff_server PUBLIC guff::authoring guff::wire guff::grpc Boost::headers
-  gRPC::grpc++ gRPC::grpc++_reflection PRIVATE guff_options)
+  gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog PRIVATE guff_options)
 target_compile_definitions(guff_server PRIVATE GUFF_VERSION="${PROJECT_VERSION}")
 
 # guffd: the daemon.

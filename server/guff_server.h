@@ -1,10 +1,15 @@
 #pragma once
 // GuffServer: the guffd service. One boost::asio::io_context thread owns the World, the tick
-// timer and the signals; gRPC callback reactions (on gRPC's own threads) never touch the World:
-// they validate, then post work to the io_context and finish from there. After each tick the io
-// thread encodes every watched character once per (format, observed clock) and fans the shared
-// encodings out to each due stream; each stream has one write in flight and a single latest-wins
-// pending frame, so memory stays bounded whatever a client does.
+// timer and the signals; gRPC callback reactions (on gRPC's own threads, service.h) never touch
+// the World: they validate, then post work to the io_context and finish from there. After each
+// tick the io thread has the Publisher (publisher.h) encode every watched character once per
+// (format, observed clock) on the ThreadPool and fan the shared encodings out to each due stream;
+// each stream has one write in flight and a single latest-wins pending frame (stream_registry.h),
+// so memory stays bounded whatever a client does. Logs: log.h (stderr, rate-limited).
+//
+// The pieces: auth.h (tokens, ownership), rpc_validation.h (request values), server_limits.h (ranges),
+// type_catalogue.h (served types), director.h (the demo), publisher.h, stream_registry.h,
+// service.h; this file is the glue (io thread, tick timer, signals, snapshots, start/stop).
 //
 // Lifecycle: start() binds and starts serving (returns the bound port); run() blocks until
 // SIGINT/SIGTERM or request_shutdown(), then ends every stream with UNAVAILABLE, writes the
@@ -33,6 +38,7 @@ struct ServerOptions {
   std::string snapshot_out;               // written at shutdown when not empty
   std::string snapshot_in;                // loaded at start when not empty
   std::vector<std::string> type_files;    // character configurations (JSON) to load besides the soldier
+  std::string log_level = "info";         // trace|debug|info|warn|error|off (stderr; log.h)
 };
 
 class GuffServer {

@@ -1,0 +1,41 @@
+#pragma once
+// guffd's documented limits, in one place (not "limits.h": this folder is on the include path and
+// would hide the C library's <limits.h>). The request checks (rpc_validation.h), the server's
+// own option check (GuffServer::start) and guffd's settings (guffd_config) all read these, so a
+// range is written once and every message quotes the same numbers (docs/network.md "Security and
+// validation" lists the request limits).
+
+#include <cstddef>
+#include <cstdint>
+
+namespace guff::server::limits {
+
+// ---- request values -------------------------------------------------------------------------
+inline constexpr size_t kMaxNameLength = 128;      // type, state and event names
+inline constexpr size_t kMaxInterestIds = 4096;    // ids in one stream's interest list
+inline constexpr double kMaxReportedFps = 1000.0;  // a ClientReport's fps is in (0, this]
+inline constexpr float kMaxCoordinate = 1e7f;      // |x|, |y|, |z| of positions, directions, radii
+inline constexpr float kMaxHeading = 1000.0f;      // |heading| in radians
+inline constexpr uint32_t kMaxHits = 1000;         // one Damage command's hits
+inline constexpr size_t kMaxEntities = 1024;       // entities in the world (AddEntity)
+
+// ---- transport ------------------------------------------------------------------------------
+inline constexpr int kMaxRequestBytes = 1024 * 1024;  // requests are small; a huge one is hostile
+// Beyond gRPC's default 4 MiB: a frame of many skinned characters is large (docs/network.md).
+inline constexpr int kMaxMessageBytes = 64 * 1024 * 1024;
+inline constexpr size_t kTransportMemoryBytes = 512u * 1024u * 1024u;  // gRPC's resource quota
+
+// ---- options (ServerOptions; guffd's --flags and config keys) -------------------------------
+// Inclusive [min, max]. guffd_config reports the flag/key; GuffServer::start the flag name.
+struct Range {
+  double min;
+  double max;
+  constexpr bool contains(double v) const { return v >= min && v <= max; }  // false for NaN
+};
+inline constexpr Range kTickRate{1.0, 1000.0};         // tick_rate, --tick-rate (Hz)
+inline constexpr Range kMaxFps{1.0, kMaxReportedFps};  // max_fps, --max-fps
+inline constexpr Range kMaxStreams{1.0, 100000.0};     // max_streams, --max-streams
+inline constexpr Range kThreads{1.0, 64.0};            // world_threads, --threads
+inline constexpr Range kDemoSoldiers{0.0, 10000.0};    // demo_soldiers, --demo-soldiers
+
+}  // namespace guff::server::limits

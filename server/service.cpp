@@ -1,0 +1,227 @@
+#include "service.h"
+
+#include <boost/asio/post.hpp>
+#include <cmath>
+#include <string>
+
+#include "rpc_validation.h"
+#include "server_limits.h"
+
+#ifndef GUFF_VERSION
+#error "GUFF_VERSION (the project's version) is set by server/CMakeLists.txt"
+#endif
+
+namespace guff::server {
+
+namespace asio = boost::asio;
+
+void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
+                     const grpc::Status& status) {
+  if (!status.ok())
+    p_.log.write(LogCategory::kRejected, spdlog::level::warn, "rejected {} from {}: {} \"{}\"", method,
+                 printable(peer), code_name(status.error_code()), printable(status.error_message()));
+  reactor->Finish(status);
+}
+
+template <typename Fn>
+grpc::ServerUnaryReactor* Service::on_io(grpc::CallbackServerContext* ctx, std::string_view method, Fn fn) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  grpc::Status auth = p_.auth.check(ctx, method, &caller);
+  if (!auth.ok()) {  // logged by the authenticator
+    reactor->Finish(auth);
+    return reactor;
+  }
+  if (p_.stopping.load()) {
+    finish(reactor, method, ctx->peer(),
+           grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
+    return reactor;
+  }
+  asio::post(p_.io, [this, reactor, method, peer = ctx->peer(), caller = std::move(caller),
+                     fn = std::move(fn)]() mutable { finish(reactor, method, peer, fn(caller)); });
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ctx,
+                                                 const guff::v1::GetServerInfoRequest*,
+                                                 guff::v1::ServerInfo* reply) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  grpc::Status auth = p_.auth.check(ctx, "GetServerInfo", &caller);
+  if (auth.ok()) {
+    const ServerOptions& o = p_.options;
+    const ServerStats& s = p_.stats;
+    reply->set_version(GUFF_VERSION);
+    reply->set_tick_rate_hz(static_cast<uint32_t>(std::lround(o.tick_rate)));
+    reply->set_max_fps(o.max_fps);
+    reply->set_max_streams(static_cast<uint32_t>(o.max_streams));
+    reply->set_auth_required(p_.auth.required());
+    guff::v1::ServerStats* st = reply->mutable_stats();
+    st->set_tick(s.tick.load(std::memory_order_relaxed));
+    st->set_characters(s.characters.load(std::memory_order_relaxed));
+    st->set_streams(s.streams.load(std::memory_order_relaxed));
+    st->set_tick_budget_ms(1000.0 / o.tick_rate);
+    st->set_world_ms(s.world_ms.load(std::memory_order_relaxed));
+    st->set_fan_out_ms(s.fan_out_ms.load(std::memory_order_relaxed));
+    st->set_late_ticks(s.late.load(std::memory_order_relaxed));
+    st->set_encodes(s.encodes.load(std::memory_order_relaxed));
+  }
+  reactor->Finish(auth);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* Service::ListTypes(grpc::CallbackServerContext* ctx,
+                                             const guff::v1::ListTypesRequest*,
+                                             guff::v1::ListTypesReply* reply) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  grpc::Status auth = p_.auth.check(ctx, "ListTypes", &caller);
+  if (auth.ok()) *reply = p_.types.list_types();
+  reactor->Finish(auth);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* Service::Spawn(grpc::CallbackServerContext* ctx, const guff::v1::SpawnRequest* req,
+                                         guff::v1::SpawnReply* reply) {
+  return on_io(ctx, "Spawn", [this, req, reply](const Caller& caller) -> grpc::Status {
+    if (grpc::Status s = check_spawn(*req); !s.ok()) return s;
+    world::World& world = p_.world;
+    if (world.find_type(req->type()) == nullptr)
+      return grpc::Status(grpc::StatusCode::NOT_FOUND, "no character type '" + req->type() + "'");
+    const int max_characters = p_.options.max_characters;
+    if (world.num_characters() >= static_cast<size_t>(max_characters))
+      return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                          "the world holds its maximum of " + std::to_string(max_characters) + " characters");
+    world::SpawnParams params;
+    params.position = to_vec(req->position());
+    params.heading = req->heading();
+    params.state = req->state();
+    auto id = world.spawn(req->type(), params);
+    if (!id.ok()) return invalid(id.error().to_string());
+    p_.owners.set(*id, caller.token);
+    reply->set_id(*id);
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* Service::Despawn(grpc::CallbackServerContext* ctx,
+                                           const guff::v1::DespawnRequest* req, guff::v1::DespawnReply*) {
+  return on_io(ctx, "Despawn", [this, req](const Caller& caller) -> grpc::Status {
+    grpc::Status s = p_.owners.check_control(p_.world, caller.token, req->id());
+    if (!s.ok()) return s;
+    p_.world.despawn(req->id());
+    p_.owners.erase(req->id());
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerUnaryReactor* Service::Command(grpc::CallbackServerContext* ctx,
+                                           const guff::v1::CommandRequest* req,
+                                           guff::v1::CommandReply* reply) {
+  return on_io(ctx, "Command", [this, req, reply](const Caller& caller) -> grpc::Status {
+    return command(caller, *req, *reply);
+  });
+}
+
+grpc::Status Service::command(const Caller& caller, const guff::v1::CommandRequest& req,
+                              guff::v1::CommandReply& reply) {
+  if (grpc::Status s = check_command(req); !s.ok()) return s;
+  world::World& world = p_.world;
+  switch (req.command_case()) {
+    case guff::v1::CommandRequest::kEvent: {
+      const auto& c = req.event();
+      if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
+      if (!world.send_event(c.id(), c.event()))
+        return grpc::Status(grpc::StatusCode::NOT_FOUND,
+                            "no event '" + c.event() + "' for this character's type");
+      return grpc::Status::OK;
+    }
+    case guff::v1::CommandRequest::kForceState: {
+      const auto& c = req.force_state();
+      if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
+      if (!world.force_state(c.id(), c.state()))
+        return grpc::Status(grpc::StatusCode::NOT_FOUND,
+                            "no state '" + c.state() + "' in this character's type");
+      return grpc::Status::OK;
+    }
+    case guff::v1::CommandRequest::kDamage: {
+      const auto& c = req.damage();
+      if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
+      world.damage(c.id(), static_cast<int>(c.hits()));
+      return grpc::Status::OK;
+    }
+    case guff::v1::CommandRequest::kMoveEntity: {
+      const auto& c = req.move_entity();
+      if (!world.move_entity(c.entity(), to_vec(c.position())))
+        return grpc::Status(grpc::StatusCode::NOT_FOUND, "no entity " + std::to_string(c.entity()));
+      return grpc::Status::OK;
+    }
+    case guff::v1::CommandRequest::kFire: {
+      const auto& c = req.fire();
+      world::Shot shot;
+      shot.shooter = c.shooter();
+      shot.origin = to_vec(c.origin());
+      shot.direction = to_vec(c.direction());
+      if (c.range() > 0.0f) shot.range = c.range();
+      if (!world.fire(shot))
+        return grpc::Status(grpc::StatusCode::NOT_FOUND, "no entity " + std::to_string(c.shooter()));
+      return grpc::Status::OK;
+    }
+    case guff::v1::CommandRequest::kAddEntity: {
+      const auto& c = req.add_entity();
+      if (world.entities().size() >= limits::kMaxEntities)
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            "at most " + std::to_string(limits::kMaxEntities) + " entities");
+      reply.set_entity(world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy,
+                                        to_vec(c.position())));
+      return grpc::Status::OK;
+    }
+    case guff::v1::CommandRequest::COMMAND_NOT_SET:
+      break;
+  }
+  return invalid("command is empty");  // check_command said so already
+}
+
+grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
+                                               const guff::v1::GetSnapshotRequest* req,
+                                               guff::v1::Snapshot* reply) {
+  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller&) -> grpc::Status {
+    const world::World& world = p_.world;
+    reply->set_tick(world.tick_count());
+    reply->set_time(world.time());
+    world.character_ids(ids_);
+    for (world::CharacterId id : ids_) {
+      const world::CharacterView v = world.view(id);
+      guff::v1::CharacterSummary* c = reply->add_characters();
+      c->set_id(id);
+      c->set_type(v.type->name());
+      c->set_state(std::string(v.state));
+      c->set_sequence(std::string(v.sequence));
+      c->set_frame(v.frame);
+      c->set_life(v.life);
+      set_vec(c->mutable_position(), v.world.translation);
+      c->set_clock(v.clock);
+    }
+    for (const world::Entity& e : world.entities()) {
+      guff::v1::EntitySummary* s = reply->add_entities();
+      s->set_id(e.id);
+      s->set_player(e.kind == world::EntityKind::kPlayer);
+      set_vec(s->mutable_position(), e.position);
+    }
+    if (req->include_binary()) {
+      const std::vector<uint8_t> bytes = world.save_snapshot_bytes();
+      reply->set_binary(std::string(bytes.begin(), bytes.end()));
+    }
+    return grpc::Status::OK;
+  });
+}
+
+grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Service::Stream(
+    grpc::CallbackServerContext* ctx) {
+  Caller caller;
+  grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
+  if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator
+  return p_.streams.open(ctx, std::move(caller));
+}
+
+}  // namespace guff::server

@@ -1,0 +1,81 @@
+#pragma once
+// The gRPC callback service (proto/guff/v1/guff.proto). Reactions run on gRPC's threads and never
+// touch the World: they authenticate and check the request's own values there, then post the rest
+// to the io thread (which owns the World, the ownership table and the stream list) and finish
+// the call from there. GetServerInfo and ListTypes answer from immutable or atomic state at once.
+// Every refusal after authentication is logged (method, status), rate-limited (log.h).
+
+#include <atomic>
+#include <boost/asio/io_context.hpp>
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+#include "auth.h"
+#include "guff/v1/guff.grpc.pb.h"
+#include "guff/world/world.h"
+#include "guff_server.h"
+#include "log.h"
+#include "stream_registry.h"
+#include "type_catalogue.h"
+
+namespace guff::server {
+
+// The load figures GetServerInfo reports: written by the io thread once per tick (or per
+// one-second window), read by any thread.
+struct ServerStats {
+  std::atomic<double> world_ms{0.0}, fan_out_ms{0.0};
+  std::atomic<uint64_t> tick{0}, late{0}, encodes{0};
+  std::atomic<uint32_t> characters{0}, streams{0};
+};
+
+// What the service works on; all owned by the server and outliving the service.
+struct ServiceParts {
+  const ServerOptions& options;
+  boost::asio::io_context& io;
+  const std::atomic<bool>& stopping;
+  const Authenticator& auth;
+  Ownership& owners;    // io thread
+  world::World& world;  // io thread
+  const TypeCatalogue& types;
+  StreamRegistry& streams;
+  const ServerStats& stats;
+  Log& log;
+};
+
+class Service final : public guff::v1::Guff::CallbackService {
+ public:
+  explicit Service(ServiceParts parts) : p_(parts) {}
+
+  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* ctx,
+                                          const guff::v1::GetServerInfoRequest*,
+                                          guff::v1::ServerInfo* reply) override;
+  grpc::ServerUnaryReactor* ListTypes(grpc::CallbackServerContext* ctx, const guff::v1::ListTypesRequest*,
+                                      guff::v1::ListTypesReply* reply) override;
+  grpc::ServerUnaryReactor* Spawn(grpc::CallbackServerContext* ctx, const guff::v1::SpawnRequest* req,
+                                  guff::v1::SpawnReply* reply) override;
+  grpc::ServerUnaryReactor* Despawn(grpc::CallbackServerContext* ctx, const guff::v1::DespawnRequest* req,
+                                    guff::v1::DespawnReply*) override;
+  grpc::ServerUnaryReactor* Command(grpc::CallbackServerContext* ctx, const guff::v1::CommandRequest* req,
+                                    guff::v1::CommandReply* reply) override;
+  grpc::ServerUnaryReactor* GetSnapshot(grpc::CallbackServerContext* ctx,
+                                        const guff::v1::GetSnapshotRequest* req,
+                                        guff::v1::Snapshot* reply) override;
+  grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Stream(
+      grpc::CallbackServerContext* ctx) override;
+
+ private:
+  // Authenticates, then runs fn(caller) on the io thread and finishes the call with its status.
+  template <typename Fn>
+  grpc::ServerUnaryReactor* on_io(grpc::CallbackServerContext* ctx, std::string_view method, Fn fn);
+  // Finishes `reactor` with `status`, logging a refusal.
+  void finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
+              const grpc::Status& status);
+  grpc::Status command(const Caller& caller, const guff::v1::CommandRequest& req,
+                       guff::v1::CommandReply& reply);
+
+  ServiceParts p_;
+  std::vector<world::CharacterId> ids_;  // io thread (GetSnapshot)
+};
+
+}  // namespace guff::server

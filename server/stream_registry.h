@@ -1,0 +1,125 @@
+#pragma once
+// The live Stream calls: admission (max_streams), each stream's settings (its checked reports),
+// its frames (one write in flight and one latest-wins pending frame, so a slow client holds at
+// most three frames: in flight, pending, being built) and drop counts.
+//
+// Threads: a StreamReactor's gRPC callbacks run on gRPC's threads and share its state with the
+// io thread under the reactor's mutex. The registry's list is the io thread's: add/remove are
+// posted there; refresh(), finish_all() and the FrameSink calls (made by the Publisher on the
+// pool during a publish() the io thread runs) happen there.
+
+#include <grpcpp/grpcpp.h>
+
+#include <array>
+#include <atomic>
+#include <boost/asio/io_context.hpp>
+#include <memory>
+#include <mutex>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "auth.h"
+#include "guff/v1/guff.grpc.pb.h"
+#include "log.h"
+#include "publisher.h"
+
+namespace guff::server {
+
+class StreamRegistry;
+
+// One Stream call. gRPC owns it until OnDone; `self_` keeps it alive until then and the
+// registry holds another reference, so the io thread never touches a deleted reactor.
+class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame> {
+ public:
+  StreamReactor(StreamRegistry* registry, uint64_t number, Caller caller, std::string peer);
+
+  void begin(std::shared_ptr<StreamReactor> self);
+  // Any thread: ends the stream with `status` once the write in flight (if any) completes.
+  void finish(grpc::Status status);
+
+  // io thread: copies the settings into `out` when they changed since the last call (the copy
+  // reuses out's storage); the frames dropped so far.
+  void refresh(StreamSettings& out);
+  uint64_t drops() const { return drops_.load(std::memory_order_relaxed); }
+
+  // Pool thread (FrameSink, one call each per publish): a frame buffer that is neither in flight
+  // nor pending (null when the stream is ending); the filled frame, written now or made the
+  // pending one (latest wins: a frame still pending is dropped and counted).
+  FrameBuffer* frame_for();
+  void frame_ready(FrameBuffer* buffer);
+
+ private:
+  void OnReadDone(bool ok) override;
+  void OnWriteDone(bool ok) override;
+  void OnDone() override;
+  void OnCancel() override {}
+
+  void finish_locked(grpc::Status status);
+  void start_finish_locked();
+  void start_write_locked(FrameBuffer* buffer);
+
+  StreamRegistry* registry_;
+  const uint64_t number_;  // for the log
+  const Caller caller_;
+  const std::string peer_;
+  guff::v1::ClientReport report_;  // only the read chain touches it (one read in flight)
+  std::shared_ptr<StreamReactor> self_;
+
+  std::mutex mu_;
+  StreamSettings settings_;
+  uint64_t settings_version_ = 0, refreshed_version_ = 0;
+  std::array<FrameBuffer, 3> frames_;  // reused; alive until OnDone, as gRPC requires
+  FrameBuffer* in_flight_ = nullptr;
+  FrameBuffer* pending_ = nullptr;
+  bool finishing_ = false;
+  bool finish_started_ = false;
+  bool done_ = false;
+  grpc::Status final_status_;
+  uint64_t written_ = 0;
+  std::atomic<uint64_t> drops_{0};
+};
+
+// A Stream reactor that only finishes with `status` (gRPC still needs one to deliver it).
+grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* refused_stream(const grpc::Status& status);
+
+class StreamRegistry final : public FrameSink {
+ public:
+  StreamRegistry(boost::asio::io_context& io, const std::atomic<bool>& stopping, int max_streams,
+                 double max_fps, Log& log);
+
+  // gRPC thread (Service::Stream, after authentication): a new stream, or a reactor that only
+  // finishes with RESOURCE_EXHAUSTED / UNAVAILABLE.
+  grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* open(grpc::CallbackServerContext* ctx,
+                                                                         Caller caller);
+
+  // io thread: the publisher's view of every stream (settings copied when changed, drops).
+  std::span<StreamDesc> refresh();
+  // io thread: ends every stream with `status`.
+  void finish_all(const grpc::Status& status);
+  size_t size() const { return streams_.size(); }  // io thread
+
+  // FrameSink (the indices are refresh()'s).
+  FrameBuffer* frame_for(size_t stream) override { return streams_[stream]->frame_for(); }
+  void frame_ready(size_t stream, FrameBuffer* buffer) override { streams_[stream]->frame_ready(buffer); }
+
+  double max_fps() const { return max_fps_; }
+  Log& log() { return log_; }
+
+ private:
+  friend class StreamReactor;
+  void done(StreamReactor* reactor);  // gRPC thread (OnDone)
+
+  boost::asio::io_context& io_;
+  const std::atomic<bool>& stopping_;
+  const int max_streams_;
+  const double max_fps_;
+  Log& log_;
+  std::atomic<int> active_{0};
+  std::atomic<uint64_t> opened_{0};
+  // io thread: streams_[i] is described by descs_[i].
+  std::vector<std::shared_ptr<StreamReactor>> streams_;
+  std::vector<StreamDesc> descs_;
+};
+
+}  // namespace guff::server

@@ -1,0 +1,41 @@
+#pragma once
+// The character types guffd serves: the built-in soldier (config::sample_character_type) and
+// the --types files (config::load_character_type), registered in the World, and what clients
+// learn of them (ListTypes: names, skeletons, bind poses, states, sequences; frames name a type
+// by its index here).
+//
+// Built once at start on the io thread; immutable afterwards, so readable from any thread.
+
+#include <span>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "guff/base/math.h"
+#include "guff/base/result.h"
+#include "guff/v1/guff.pb.h"
+#include "guff/world/world.h"
+
+namespace guff::server {
+
+class TypeCatalogue {
+ public:
+  // Registers the soldier, then each file's type, in `world`; fails on the first file that does
+  // not load or whose name is taken (the error names the file).
+  Result<bool> load(world::World& world, const std::vector<std::string>& type_files);
+  // Describes every type registered in `world` (after load; also usable alone, e.g. in tests).
+  void describe(const world::World& world);
+
+  const guff::v1::ListTypesReply& list_types() const { return reply_; }
+  // The index frames carry for `type` (a type of the described world).
+  uint32_t index_of(const world::CharacterType* type) const { return index_.at(type); }
+  // The bind pose of the type at `index` (the quantized joint codec's reference).
+  std::span<const Transform> bind_local(uint32_t index) const { return bind_local_[index]; }
+
+ private:
+  guff::v1::ListTypesReply reply_;
+  std::unordered_map<const world::CharacterType*, uint32_t> index_;
+  std::vector<std::vector<Transform>> bind_local_;
+};
+
+}  // namespace guff::server
