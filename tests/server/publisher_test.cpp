@@ -1,0 +1,378 @@
+// The publisher driven tick by tick over a real World of sample soldiers, no network: which
+// streams are due, what interest picks, encode-once sharing, that frames decode to the world's
+// pose, and that a warm publish allocates nothing.
+#include "publisher.h"
+
+#include <google/protobuf/descriptor.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <optional>
+#include <vector>
+
+#include "guff/playback/timing.h"
+#include "guff/rig/mesh.h"
+#include "guff/wire/pose_codec.h"
+#include "support/alloc_counter.h"
+#include "type_catalogue.h"
+#include "world/soldier.h"
+
+namespace guff::test {
+namespace {
+
+using server::FrameBuffer;
+using server::Interest;
+using server::Publisher;
+using server::StreamDesc;
+using v1::PoseFormat;
+
+constexpr double kTickRate = 60.0;
+
+// Records every frame: which publish() (by tick) each stream got one in, and keeps the last.
+class RecordingSink final : public server::FrameSink {
+ public:
+  explicit RecordingSink(size_t streams) : buffers_(streams), ticks_(streams) {
+    for (auto& t : ticks_) t.reserve(1024);
+  }
+  FrameBuffer* frame_for(size_t stream) override { return &buffers_[stream]; }
+  void frame_ready(size_t stream, FrameBuffer* buffer) override {
+    ticks_[stream].push_back(buffer->frame.tick());  // reserved: no allocation while warm
+  }
+  const std::vector<uint64_t>& ticks(size_t stream) const { return ticks_[stream]; }
+  const v1::Frame& last(size_t stream) const { return buffers_[stream].frame; }
+  void resize(size_t streams) {
+    std::vector<FrameBuffer> b(streams);
+    buffers_.swap(b);
+    ticks_.resize(streams);
+  }
+
+ private:
+  std::vector<FrameBuffer> buffers_;
+  std::vector<std::vector<uint64_t>> ticks_;
+};
+
+StreamDesc stream(double fps, PoseFormat format = v1::POSE_NONE) {
+  StreamDesc d;
+  d.settings.fps = fps;
+  d.settings.format = format;
+  return d;
+}
+
+std::vector<uint32_t> ids_of(const v1::Frame& f) {
+  std::vector<uint32_t> out;
+  for (const auto& c : f.characters()) out.push_back(c.id());
+  return out;
+}
+
+// A world of `n` soldiers on a line along +X (100 apart), standing or patrolling.
+struct Bench {
+  explicit Bench(int n, int threads = 1, const char* state = "idle") : pool(threads), world({}, &pool) {
+    EXPECT_TRUE(world.add_type(soldier_type()).ok());
+    types.describe(world);
+    for (int i = 0; i < n; ++i) {
+      world::SpawnParams p;
+      p.position = Vec3(100.0f * static_cast<float>(i), 0.0f, 0.0f);
+      p.state = state;
+      auto id = world.spawn("soldier", p);
+      EXPECT_TRUE(id.ok());
+      if (id.ok()) ids.push_back(*id);
+    }
+  }
+  server::PublishStats step(std::vector<StreamDesc>& streams, RecordingSink& sink) {
+    world.tick(1.0 / kTickRate);
+    return publisher.publish(world, streams, 1234567, sink);
+  }
+
+  ThreadPool pool;
+  world::World world;
+  server::TypeCatalogue types;
+  Publisher publisher{types, kTickRate, &pool};
+  std::vector<world::CharacterId> ids;
+};
+
+TEST(Publisher, ThirtyFpsIsDueOnEverySecondTickSixtyOnEveryTick) {
+  Bench b(3);
+  std::vector<StreamDesc> streams = {stream(30), stream(60), stream(120), stream(0)};
+  RecordingSink sink(streams.size());
+  for (int t = 0; t < 120; ++t) b.step(streams, sink);
+  // 30 fps: the first tick (a new stream is due at once), then every tick its grid (aligned on
+  // world time 0) advances: ticks 2, 4, ..., 120.
+  ASSERT_EQ(sink.ticks(0).size(), 61u);
+  EXPECT_EQ(sink.ticks(0)[0], 1u);
+  for (size_t k = 1; k < sink.ticks(0).size(); ++k) EXPECT_EQ(sink.ticks(0)[k], 2 * k) << k;
+  ASSERT_EQ(sink.ticks(1).size(), 120u);
+  for (size_t k = 0; k < sink.ticks(1).size(); ++k) EXPECT_EQ(sink.ticks(1)[k], 1 + k) << k;
+  // Faster than the tick rate: once a tick (there is nothing newer to send).
+  EXPECT_EQ(sink.ticks(2).size(), 120u);
+  // fps 0 (no report yet): never.
+  EXPECT_TRUE(sink.ticks(3).empty());
+}
+
+TEST(Publisher, AnFpsChangeTakesEffectWithinOneOfItsFrames) {
+  Bench b(2);
+  std::vector<StreamDesc> streams = {stream(30)};
+  RecordingSink sink(1);
+  for (int t = 0; t < 10; ++t) b.step(streams, sink);  // ticks 1..10: frames at 1, 2, 4, 6, 8, 10
+  EXPECT_EQ(sink.ticks(0), (std::vector<uint64_t>{1, 2, 4, 6, 8, 10}));
+  streams[0].settings.fps = 60;  // takes effect on the next tick and stays
+  for (int t = 0; t < 6; ++t) b.step(streams, sink);
+  EXPECT_EQ(std::vector<uint64_t>(sink.ticks(0).begin() + 6, sink.ticks(0).end()),
+            (std::vector<uint64_t>{11, 12, 13, 14, 15, 16}));
+  // Down to 20: a frame at once, then on the 20 fps grid (every third tick: 18, 21, 24).
+  streams[0].settings.fps = 20;
+  for (int t = 0; t < 9; ++t) b.step(streams, sink);
+  EXPECT_EQ(std::vector<uint64_t>(sink.ticks(0).begin() + 12, sink.ticks(0).end()),
+            (std::vector<uint64_t>{17, 18, 21, 24}));
+}
+
+TEST(Publisher, InterestPicksIdsRadiusOrAll) {
+  Bench b(6);  // soldiers at x = 0, 100, ..., 500, standing
+  std::vector<StreamDesc> streams(4, stream(60));
+  streams[1].settings.interest.kind = Interest::Kind::kIds;
+  streams[1].settings.interest.ids = {b.ids[1], b.ids[4], 999999};  // an unknown id is skipped
+  streams[2].settings.interest.kind = Interest::Kind::kRadius;
+  streams[2].settings.interest.centre = Vec3(250.0f, 0.0f, 0.0f);
+  streams[2].settings.interest.radius = 160.0f;              // x = 100..400 lie within
+  streams[3].settings.interest.kind = Interest::Kind::kIds;  // an empty list: frames, no characters
+  RecordingSink sink(streams.size());
+  b.step(streams, sink);
+  EXPECT_EQ(ids_of(sink.last(0)), b.ids);
+  EXPECT_EQ(ids_of(sink.last(1)), (std::vector<uint32_t>{b.ids[1], b.ids[4]}));
+  EXPECT_EQ(ids_of(sink.last(2)), (std::vector<uint32_t>{b.ids[1], b.ids[2], b.ids[3], b.ids[4]}));
+  EXPECT_EQ(sink.ticks(3).size(), 1u);
+  EXPECT_TRUE(sink.last(3).characters().empty());
+  // A despawned character leaves every interest.
+  ASSERT_TRUE(b.world.despawn(b.ids[4]));
+  b.step(streams, sink);
+  EXPECT_EQ(ids_of(sink.last(1)), (std::vector<uint32_t>{b.ids[1]}));
+  EXPECT_EQ(ids_of(sink.last(2)), (std::vector<uint32_t>{b.ids[1], b.ids[2], b.ids[3]}));
+}
+
+TEST(Publisher, StreamsWithTheSameFormatAndRateShareOneEncoding) {
+  const int n = 5;
+  Bench b(n);
+  ASSERT_EQ(soldier_type()->fps_ref(), 60.0);  // the arithmetic below assumes it
+  std::vector<StreamDesc> streams = {stream(60, v1::POSE_LOCAL_F32), stream(60, v1::POSE_LOCAL_F32)};
+  RecordingSink sink(4);
+  EXPECT_EQ(b.step(streams, sink).encodings, size_t(n));  // two streams, one encoding each character
+  EXPECT_EQ(b.publisher.encodes(), uint64_t(n));
+  // Another format is another encoding; a 30 fps stream on a tick of its grid sees the tick's
+  // own pose, so it shares the 60 fps streams' encodings.
+  streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED));
+  streams.push_back(stream(30, v1::POSE_LOCAL_F32));
+  auto stats = b.step(streams, sink);
+  EXPECT_EQ(stats.due_streams, 4u);
+  EXPECT_EQ(stats.encodings, size_t(2 * n));
+  EXPECT_EQ(b.publisher.encodes(), uint64_t(3 * n));
+  // Frames of streams that share carry the same bytes.
+  EXPECT_EQ(sink.last(0).characters(0).SerializeAsString(), sink.last(3).characters(0).SerializeAsString());
+  EXPECT_EQ(sink.last(0).characters(0).SerializeAsString(), sink.last(1).characters(0).SerializeAsString());
+  // 24 fps falls between ticks (a = 0.4): on its frames that are not on the tick's clock it sees
+  // an earlier pose, an encoding of its own.
+  std::vector<StreamDesc> slow = {stream(60, v1::POSE_LOCAL_F32), stream(24, v1::POSE_LOCAL_F32)};
+  RecordingSink slow_sink(2);
+  size_t own = 0, earlier = 0;
+  for (int t = 0; t < 10; ++t) {
+    const auto s = b.step(slow, slow_sink);
+    if (s.due_streams < 2) continue;
+    (s.encodings == size_t(n) ? own : earlier)++;
+    if (s.encodings != size_t(n)) {
+      EXPECT_EQ(s.encodings, size_t(2 * n));
+    }
+  }
+  EXPECT_GT(own, 0u);
+  EXPECT_GT(earlier, 0u);
+}
+
+void expect_pose(const world::World& world, const server::TypeCatalogue& types, const v1::CharacterFrame& c,
+                 double fps) {
+  const world::CharacterView v = world.view(c.id());
+  ASSERT_NE(v.type, nullptr);
+  const size_t joints = static_cast<size_t>(v.type->num_joints());
+  EXPECT_EQ(c.type_index(), types.index_of(v.type));
+  EXPECT_FLOAT_EQ(c.position().x(), v.world.translation.x);
+  // The pose an observer at `fps` sees now: the tick's own when its grid falls on this tick (or
+  // it is at least as fast as fps_ref), else an earlier one (World::sample_observed).
+  const playback::ObserverClock observer(fps, v.type->fps_ref());
+  const bool own = observer.factor() >= 1.0 || v.clock - observer.quantise(v.clock) < 1e-6;
+  std::vector<Transform> local(v.local.begin(), v.local.end()), model(v.model.begin(), v.model.end());
+  double clock = v.clock;
+  if (!own) {
+    world::ObserveScratch scratch;
+    world::ObservedInfo info;
+    ASSERT_TRUE(world.sample_observed(c.id(), fps, scratch, local, model, &info));
+    clock = info.clock;
+  }
+  EXPECT_EQ(c.clock(), clock);
+  std::vector<Transform> got(joints);
+  switch (c.format()) {
+    case v1::POSE_LOCAL_F32:
+    case v1::POSE_MODEL_F32: {
+      ASSERT_TRUE(net::decode_joints_f32(c.pose(), got));
+      const auto& want = c.format() == v1::POSE_LOCAL_F32 ? local : model;
+      for (size_t j = 0; j < joints; ++j) {
+        EXPECT_EQ(got[j].translation, want[j].translation) << j;
+        EXPECT_EQ(got[j].rotation, want[j].rotation) << j;
+      }
+      break;
+    }
+    case v1::POSE_JOINTS_QUANTIZED: {
+      ASSERT_TRUE(net::decode_joints_quantized(c.pose(), types.bind_local(c.type_index()), got));
+      for (size_t j = 0; j < joints; ++j) {
+        EXPECT_LE(rotation_angle_between(got[j].rotation, local[j].rotation), net::kMaxRotationError) << j;
+        EXPECT_LE(glm::length(got[j].translation - local[j].translation), 0.01f) << j;
+      }
+      break;
+    }
+    case v1::POSE_VERTICES_F32:
+    case v1::POSE_VERTICES_Q16: {
+      const size_t n = static_cast<size_t>(v.type->mesh()->num_vertices());
+      std::vector<Vec3> want(n), vertices(n);
+      world::SkinScratch skin;
+      ASSERT_TRUE(world.skin(c.id(), own ? 0.0 : fps, want, skin));
+      Aabb box;
+      for (const Vec3& p : want) box.add(p);
+      const bool f32 = c.format() == v1::POSE_VERTICES_F32;
+      ASSERT_TRUE(f32 ? net::decode_vertices_f32(c.pose(), vertices)
+                      : net::decode_vertices_q16(c.pose(), vertices));
+      const float tol = f32 ? 0.0f : glm::length(box.size()) / 65535.0f + 1e-4f;
+      float worst = 0.0f;
+      for (size_t i = 0; i < n; ++i) worst = std::max(worst, glm::length(vertices[i] - want[i]));
+      EXPECT_LE(worst, tol);
+      break;
+    }
+    default:
+      EXPECT_TRUE(c.pose().empty());
+  }
+}
+
+TEST(Publisher, FramesDecodeToTheWorldsPose) {
+  Bench b(3, 2, "patrol");
+  const PoseFormat formats[] = {v1::POSE_NONE,         v1::POSE_LOCAL_F32,
+                                v1::POSE_MODEL_F32,    v1::POSE_JOINTS_QUANTIZED,
+                                v1::POSE_VERTICES_F32, v1::POSE_VERTICES_Q16};
+  std::vector<StreamDesc> streams;
+  for (PoseFormat f : formats) streams.push_back(stream(60, f));
+  for (PoseFormat f : formats) streams.push_back(stream(24, f));  // often between ticks: earlier poses
+  streams[3].drops = 7;
+  RecordingSink sink(streams.size());
+  for (int t = 1; t <= 40; ++t) {
+    b.step(streams, sink);
+    for (size_t s = 0; s < streams.size(); ++s) {
+      if (sink.ticks(s).empty() || sink.ticks(s).back() != b.world.tick_count()) continue;
+      SCOPED_TRACE(testing::Message() << "tick " << t << " stream " << s);
+      const v1::Frame& f = sink.last(s);
+      EXPECT_EQ(f.server_time(), b.world.time());
+      EXPECT_EQ(f.sampled_unix_ns(), 1234567);
+      EXPECT_EQ(f.drops(), s == 3 ? 7u : 0u);
+      ASSERT_EQ(ids_of(f), b.ids);
+      for (const auto& c : f.characters()) {
+        EXPECT_EQ(c.format(), streams[s].settings.format);
+        expect_pose(b.world, b.types, c, streams[s].settings.fps);
+      }
+    }
+  }
+}
+
+TEST(Publisher, CopyCharacterFrameCopiesEveryField) {
+  // The copy is written field by field (Clear would free the position): a field added to the
+  // proto must be added there too.
+  const auto* d = v1::CharacterFrame::descriptor();
+  EXPECT_EQ(d->field_count(), server::kCharacterFrameFields);
+  v1::CharacterFrame from;
+  const auto* r = from.GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const auto* f = d->field(i);
+    const int v = i + 2;
+    switch (f->cpp_type()) {
+      case google::protobuf::FieldDescriptor::CPPTYPE_UINT32:
+        r->SetUInt32(&from, f, static_cast<uint32_t>(v));
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
+        r->SetInt32(&from, f, -v);
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
+        r->SetDouble(&from, f, v + 0.5);
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_FLOAT:
+        r->SetFloat(&from, f, static_cast<float>(v) + 0.25f);
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_ENUM:
+        r->SetEnumValue(&from, f, 3);
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_STRING:
+        r->SetString(&from, f, "pose bytes");
+        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE: {
+        v1::Vec3* p = from.mutable_position();
+        p->set_x(1.0f);
+        p->set_y(2.0f);
+        p->set_z(3.0f);
+        break;
+      }
+      default:
+        ADD_FAILURE() << "unexpected field type of " << f->name();
+    }
+  }
+  v1::CharacterFrame to;
+  to.set_pose("something longer that was there before");
+  server::copy_character_frame(from, to);
+  EXPECT_EQ(to.SerializeAsString(), from.SerializeAsString());
+}
+
+// Allocation counters on every pool thread (AllocationCounter counts its own thread).
+struct PoolCounters {
+  explicit PoolCounters(ThreadPool& p) : pool(p), counters(static_cast<size_t>(p.size())) {}
+  void start() {
+    pool.run_each([](int t, void* c) { static_cast<PoolCounters*>(c)->counters[size_t(t)].emplace(); }, this);
+  }
+  size_t stop() {
+    pool.run_each(
+        [](int t, void* c) {
+          auto* self = static_cast<PoolCounters*>(c);
+          self->total.fetch_add(self->counters[size_t(t)]->count());
+          self->counters[size_t(t)].reset();
+        },
+        this);
+    return total.exchange(0);
+  }
+  ThreadPool& pool;
+  std::vector<std::optional<AllocationCounter>> counters;
+  std::atomic<size_t> total{0};
+};
+
+TEST(Publisher, AWarmPublishAllocatesNothing) {
+  Bench b(8, 2, "patrol");
+  std::vector<StreamDesc> streams;
+  for (PoseFormat f : {v1::POSE_NONE, v1::POSE_LOCAL_F32, v1::POSE_MODEL_F32, v1::POSE_JOINTS_QUANTIZED,
+                       v1::POSE_VERTICES_F32, v1::POSE_VERTICES_Q16}) {
+    streams.push_back(stream(60, f));
+    streams.push_back(stream(24, f));  // observed poses between ticks
+  }
+  streams.push_back(stream(30, v1::POSE_LOCAL_F32));
+  streams.back().settings.interest.kind = Interest::Kind::kIds;
+  streams.back().settings.interest.ids = {b.ids[2], b.ids[5]};
+  streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED));
+  streams.back().settings.interest.kind = Interest::Kind::kRadius;
+  streams.back().settings.interest.radius = 350.0f;
+  RecordingSink sink(streams.size());
+  PoolCounters counters(b.pool);
+  // Control: the first publish builds its buffers, and the counters see it on the pool.
+  b.world.tick(1.0 / kTickRate);
+  counters.start();
+  b.publisher.publish(b.world, streams, 1, sink);
+  EXPECT_GT(counters.stop(), 0u) << "the counters cannot see the publisher's allocations";
+  for (int t = 0; t < 60; ++t) b.step(streams, sink);  // warm-up: every buffer at its size
+  size_t allocations = 0;
+  for (int t = 0; t < 120; ++t) {
+    b.world.tick(1.0 / kTickRate);
+    counters.start();
+    b.publisher.publish(b.world, streams, 1, sink);
+    allocations += counters.stop();
+  }
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(sink.ticks(0).size(), 181u);  // and the frames did go out
+}
+
+}  // namespace
+}  // namespace guff::test
