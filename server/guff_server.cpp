@@ -68,7 +68,7 @@ Result<bool> check_options(const ServerOptions& o) {
     return Error{"", 0, 0, "--max-fps must be in " + range_text(limits::kMaxFps)};
   if (o.max_streams < limits::kMaxStreams.min) return Error{"", 0, 0, "--max-streams must be >= 1"};
   auto level = parse_log_level(o.log_level);
-  if (!level.ok()) return Error{"", 0, 0, "--" + level.error().message};
+  if (!level.ok()) return Error{"", 0, 0, "--log-level " + level.error().message};
   return true;
 }
 

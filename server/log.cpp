@@ -63,8 +63,7 @@ Result<spdlog::level::level_enum> parse_log_level(std::string_view name) {
       {"warn", spdlog::level::warn},   {"error", spdlog::level::err},   {"off", spdlog::level::off}};
   for (const auto& [n, level] : kLevels)
     if (n == name) return level;
-  return Error{"", 0, 0,
-               "log level must be trace, debug, info, warn, error or off, got '" + std::string(name) + "'"};
+  return Error{"", 0, 0, "must be trace, debug, info, warn, error or off, got '" + std::string(name) + "'"};
 }
 
 std::string printable(std::string_view text, size_t max) {

@@ -58,7 +58,8 @@ class RateLimiter {
 enum class LogCategory : uint8_t { kServer, kStreamStart, kStreamEnd, kAuthFailure, kRejected, kCount };
 std::string_view category_name(LogCategory category);
 
-// trace|debug|info|warn|error|off (ServerOptions::log_level, guffd --log-level).
+// trace|debug|info|warn|error|off (ServerOptions::log_level, guffd --log-level). The error's
+// message ("must be trace, ..., got 'x'") is meant to follow the setting's name.
 Result<spdlog::level::level_enum> parse_log_level(std::string_view name);
 
 // A client-supplied string made safe for one log line: control characters escaped, at most

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "guff/v1/guff.grpc.pb.h"
+#include "guff_server.h"
 #include "support/test_support.h"
 
 namespace guff::test {
@@ -115,6 +116,16 @@ TEST(Log, LevelsAndPrintable) {
   EXPECT_NE(bad.error().message.find("trace, debug, info, warn, error or off"), std::string::npos);
   EXPECT_EQ(server::printable("a\nb\x01"), "a\\x0ab\\x01");
   EXPECT_EQ(server::printable(std::string(300, 'x'), 10), std::string(10, 'x') + "...");
+}
+
+TEST(Log, AServerWithAnUnknownLevelDoesNotStart) {
+  server::ServerOptions o;
+  o.listen = "127.0.0.1:0";
+  o.log_level = "loud";
+  server::GuffServer s(o);
+  auto started = s.start();
+  ASSERT_FALSE(started.ok());
+  EXPECT_EQ(started.error().message, "--log-level must be trace, debug, info, warn, error or off, got 'loud'");
 }
 
 // A guffd child whose stderr goes to a file (tests/net's harness keeps only stdout).
