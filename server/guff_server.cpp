@@ -158,6 +158,9 @@ struct GuffServer::Impl {
     const auto t0 = C::now();
     if (options.demo) director.step();
     world.tick(dt());
+    // Before the frames go out: a client that has a frame of tick T then reads stats.tick >= T.
+    stats.tick.store(world.tick_count(), std::memory_order_relaxed);
+    stats.characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);
     const auto t1 = C::now();
     if (streams.size() > 0) publisher.publish(world, streams.refresh(), unix_ns_now(), streams);
     const auto t2 = C::now();
@@ -170,8 +173,6 @@ struct GuffServer::Impl {
       window_ticks = 0;
       log.report_suppressed();  // once a second
     }
-    stats.tick.store(world.tick_count(), std::memory_order_relaxed);
-    stats.characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);
     stats.streams.store(static_cast<uint32_t>(streams.size()), std::memory_order_relaxed);
     stats.encodes.store(publisher.encodes(), std::memory_order_relaxed);
   }

@@ -31,7 +31,6 @@ struct ServerOptions {
   int max_streams = 256;
   int max_characters = 20000;
   int world_threads = 1;
-  std::string log_level = "info";
   bool demo = false;                      // a dozen soldiers and a wandering, shooting enemy
   int demo_soldiers = 12;
   std::vector<std::string> tokens;        // empty: no authentication

@@ -92,19 +92,12 @@ int main(int argc, char** argv) {
     tokens = std::move(*read);
   }
   guff::server::ServerOptions o = guff::server::to_server_options(config, std::move(tokens));
-  const bool open = o.tokens.empty();
   const std::string listen = o.listen;
   guff::server::GuffServer server(std::move(o));
   auto port = server.start();
   if (!port.ok()) {
     std::fprintf(stderr, "guffd: %s\n", port.error().to_string().c_str());
     return 1;
-  }
-  if (open) {
-    std::fprintf(stderr,
-                 "guffd: WARNING: NO AUTHENTICATION (no --token-file): anyone who can reach %s may spawn, "
-                 "command and watch characters. Use this only on loopback or for the demo.\n",
-                 listen.c_str());
   }
   const std::string host = listen.substr(0, listen.rfind(':'));
   std::printf("listening on %s:%d\n", host.c_str(), *port);

@@ -57,6 +57,7 @@ TEST(ServerE2e, InfoCarriesTheServersLoadFigures) {
   ASSERT_TRUE(stub->GetServerInfo(context().get(), {}, &info).ok());
   const auto& st = info.stats();
   EXPECT_GE(st.tick(), 75u);
+  EXPECT_GE(st.tick(), f.tick());  // published before the frames of its tick go out
   EXPECT_EQ(st.characters(), 12u);
   EXPECT_EQ(st.streams(), 1u);
   EXPECT_NEAR(st.tick_budget_ms(), 1000.0 / 30.0, 1e-9);
