@@ -18,7 +18,11 @@ struct Buffers {
   std::vector<Vec3> positions, normals;
   explicit Buffers(const Workload& w) {
     const size_t nj = size_t(w.model.skeleton->num_joints());
-    a.resize(nj); b.resize(nj); blended.resize(nj); model.resize(nj); palette.resize(nj);
+    a.resize(nj);
+    b.resize(nj);
+    blended.resize(nj);
+    model.resize(nj);
+    palette.resize(nj);
     positions.resize(size_t(w.model.mesh->num_vertices()));
     normals.resize(positions.size());
   }

@@ -9,8 +9,8 @@
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/mesh.h"
-#include "guff/world/world.h"
 #include "guff/wire/pose_codec.h"
+#include "guff/world/world.h"
 
 namespace guff::bench {
 namespace {

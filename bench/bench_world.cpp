@@ -5,8 +5,8 @@
 #include <memory>
 #include <vector>
 
-#include "guff/config/character_type.h"
 #include "guff/behaviour/collision.h"
+#include "guff/config/character_type.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
 #include "guff/world/world.h"
@@ -47,8 +47,8 @@ void world_tick(benchmark::State& state) {
     if (tick % 64 == 0)
       for (size_t i = 0; i < ids.size(); i += 16) blending += !w.view(ids[i]).following.empty();
   }
-  state.counters["ns_per_character"] = benchmark::Counter(
-      double(n) * double(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_character"] = benchmark::Counter(double(n) * double(state.iterations()),
+                                                          benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["threads"] = threads;
 }
 

@@ -12,7 +12,7 @@ void register_parse_benchmarks();
 void register_tuning_benchmarks();
 void register_world_benchmarks();
 void register_wire_benchmarks();
-}
+}  // namespace guff::bench
 
 int main(int argc, char** argv) {
   std::vector<guff::bench::Workload> workloads;

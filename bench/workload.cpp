@@ -35,15 +35,16 @@ Workload make_w1() {
   mesh.commandline = "guff W1";
   std::vector<Transform> local(kJoints);
   for (int j = 0; j < kJoints; ++j) {
-    local[size_t(j)] = Transform{Vec3(rng.uniform(-2, 8), rng.uniform(-3, 3), rng.uniform(-3, 3)),
-                                 axis_angle(Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 1.0f), rng.uniform(-0.5f, 0.5f))};
+    local[size_t(j)] =
+        Transform{Vec3(rng.uniform(-2, 8), rng.uniform(-3, 3), rng.uniform(-3, 3)),
+                  axis_angle(Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), 1.0f), rng.uniform(-0.5f, 0.5f))};
   }
   std::vector<Transform> model(kJoints);
   for (int j = 0; j < kJoints; ++j) {
     const int parent = j == 0 ? -1 : (j - 1) / 2;
     model[size_t(j)] = parent < 0 ? local[0] : compose(model[size_t(parent)], local[size_t(j)]);
-    mesh.joints.push_back({"joint" + std::to_string(j), parent, model[size_t(j)].translation,
-                           md5_from_quat(model[size_t(j)].rotation)});
+    mesh.joints.push_back(
+        {"joint" + std::to_string(j), parent, model[size_t(j)].translation, md5_from_quat(model[size_t(j)].rotation)});
   }
   md5::MeshPart part;
   part.shader = "w1";

@@ -40,7 +40,8 @@ std::string command_path(const CLI::App& app) {
 
 std::vector<const CLI::App*> subcommands_of(const CLI::App& app) {
   std::vector<const CLI::App*> out;
-  for (const CLI::App* s : app.get_subcommands([](const CLI::App* s) { return !s->get_name().empty(); })) out.push_back(s);
+  for (const CLI::App* s : app.get_subcommands([](const CLI::App* s) { return !s->get_name().empty(); }))
+    out.push_back(s);
   return out;
 }
 
@@ -67,7 +68,8 @@ std::string wrapped_synopsis(const std::string& lead, const CLI::App& app, size_
   while (at != std::string::npos) {
     size_t next = s.find(' ', at + 1);
     std::string word = s.substr(at + 1, next == std::string::npos ? std::string::npos : next - at - 1);
-    while (next != std::string::npos && std::count(word.begin(), word.end(), '[') > std::count(word.begin(), word.end(), ']')) {
+    while (next != std::string::npos &&
+           std::count(word.begin(), word.end(), '[') > std::count(word.begin(), word.end(), ']')) {
       const size_t after = s.find(' ', next + 1);
       word = s.substr(at + 1, after == std::string::npos ? std::string::npos : after - at - 1);
       next = after;
@@ -129,7 +131,8 @@ int report(const CLI::App& where, const std::string& message) {
 
 // The first thing on the command line nobody took, as an error ("" when there is none).
 std::string extras_error(const CLI::App& app, const CLI::App*& where) {
-  for (const CLI::App* a = &app; a != nullptr; a = a->get_subcommands().empty() ? nullptr : a->get_subcommands().front()) {
+  for (const CLI::App* a = &app; a != nullptr;
+       a = a->get_subcommands().empty() ? nullptr : a->get_subcommands().front()) {
     const auto extras = a->remaining(false);
     if (extras.empty()) continue;
     where = a;
@@ -182,11 +185,15 @@ std::string range_text(const NumberSpec& spec) {
 std::string check_number(const std::string& flag, const std::string& text, const NumberSpec& spec, double& out) {
   const auto v = parse_number(text, spec.integer);
   if (!v)
-    return flag + " needs " + (!spec.needs.empty() ? spec.needs : spec.integer ? "an integer" : "a number") + ", got '" +
-           text + "'";
+    return flag + " needs " +
+           (!spec.needs.empty() ? spec.needs
+            : spec.integer      ? "an integer"
+                                : "a number") +
+           ", got '" + text + "'";
   const bool low_ok = spec.lo_open ? *v > spec.lo : *v >= spec.lo;
   const bool high_ok = spec.hi_open ? *v < spec.hi : *v <= spec.hi;
-  if (!low_ok || !high_ok) return flag + " must be " + (spec.must.empty() ? range_text(spec) : spec.must) + ", got " + text;
+  if (!low_ok || !high_ok)
+    return flag + " must be " + (spec.must.empty() ? range_text(spec) : spec.must) + ", got " + text;
   out = *v;
   return {};
 }
@@ -208,8 +215,8 @@ CLI::Option* add_number(CLI::App& app, const std::string& name, double& out, con
       ->take_last();
 }
 
-CLI::Option* add_integer(CLI::App& app, const std::string& name, long long& out, NumberSpec spec, const std::string& help,
-                         const std::string& type_name) {
+CLI::Option* add_integer(CLI::App& app, const std::string& name, long long& out, NumberSpec spec,
+                         const std::string& help, const std::string& type_name) {
   spec.integer = true;
   const std::string flag = positional_name(name) ? name : "--" + name;
   return app
@@ -257,8 +264,8 @@ CLI::Option* add_fps(CLI::App& app, double& fps, const std::string& help) {
 }
 
 CLI::Option* add_seconds(CLI::App& app, double& seconds, const std::string& help) {
-  return add_number(app, "seconds", seconds, {.lo = 0, .hi = 1e7, .lo_open = true, .must = "a positive number of seconds"},
-                    help, "S");
+  return add_number(app, "seconds", seconds,
+                    {.lo = 0, .hi = 1e7, .lo_open = true, .must = "a positive number of seconds"}, help, "S");
 }
 
 CLI::Option* when_missing(CLI::Option* opt, std::string message) {

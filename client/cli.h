@@ -37,16 +37,16 @@ std::string check_number(const std::string& flag, const std::string& text, const
 CLI::Option* add_number(CLI::App& app, const std::string& name, double& out, const NumberSpec& spec,
                         const std::string& help, const std::string& type_name = "N");
 // The same for integers (spec.integer is implied).
-CLI::Option* add_integer(CLI::App& app, const std::string& name, long long& out, NumberSpec spec, const std::string& help,
-                         const std::string& type_name = "N");
+CLI::Option* add_integer(CLI::App& app, const std::string& name, long long& out, NumberSpec spec,
+                         const std::string& help, const std::string& type_name = "N");
 // A string option whose text is checked by `check` (returns the error, "" when fine) as it is read.
 CLI::Option* add_text(CLI::App& app, const std::string& name, std::string& out, const std::string& help,
                       const std::string& type_name, std::function<std::string(const std::string&)> check = {});
 
 // The shared flags: --json, -o/--output FILE (required when `required`), --fps, --seconds.
 CLI::Option* add_json(CLI::App& app, bool& json, const std::string& help = "machine-readable output (JSON)");
-CLI::Option* add_output(CLI::App& app, std::string& path, const std::string& help, const std::string& type_name = "FILE",
-                        bool required = true);
+CLI::Option* add_output(CLI::App& app, std::string& path, const std::string& help,
+                        const std::string& type_name = "FILE", bool required = true);
 CLI::Option* add_fps(CLI::App& app, double& fps, const std::string& help);
 CLI::Option* add_seconds(CLI::App& app, double& seconds, const std::string& help);
 

@@ -72,8 +72,8 @@ void write_vertices_by_section(JsonWriter& w, const Mesh& mesh, const std::vecto
   w.end_array();
 }
 
-std::string to_json(const md5::MeshFile& file, const Model& model, const md5::AnimFile* anim_file,
-                    const Clip* clip, const std::vector<int>& frames) {
+std::string to_json(const md5::MeshFile& file, const Model& model, const md5::AnimFile* anim_file, const Clip* clip,
+                    const std::vector<int>& frames) {
   std::string out;
   JsonWriter w(out);
   w.begin_object();
@@ -103,7 +103,8 @@ std::string to_json(const md5::MeshFile& file, const Model& model, const md5::An
     for (int v = 0; v < sec.num_vertices; ++v) w.value(mesh.uvs()[size_t(sec.first_vertex + v)]);
     w.end_array();
     w.key("triangles").begin_array();
-    for (const auto& tri : file.meshes[s].triangles) w.begin_array().value(tri[0]).value(tri[1]).value(tri[2]).end_array();
+    for (const auto& tri : file.meshes[s].triangles)
+      w.begin_array().value(tri[0]).value(tri[1]).value(tri[2]).end_array();
     w.end_array();
     w.end_object();
   }
@@ -139,7 +140,9 @@ std::string to_json(const md5::MeshFile& file, const Model& model, const md5::An
   return out;
 }
 
-void print_vec(const char* label, const Vec3& v) { std::printf("%s(%.4g, %.4g, %.4g)", label, double(v.x), double(v.y), double(v.z)); }
+void print_vec(const char* label, const Vec3& v) {
+  std::printf("%s(%.4g, %.4g, %.4g)", label, double(v.x), double(v.y), double(v.z));
+}
 
 void print_summary(const std::string& mesh_path, const md5::MeshFile& file, const Model& model,
                    const std::string& anim_path, const md5::AnimFile* anim_file, const Clip* clip,
@@ -148,9 +151,10 @@ void print_summary(const std::string& mesh_path, const md5::MeshFile& file, cons
   size_t weights = 0;
   for (const auto& m : file.meshes) weights += m.weights.size();
   std::printf("%s\n", mesh_path.c_str());
-  std::printf("  %d joints, %zu meshes, %d vertices, %d triangles, %zu weights (%d influences, at most %d per vertex)\n",
-              model.skeleton->num_joints(), file.meshes.size(), mesh.num_vertices(), mesh.num_triangles(), weights,
-              mesh.num_influences(), mesh.max_influences_per_vertex());
+  std::printf(
+      "  %d joints, %zu meshes, %d vertices, %d triangles, %zu weights (%d influences, at most %d per vertex)\n",
+      model.skeleton->num_joints(), file.meshes.size(), mesh.num_vertices(), mesh.num_triangles(), weights,
+      mesh.num_influences(), mesh.max_influences_per_vertex());
   const Aabb& b = mesh.bind_bounds();
   if (!b.empty()) {
     print_vec("  bind-pose bounds ", b.min);
@@ -160,8 +164,8 @@ void print_summary(const std::string& mesh_path, const md5::MeshFile& file, cons
   }
   for (size_t s = 0; s < file.meshes.size(); ++s) {
     const md5::MeshPart& p = file.meshes[s];
-    std::printf("  mesh %zu  %-28s %6zu vertices %6zu triangles %6zu weights\n", s,
-                ("\"" + p.shader + "\"").c_str(), p.vertices.size(), p.triangles.size(), p.weights.size());
+    std::printf("  mesh %zu  %-28s %6zu vertices %6zu triangles %6zu weights\n", s, ("\"" + p.shader + "\"").c_str(),
+                p.vertices.size(), p.triangles.size(), p.weights.size());
   }
   std::printf("  joints:");
   for (int j = 0; j < model.skeleton->num_joints(); ++j) {
@@ -249,9 +253,9 @@ int inspect(const InspectFlags& o) {
 
 void add_inspect(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<InspectFlags>();
-  CLI::App* cmd = add_command(app, "inspect",
-                              "summary of a model (and an animation); --json: the guff.inspect.v1 document",
-                              "offline commands (no server needed)");
+  CLI::App* cmd =
+      add_command(app, "inspect", "summary of a model (and an animation); --json: the guff.inspect.v1 document",
+                  "offline commands (no server needed)");
   when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected one md5mesh file");
   add_text(*cmd, "--anim", o->anim, "an .md5anim of the mesh", "ANIM");
   add_text(*cmd, "--frames", o->frames, "frames to show (default: first and last; with --json every frame)", "0,1,139")

@@ -166,8 +166,8 @@ int watch(const WatchFlags& o) {
   grpc::ClientContext ctx;
   c->authorize(ctx);
   if (seconds > 0)
-    ctx.set_deadline(std::chrono::system_clock::now() +
-                     std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds + 10)));
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                            std::chrono::duration<double>(seconds + 10)));
   auto stream = c->stub().Stream(&ctx);
   stream->Write(report);
   const bool json = o.json;
@@ -401,8 +401,8 @@ void add_online(CLI::App& app, Command& chosen) {
   }
   {
     auto o = std::make_shared<EventFlags>();
-    CLI::App* cmd = add_command(app, "event", "sends an event (ID EVENT), forces a state (--state) or damage (--damage)",
-                                kOnline);
+    CLI::App* cmd =
+        add_command(app, "event", "sends an event (ID EVENT), forces a state (--state) or damage (--damage)", kOnline);
     add_number(*cmd, "ID", o->id, kId, "the character", "ID")->required();
     add_text(*cmd, "EVENT", o->event, "the event (as the type's transitions name it)", "EVENT");
     add_text(*cmd, "--state", o->state, "force this state", "STATE");
@@ -436,9 +436,11 @@ void add_online(CLI::App& app, Command& chosen) {
                                 "--watch K: each client watches K characters (spawned, or the server's)",
                                 kOnline);
     add_integer(*cmd, "clients", o->clients, {.lo = 1, .hi = 1000}, "concurrent streams (default 4)", "C");
-    add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000}, "characters spawned for the run (default 0)");
+    add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000},
+                "characters spawned for the run (default 0)");
     add_fps(*cmd, o->fps, "frames per second per client (default 30)");
-    add_number(*cmd, "seconds", o->seconds, {.lo = 0, .hi = 600, .lo_open = true}, "the measured window (default 5)", "S");
+    add_number(*cmd, "seconds", o->seconds, {.lo = 0, .hi = 600, .lo_open = true}, "the measured window (default 5)",
+               "S");
     add_integer(*cmd, "watch", o->watch, {.lo = 0, .hi = 10000, .needs = "a count of characters per client"},
                 "characters each client watches (0: all)", "K");
     add_format(*cmd, o->format, "pose format (default quantized)");

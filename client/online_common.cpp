@@ -55,7 +55,8 @@ CLI::Option* add_format(CLI::App& app, guff::v1::PoseFormat& format, const std::
             else if (s == "quantized") format = guff::v1::POSE_JOINTS_QUANTIZED;
             else if (s == "vertices") format = guff::v1::POSE_VERTICES_F32;
             else if (s == "vertices16") format = guff::v1::POSE_VERTICES_Q16;
-            else throw CLI::ValidationError("--format is none|local|model|quantized|vertices|vertices16, got '" + s + "'");
+            else
+              throw CLI::ValidationError("--format is none|local|model|quantized|vertices|vertices16, got '" + s + "'");
           },
           help)
       ->type_name("F")
@@ -101,7 +102,8 @@ bool parse_id_list(const std::string& s, std::vector<uint32_t>& ids) {
 }
 
 int fail_status(const char* what, const grpc::Status& s) {
-  std::fprintf(stderr, "guff %s: %s (%d): %s\n", what, s.error_code() == grpc::StatusCode::UNAVAILABLE ? "unavailable" : "error",
+  std::fprintf(stderr, "guff %s: %s (%d): %s\n", what,
+               s.error_code() == grpc::StatusCode::UNAVAILABLE ? "unavailable" : "error",
                static_cast<int>(s.error_code()), s.error_message().c_str());
   return 1;
 }
@@ -126,7 +128,8 @@ const std::string& name_at(const google::protobuf::RepeatedPtrField<std::string>
 }  // namespace
 
 std::string frame_json_line(const guff::v1::Frame& f, const guff::v1::ListTypesReply& types, double latency_ms) {
-  std::string line = "{\"tick\": " + std::to_string(f.tick()) + ", \"server_time\": " + std::to_string(f.server_time()) +
+  std::string line = "{\"tick\": " + std::to_string(f.tick()) +
+                     ", \"server_time\": " + std::to_string(f.server_time()) +
                      ", \"latency_ms\": " + std::to_string(latency_ms) + ", \"drops\": " + std::to_string(f.drops()) +
                      ", \"bytes\": " + std::to_string(f.ByteSizeLong()) + ", \"characters\": [";
   static const guff::v1::CharacterTypeInfo no_type;
@@ -141,9 +144,10 @@ std::string frame_json_line(const guff::v1::Frame& f, const guff::v1::ListTypesR
     line += ", \"sequence\": ";
     append_json_string(line, name_at(type.sequences(), ch.sequence_index()));
     char buf[200];
-    std::snprintf(buf, sizeof buf, ", \"frame\": %.3f, \"clock\": %.3f, \"position\": [%.2f, %.2f, %.2f], \"pose_bytes\": %zu}",
-                  ch.frame(), ch.clock(), static_cast<double>(ch.position().x()), static_cast<double>(ch.position().y()),
-                  static_cast<double>(ch.position().z()), ch.pose().size());
+    std::snprintf(buf, sizeof buf,
+                  ", \"frame\": %.3f, \"clock\": %.3f, \"position\": [%.2f, %.2f, %.2f], \"pose_bytes\": %zu}",
+                  ch.frame(), ch.clock(), static_cast<double>(ch.position().x()),
+                  static_cast<double>(ch.position().y()), static_cast<double>(ch.position().z()), ch.pose().size());
     line += buf;
   }
   line += "]}\n";

@@ -22,8 +22,8 @@ inline constexpr const char* kOnline =
 struct ServerFlags {
   std::string server = "127.0.0.1:7777";
   std::string token;
-  double timeout = 10.0;  // seconds, the deadline of unary calls
-  std::string tls_ca;     // PEM file of trust roots; turns TLS on
+  double timeout = 10.0;        // seconds, the deadline of unary calls
+  std::string tls_ca;           // PEM file of trust roots; turns TLS on
   std::string tls_server_name;  // the name checked against the certificate; turns TLS on (system roots)
 };
 // Adds the connection flags (help group "Connection") to an online command.

@@ -25,7 +25,8 @@ std::string Progress::format(const std::string& label, double elapsed, double co
                              double left) {
   const double rate = elapsed > 0.0 ? count / elapsed : 0.0;
   char buf[256];
-  int n = std::snprintf(buf, sizeof buf, "%s: %.1f s, %.0f %s (%.1f/s)", label.c_str(), elapsed, count, unit.c_str(), rate);
+  int n =
+      std::snprintf(buf, sizeof buf, "%s: %.1f s, %.0f %s (%.1f/s)", label.c_str(), elapsed, count, unit.c_str(), rate);
   if (left >= 0.0 && n > 0 && static_cast<size_t>(n) < sizeof buf)
     std::snprintf(buf + n, sizeof buf - static_cast<size_t>(n), ", %.1f s left", left);
   return buf;

@@ -19,7 +19,7 @@ bool stderr_is_tty();
 
 class Progress {
  public:
-  using Clock = std::function<double()>;  // seconds, monotonic
+  using Clock = std::function<double()>;     // seconds, monotonic
   static constexpr double kInterval = 0.25;  // seconds between redraws (~4 per second)
 
   // `label` leads the line ("record"), `unit` names what is counted ("frames"). Disabled: every

@@ -120,8 +120,8 @@ int record(const RecordFlags& o) {
   grpc::ClientContext ctx;
   c.authorize(ctx);
   if (seconds > 0)
-    ctx.set_deadline(std::chrono::system_clock::now() +
-                     std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds + 30)));
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::milliseconds>(
+                                                            std::chrono::duration<double>(seconds + 30)));
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
   std::atomic<bool> done{false}, by_signal{false}, by_time{false};
@@ -183,9 +183,9 @@ int record(const RecordFlags& o) {
   const bool ours = by_frames || by_time.load() || by_signal.load();
   const char* stopped = by_frames ? "frames" : by_time.load() ? "seconds" : by_signal.load() ? "signal" : "server";
   std::fprintf(stderr, "guff record: %llu frames, %llu bytes, %.2f s, ticks %llu..%llu -> %s%s\n",
-               static_cast<unsigned long long>(writer.frames()), static_cast<unsigned long long>(writer.bytes()), elapsed,
-               static_cast<unsigned long long>(first_tick), static_cast<unsigned long long>(last_tick), output.c_str(),
-               by_signal.load() ? " (interrupted)" : "");
+               static_cast<unsigned long long>(writer.frames()), static_cast<unsigned long long>(writer.bytes()),
+               elapsed, static_cast<unsigned long long>(first_tick), static_cast<unsigned long long>(last_tick),
+               output.c_str(), by_signal.load() ? " (interrupted)" : "");
   if (json) {
     std::string out;
     JsonWriter w(out);
@@ -248,8 +248,9 @@ const std::string& name_or(const google::protobuf::RepeatedPtrField<std::string>
 void print_text_frame(const guff::v1::Frame& f, const guff::v1::ListTypesReply& types) {
   std::string line;
   char buf[160];
-  std::snprintf(buf, sizeof buf, "tick %llu  %.3f s  drops %llu  %d characters", static_cast<unsigned long long>(f.tick()),
-                f.server_time(), static_cast<unsigned long long>(f.drops()), f.characters_size());
+  std::snprintf(buf, sizeof buf, "tick %llu  %.3f s  drops %llu  %d characters",
+                static_cast<unsigned long long>(f.tick()), f.server_time(), static_cast<unsigned long long>(f.drops()),
+                f.characters_size());
   line += buf;
   for (const auto& ch : f.characters()) {
     const auto& type = types.types(static_cast<int>(ch.type_index()));  // indices checked by the reader
@@ -264,9 +265,11 @@ void print_summary_text(const std::string& file, const rec::Reader& reader, cons
                         const std::string& tail) {
   const rec::Header& h = reader.header();
   std::printf("%s: Guff recording v%u, %llu bytes, recorded %s from %s\n", file.c_str(), rec::kVersion,
-              static_cast<unsigned long long>(reader.file_size()), utc_text(h.started_unix_ns).c_str(), h.server.c_str());
+              static_cast<unsigned long long>(reader.file_size()), utc_text(h.started_unix_ns).c_str(),
+              h.server.c_str());
   std::printf("  server: guffd %s, tick rate %u Hz, max fps %g, max streams %u, auth %s\n", h.info.version().c_str(),
-              h.info.tick_rate_hz(), h.info.max_fps(), h.info.max_streams(), h.info.auth_required() ? "required" : "off");
+              h.info.tick_rate_hz(), h.info.max_fps(), h.info.max_streams(),
+              h.info.auth_required() ? "required" : "off");
   std::printf("  request: %g fps, format %s, interest %s\n", h.request.fps(), format_name(h.request.format()),
               interest_text(h.request).c_str());
   for (int t = 0; t < h.types.types_size(); ++t) {
@@ -282,17 +285,19 @@ void print_summary_text(const std::string& file, const rec::Reader& reader, cons
     std::printf("  frames: 0\n");
   } else {
     const double duration = st.last_time - st.first_time;
-    std::printf("  frames: %llu (%llu bytes), ticks %llu..%llu, server time %.3f..%.3f s (%.3f s, %.1f frames/s), drops %llu\n",
-                static_cast<unsigned long long>(st.frames), static_cast<unsigned long long>(st.record_bytes),
-                static_cast<unsigned long long>(st.first_tick), static_cast<unsigned long long>(st.last_tick),
-                st.first_time, st.last_time, duration,
-                duration > 0 ? static_cast<double>(st.frames - 1) / duration : 0.0,
-                static_cast<unsigned long long>(st.drops));
-    if (st.backwards_ticks) std::printf("  warning: %llu frames do not advance the tick\n",
-                                        static_cast<unsigned long long>(st.backwards_ticks));
+    std::printf(
+        "  frames: %llu (%llu bytes), ticks %llu..%llu, server time %.3f..%.3f s (%.3f s, %.1f frames/s), drops %llu\n",
+        static_cast<unsigned long long>(st.frames), static_cast<unsigned long long>(st.record_bytes),
+        static_cast<unsigned long long>(st.first_tick), static_cast<unsigned long long>(st.last_tick), st.first_time,
+        st.last_time, duration, duration > 0 ? static_cast<double>(st.frames - 1) / duration : 0.0,
+        static_cast<unsigned long long>(st.drops));
+    if (st.backwards_ticks)
+      std::printf("  warning: %llu frames do not advance the tick\n",
+                  static_cast<unsigned long long>(st.backwards_ticks));
   }
   std::string formats;
-  for (const auto& [name, n] : st.poses_by_format) formats += (formats.empty() ? "" : ", ") + std::to_string(n) + " " + name;
+  for (const auto& [name, n] : st.poses_by_format)
+    formats += (formats.empty() ? "" : ", ") + std::to_string(n) + " " + name;
   std::printf("  poses: %llu decoded (%s), %llu pose bytes (%.1f per pose), %llu joints, %llu vertices\n",
               static_cast<unsigned long long>(st.poses), formats.empty() ? "-" : formats.c_str(),
               static_cast<unsigned long long>(st.pose_bytes),
@@ -311,8 +316,8 @@ void print_summary_text(const std::string& file, const rec::Reader& reader, cons
   if (!tail.empty()) std::printf("  truncated tail: %s\n", tail.c_str());
 }
 
-void print_summary_json(const std::string& file, const rec::Reader& reader, const ReplayStats& st, const std::string& tail,
-                        uint64_t tail_offset) {
+void print_summary_json(const std::string& file, const rec::Reader& reader, const ReplayStats& st,
+                        const std::string& tail, uint64_t tail_offset) {
   const rec::Header& h = reader.header();
   std::string out;
   JsonWriter w(out);
@@ -353,12 +358,18 @@ void print_summary_json(const std::string& file, const rec::Reader& reader, cons
   w.key("characters").begin_array();
   for (const auto& [id, c] : st.characters) {
     const auto& type = h.types.types(static_cast<int>(c.type_index));
-    w.begin_object().field("id", id).field("type", type.name()).field("frames", static_cast<unsigned long long>(c.frames));
+    w.begin_object()
+        .field("id", id)
+        .field("type", type.name())
+        .field("frames", static_cast<unsigned long long>(c.frames));
     w.field("first_tick", static_cast<unsigned long long>(c.first_tick));
     w.field("last_tick", static_cast<unsigned long long>(c.last_tick));
     w.key("states").begin_array();
     for (const auto& [tick, state] : c.states)
-      w.begin_object().field("tick", static_cast<unsigned long long>(tick)).field("state", name_or(type.states(), state)).end_object();
+      w.begin_object()
+          .field("tick", static_cast<unsigned long long>(tick))
+          .field("state", name_or(type.states(), state))
+          .end_object();
     w.end_array().field("more_changes", static_cast<unsigned long long>(c.more_changes)).end_object();
   }
   w.end_array();
@@ -439,7 +450,8 @@ int replay(const ReplayFlags& o) {
     if (realtime) {
       const double ahead = f.server_time() - st.first_time;
       if (ahead > 0)
-        std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ahead)));
+        std::this_thread::sleep_until(
+            start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(ahead)));
     }
     if (stdout_tty) progress.clear();  // the line would share the terminal with the frames
     if (json) {
@@ -450,8 +462,9 @@ int replay(const ReplayFlags& o) {
     }
     if (realtime) {
       std::fflush(stdout);
-      progress.update(static_cast<double>(st.frames),
-                      reader.file_size() ? static_cast<double>(reader.offset()) / static_cast<double>(reader.file_size()) : -1.0);
+      progress.update(static_cast<double>(st.frames), reader.file_size() ? static_cast<double>(reader.offset()) /
+                                                                               static_cast<double>(reader.file_size())
+                                                                         : -1.0);
     }
   }
   progress.finish();
@@ -478,7 +491,8 @@ void add_record(CLI::App& app, Command& chosen) {
   add_format(*cmd, o->format, "pose format: none|local|model|quantized|vertices|vertices16 (default quantized)");
   add_ids(*cmd, o->ids, "record only these characters");
   add_seconds(*cmd, o->seconds, "stop after S seconds");
-  add_integer(*cmd, "frames", o->frames, {.lo = 1, .hi = 4294967295.0, .needs = "a positive count", .must = "a positive count"},
+  add_integer(*cmd, "frames", o->frames,
+              {.lo = 1, .hi = 4294967295.0, .needs = "a positive count", .must = "a positive count"},
               "stop after N frames");
   add_json(*cmd, o->json, "the summary as JSON on stdout (and no progress line)");
   add_output(*cmd, o->output, "the recording to write");

@@ -38,10 +38,11 @@ int sample_run(const SampleFlags& o) {
 
 void add_sample(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<SampleFlags>();
-  CLI::App* cmd = add_command(app, "sample",
-                              "writes the built-in sample soldier (md5mesh + md5anims) into DIR (default: ./guff-sample)\n"
-                              "and its configuration soldier.character.json",
-                              "offline commands (no server needed)");
+  CLI::App* cmd =
+      add_command(app, "sample",
+                  "writes the built-in sample soldier (md5mesh + md5anims) into DIR (default: ./guff-sample)\n"
+                  "and its configuration soldier.character.json",
+                  "offline commands (no server needed)");
   cmd->add_option("DIR", o->dir, "where to write (default ./guff-sample)");
   cmd->add_flag("--quiet", o->quiet, "do not list the files written");
   cmd->callback([&chosen, o] { chosen = [o] { return sample_run(*o); }; });

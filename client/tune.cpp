@@ -14,9 +14,9 @@
 #include <vector>
 
 #include "commands.h"
+#include "guff/base/json.h"
 #include "guff/config/assets.h"
 #include "guff/config/planner.h"
-#include "guff/base/json.h"
 #include "guff/tuning/reduce.h"
 #include "tune_common.h"
 
@@ -29,7 +29,8 @@ constexpr const char* kTuneAbout =
     "the intermediate configuration stage (paper sections 3 and 4): segment tables, plans,\n"
     "keyframe reduction, transition checks, the paper's figures 9 and 10";
 
-constexpr const char* kPlanFlagsHelp = R"(plan flags (analyze, plan, plot): --evolution none|sine|parabola|cubic (analyze/plot default
+constexpr const char* kPlanFlagsHelp =
+    R"(plan flags (analyze, plan, plot): --evolution none|sine|parabola|cubic (analyze/plot default
   cubic) --timing T (1) --total N | --mean M (default: Doom's total, fps_ref/frameRate - 1 per
   segment) --min N --max N --middle W (evolution weight of the middle relative to the ends,
   default 0.25) --exponent E (uniformity relation exponent, default 1) --fps-ref F (60)
@@ -81,7 +82,11 @@ int analyze(const AnalyzeFlags& o) {
   long long sums[6] = {0, 0, 0, 0, 0, 0};
   double distance_sum = 0.0;
   for (const auto& r : table.rows) {
-    sums[0] += r.doom; sums[1] += r.uniformity; sums[2] += r.sine; sums[3] += r.parabola; sums[4] += r.cubic;
+    sums[0] += r.doom;
+    sums[1] += r.uniformity;
+    sums[2] += r.sine;
+    sums[3] += r.parabola;
+    sums[4] += r.cubic;
     sums[5] += r.combined;
     distance_sum += r.distance;
   }
@@ -99,23 +104,37 @@ int analyze(const AnalyzeFlags& o) {
     w.field("exponent", request.exponent).field("timing", flags.timing);
     w.field("min_frames", request.min_frames);
     w.key("max_frames");
-    if (request.max_frames == INT_MAX) w.null(); else w.value(request.max_frames);
-    w.field("total", static_cast<long long>(table.total)).field("combined_total", static_cast<long long>(table.combined_total));
+    if (request.max_frames == INT_MAX) w.null();
+    else w.value(request.max_frames);
+    w.field("total", static_cast<long long>(table.total))
+        .field("combined_total", static_cast<long long>(table.combined_total));
     w.key("segments").begin_array();
     for (const auto& r : table.rows)
       w.begin_object()
-          .field("from", r.from).field("to", r.to)
-          .field("distance", r.distance).field("normalized", r.normalized)
-          .field("doom", r.doom).field("uniformity", r.uniformity)
-          .field("sine", r.sine).field("parabola", r.parabola).field("cubic", r.cubic)
+          .field("from", r.from)
+          .field("to", r.to)
+          .field("distance", r.distance)
+          .field("normalized", r.normalized)
+          .field("doom", r.doom)
+          .field("uniformity", r.uniformity)
+          .field("sine", r.sine)
+          .field("parabola", r.parabola)
+          .field("cubic", r.cubic)
           .field("combined", r.combined)
           .end_object();
     w.end_array();
-    w.key("totals").begin_object()
-        .field("distance", distance_sum).field("doom", sums[0]).field("uniformity", sums[1])
-        .field("sine", sums[2]).field("parabola", sums[3]).field("cubic", sums[4]).field("combined", sums[5])
+    w.key("totals")
+        .begin_object()
+        .field("distance", distance_sum)
+        .field("doom", sums[0])
+        .field("uniformity", sums[1])
+        .field("sine", sums[2])
+        .field("parabola", sums[3])
+        .field("cubic", sums[4])
+        .field("combined", sums[5])
         .end_object();
-    w.key("playback_frames").begin_object()
+    w.key("playback_frames")
+        .begin_object()
         .field("doom", static_cast<long long>(sums[0] + segments))
         .field("combined", static_cast<long long>(sums[5] + segments))
         .end_object();
@@ -127,8 +146,8 @@ int analyze(const AnalyzeFlags& o) {
   std::printf("%s + %s: %d keyframes at %d fps, %d points, size %.4g\n", a.mesh_path.c_str(), a.anim_path.c_str(),
               a.clip->num_frames(), a.clip->frame_rate(), a.shapes.num_points, size);
   std::printf("total %lld intermediate frames before timing (%s uniformity, evolution %s, middle %.3g, timing %.3g)\n",
-              table.total, request.uniformity ? "with" : "without", std::string(tuning::curve_name(request.evolution)).c_str(),
-              request.middle, flags.timing);
+              table.total, request.uniformity ? "with" : "without",
+              std::string(tuning::curve_name(request.evolution)).c_str(), request.middle, flags.timing);
   std::printf("%9s %12s %6s %5s %5s %5s %5s %5s %8s\n", "segment", "distance", "norm", "doom", "unif", "sine", "parab",
               "cubic", "combined");
   for (const auto& r : table.rows)
@@ -190,8 +209,8 @@ int plan(const PlanCommandFlags& o) {
       return 1;
     }
     options.request = request_for(flags, a.clip->num_frames() - 1);
-    const bool cyc = cycles ? std::find(cycles->begin(), cycles->end(), name) != cycles->end()
-                            : config::looks_cyclic(a.shapes);
+    const bool cyc =
+        cycles ? std::find(cycles->begin(), cycles->end(), name) != cycles->end() : config::looks_cyclic(a.shapes);
     *character.add_sequences() =
         config::plan_sequence(*a.clip, a.shapes, name, relative_to(a.anim_path, out_dir), cyc,
                               config::has_root_motion(*a.clip, tuning::shape_size(a.shapes)), options);
@@ -258,7 +277,8 @@ int reduce(const ReduceFlags& o) {
     for (size_t j = 0; j < anim->hierarchy.size(); ++j) {
       const md5::AnimJoint& aj = anim->hierarchy[j];
       const Transform local{anim->baseframe[j].position, quat_from_md5(anim->baseframe[j].orientation)};
-      const Transform m = aj.parent >= 0 && size_t(aj.parent) < models.size() ? compose(models[size_t(aj.parent)], local) : local;
+      const Transform m =
+          aj.parent >= 0 && size_t(aj.parent) < models.size() ? compose(models[size_t(aj.parent)], local) : local;
       models.push_back(m);
       bones.joints.push_back({aj.name, aj.parent, m.translation, md5_from_quat(m.rotation)});
     }
@@ -277,11 +297,12 @@ int reduce(const ReduceFlags& o) {
   }
   const Mesh* mesh = mesh_path.empty() ? nullptr : model.mesh.get();
   tuning::PoseShaper shaper(*model.skeleton, mesh);
-  const tuning::KeyframeShapes shapes = tuning::shape_keyframes(shaper, **clip, progress_for("skinning keyframes", "keyframes", o.json));
+  const tuning::KeyframeShapes shapes =
+      tuning::shape_keyframes(shaper, **clip, progress_for("skinning keyframes", "keyframes", o.json));
   if (tolerance < 0.0) tolerance = tuning::default_tolerance(tuning::shape_size(shapes));
   const auto input = tuning::doom_default_plan((*clip)->num_frames() - 1, (*clip)->frame_rate(), fps_ref);
-  const tuning::ReductionResult r =
-      tuning::reduce_keyframes(**clip, shaper, shapes, input, tolerance, progress_for("reducing keyframes", "keyframes", o.json));
+  const tuning::ReductionResult r = tuning::reduce_keyframes(**clip, shaper, shapes, input, tolerance,
+                                                             progress_for("reducing keyframes", "keyframes", o.json));
   const md5::AnimFile reduced = tuning::reduced_anim(*anim, r.kept);
   if (!write_file("reduce", output, md5::write_anim(reduced))) return 1;
   // The plan: a guff.config.v1.Sequence naming the written file.
@@ -311,7 +332,8 @@ int reduce(const ReduceFlags& o) {
     w.field("metric", mesh ? "vertices" : "joints").field("mesh", mesh_path);
     w.field("tolerance", tolerance).field("max_error", r.max_error).field("worst_frame", r.worst_frame);
     w.field("frames_before", (*clip)->num_frames()).field("frames_after", static_cast<int>(r.kept.size()));
-    w.field("bytes_before", static_cast<long long>(r.bytes_before)).field("bytes_after", static_cast<long long>(r.bytes_after));
+    w.field("bytes_before", static_cast<long long>(r.bytes_before))
+        .field("bytes_after", static_cast<long long>(r.bytes_after));
     w.field("playback_frames_before", before_frames).field("playback_frames_after", after_frames);
     w.key("kept").begin_array();
     for (int k : r.kept) w.value(k);
@@ -327,7 +349,8 @@ int reduce(const ReduceFlags& o) {
                 anim_path.c_str(), (*clip)->num_frames(), r.kept.size(), mesh ? "the vertices of " : "joint origins",
                 mesh ? mesh_path.c_str() : "", "", tolerance, r.max_error, r.worst_frame);
     std::printf("keyframe memory %lld -> %lld bytes (%.1f%%); playback frames %lld -> %lld\n", r.bytes_before,
-                r.bytes_after, 100.0 * static_cast<double>(r.bytes_after) / static_cast<double>(std::max(r.bytes_before, 1LL)),
+                r.bytes_after,
+                100.0 * static_cast<double>(r.bytes_after) / static_cast<double>(std::max(r.bytes_before, 1LL)),
                 before_frames, after_frames);
     std::printf("wrote %s and %s\n", output.c_str(), plan_path.c_str());
   }
@@ -342,14 +365,14 @@ struct CheckFlags {
 };
 
 int check(const CheckFlags& o) {
-  const config::CheckReport report = config::check_character(o.file, progress_for("skinning sequences", "sequences", o.json));
+  const config::CheckReport report =
+      config::check_character(o.file, progress_for("skinning sequences", "sequences", o.json));
   if (o.json) {
     const std::string out = config::check_report_json(report);
     std::fwrite(out.data(), 1, out.size(), stdout);
   } else {
     for (const auto& e : report.errors) std::fprintf(stderr, "%s\n", e.located(report.file).c_str());
-    for (const auto& w : report.warnings)
-      std::printf("warning: %s\n  fix: %s\n", w.message.c_str(), w.fix.c_str());
+    for (const auto& w : report.warnings) std::printf("warning: %s\n  fix: %s\n", w.message.c_str(), w.fix.c_str());
     if (report.errors.empty())
       std::printf("%s: %zu sequences, %d transitions (%d pairs): %zu warning%s\n", report.file.c_str(),
                   report.sequences.size(), report.transitions, report.pairs, report.warnings.size(),
@@ -363,10 +386,11 @@ int check(const CheckFlags& o) {
 void add_commands(CLI::App& tune, Command& chosen) {
   {
     auto o = std::make_shared<AnalyzeFlags>();
-    CLI::App* cmd = add_command(tune, "analyze",
-                                "the segment table: keyframe pair, distance, normalised distance, intermediate frames under\n"
-                                "Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)",
-                                kTuneGroup);
+    CLI::App* cmd =
+        add_command(tune, "analyze",
+                    "the segment table: keyframe pair, distance, normalised distance, intermediate frames under\n"
+                    "Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)",
+                    kTuneGroup);
     when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
     when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected MESH and ANIM");
     add_json(*cmd, o->json, "the guff.tune.analyze.v1 document");
@@ -375,9 +399,10 @@ void add_commands(CLI::App& tune, Command& chosen) {
   }
   {
     auto o = std::make_shared<PlanCommandFlags>();
-    CLI::App* cmd = add_command(tune, "plan",
-                                "writes a character configuration; without --uniformity and --evolution: Doom's default plan",
-                                kTuneGroup);
+    CLI::App* cmd =
+        add_command(tune, "plan",
+                    "writes a character configuration; without --uniformity and --evolution: Doom's default plan",
+                    kTuneGroup);
     when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and at least one ANIM");
     when_missing(cmd->add_option("ANIM", o->anims, "the .md5anims")->required(), "expected MESH and at least one ANIM");
     add_text(*cmd, "--name", o->name, "the character's name (default: the mesh's file name)", "N");
@@ -389,24 +414,26 @@ void add_commands(CLI::App& tune, Command& chosen) {
   }
   {
     auto o = std::make_shared<ReduceFlags>();
-    CLI::App* cmd = add_command(tune, "reduce",
-                                "drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the\n"
-                                "model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)",
-                                kTuneGroup);
+    CLI::App* cmd =
+        add_command(tune, "reduce",
+                    "drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the\n"
+                    "model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)",
+                    kTuneGroup);
     when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected one ANIM");
     add_text(*cmd, "--mesh", o->mesh, "measure on this mesh's vertices (default: the one mesh beside ANIM that fits)",
              "MESH");
     add_number(*cmd, "tolerance", o->tolerance, {.lo = 0, .hi = 1e9, .lo_open = true}, "the error allowed", "X");
-    add_number(*cmd, "fps-ref", o->fps_ref, {.lo = 0, .hi = 1000, .lo_open = true}, "the reference frame rate (default 60)",
-               "F");
+    add_number(*cmd, "fps-ref", o->fps_ref, {.lo = 0, .hi = 1000, .lo_open = true},
+               "the reference frame rate (default 60)", "F");
     add_json(*cmd, o->json, "the guff.tune.reduce.v1 document");
     add_output(*cmd, o->output, "the reduced animation to write", "OUT.md5anim");
     cmd->callback([&chosen, o] { chosen = [o] { return reduce(*o); }; });
   }
   {
     auto o = std::make_shared<CheckFlags>();
-    CLI::App* cmd = add_command(tune, "check",
-                                "validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors", kTuneGroup);
+    CLI::App* cmd =
+        add_command(tune, "check", "validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors",
+                    kTuneGroup);
     when_missing(cmd->add_option("CHARACTER.json", o->file, "the character configuration")->required(),
                  "expected one CHARACTER.json");
     add_json(*cmd, o->json, "the guff.tune.check.v1 document");

@@ -110,7 +110,8 @@ class Chart {
     // Legend (top centre, inside the plot: slow in / slow out keeps the middle of fig. 10 low).
     const double lx = x_ + w_ / 2 - 91, ly = y_ + 8;
     svg += "<rect x=\"" + fmt(lx) + "\" y=\"" + fmt(ly) + "\" width=\"182\" height=\"" +
-           fmt(10.0 + 18.0 * static_cast<double>(series.size())) + "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#999\"/>\n";
+           fmt(10.0 + 18.0 * static_cast<double>(series.size())) +
+           "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#999\"/>\n";
     for (size_t k = 0; k < series.size(); ++k) {
       const double yy = ly + 16 + 18 * static_cast<double>(k);
       svg += "<line x1=\"" + fmt(lx + 8) + "\" y1=\"" + fmt(yy - 4) + "\" x2=\"" + fmt(lx + 36) + "\" y2=\"" +
@@ -156,10 +157,12 @@ int plot(const PlotFlags& o) {
          escape("guff tune: " + name + " (" + std::to_string(a.clip->num_frames()) + " keyframes, " +
                 std::to_string(t.total) + " intermediate frames)") +
          "</text>\n";
-  Chart(90, 70, 830, 270).draw(svg, "Fig. 9: keyframe distance per segment (sum of vertex distances, eq. 1)",
-                               "distance (model units)", {dist}, true, false);
-  Chart(90, 440, 830, 290).draw(svg, "Fig. 10: intermediate frames per segment, uniformity and evolution combined",
-                                "intermediate frames", {unif, sine, parab, cubic}, false, true);
+  Chart(90, 70, 830, 270)
+      .draw(svg, "Fig. 9: keyframe distance per segment (sum of vertex distances, eq. 1)", "distance (model units)",
+            {dist}, true, false);
+  Chart(90, 440, 830, 290)
+      .draw(svg, "Fig. 10: intermediate frames per segment, uniformity and evolution combined", "intermediate frames",
+            {unif, sine, parab, cubic}, false, true);
   svg += "</svg>\n";
   const std::string& output = o.output;
   std::ofstream f(output, std::ios::binary | std::ios::trunc);
@@ -177,9 +180,10 @@ int plot(const PlotFlags& o) {
 
 void add_plot(CLI::App& tune, Command& chosen) {
   auto o = std::make_shared<PlotFlags>();
-  CLI::App* cmd = add_command(tune, "plot",
-                              "figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)",
-                              kTuneGroup);
+  CLI::App* cmd =
+      add_command(tune, "plot",
+                  "figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)",
+                  kTuneGroup);
   when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
   when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected MESH and ANIM");
   add_output(*cmd, o->output, "the SVG to write", "PLOT.svg");

@@ -8,8 +8,7 @@ std::string Caller::label() const {
   return token_index < 0 ? "anonymous" : "token #" + std::to_string(token_index + 1);
 }
 
-Authenticator::Authenticator(std::vector<std::string> tokens, Log* log)
-    : tokens_(std::move(tokens)), log_(log) {}
+Authenticator::Authenticator(std::vector<std::string> tokens, Log* log) : tokens_(std::move(tokens)), log_(log) {}
 
 grpc::Status Authenticator::fail(const grpc::CallbackServerContext* ctx, std::string_view method,
                                  const char* reason) const {
@@ -28,8 +27,7 @@ grpc::Status Authenticator::check(const grpc::CallbackServerContext* ctx, std::s
   if (it == md.end()) return fail(ctx, method, "missing 'authorization: Bearer <token>' metadata");
   const std::string_view value(it->second.data(), it->second.size());
   constexpr std::string_view kBearer = "Bearer ";
-  if (value.substr(0, kBearer.size()) != kBearer)
-    return fail(ctx, method, "authorization must be 'Bearer <token>'");
+  if (value.substr(0, kBearer.size()) != kBearer) return fail(ctx, method, "authorization must be 'Bearer <token>'");
   const std::string_view token = value.substr(kBearer.size());
   for (size_t k = 0; k < tokens_.size(); ++k) {
     const std::string& t = tokens_[k];

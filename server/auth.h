@@ -37,8 +37,7 @@ class Authenticator {
   grpc::Status check(const grpc::CallbackServerContext* ctx, std::string_view method, Caller* caller) const;
 
  private:
-  grpc::Status fail(const grpc::CallbackServerContext* ctx, std::string_view method,
-                    const char* reason) const;
+  grpc::Status fail(const grpc::CallbackServerContext* ctx, std::string_view method, const char* reason) const;
 
   std::vector<std::string> tokens_;
   Log* log_;
@@ -56,8 +55,7 @@ class Ownership {
   std::string owner(world::CharacterId id) const;
   // May `token` control `id`? NOT_FOUND for an unknown character, PERMISSION_DENIED for another
   // client's character when tokens are enforced.
-  grpc::Status check_control(const world::World& world, const std::string& token,
-                             world::CharacterId id) const;
+  grpc::Status check_control(const world::World& world, const std::string& token, world::CharacterId id) const;
 
  private:
   bool enforced_;

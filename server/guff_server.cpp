@@ -36,8 +36,7 @@ namespace {
 namespace asio = boost::asio;
 
 int64_t unix_ns_now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
@@ -77,8 +76,7 @@ Result<bool> check_options(const ServerOptions& o) {
 struct GuffServer::Impl {
   explicit Impl(ServerOptions o)
       : options(std::move(o)),
-        log(parse_log_level(options.log_level).ok() ? *parse_log_level(options.log_level)
-                                                    : spdlog::level::info),
+        log(parse_log_level(options.log_level).ok() ? *parse_log_level(options.log_level) : spdlog::level::info),
         timer(io),
         signals(io, SIGINT, SIGTERM),
         pool(options.world_threads),
@@ -196,12 +194,10 @@ Result<int> GuffServer::start() {
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!o.tls_cert.empty() || !o.tls_key.empty()) {
-    if (o.tls_cert.empty() || o.tls_key.empty())
-      return Error{"", 0, 0, "--tls-cert and --tls-key go together"};
+    if (o.tls_cert.empty() || o.tls_key.empty()) return Error{"", 0, 0, "--tls-cert and --tls-key go together"};
     bool ok_cert = false, ok_key = false;
     grpc::SslServerCredentialsOptions ssl;
-    ssl.pem_key_cert_pairs.push_back(
-        {read_text_file(o.tls_key, &ok_key), read_text_file(o.tls_cert, &ok_cert)});
+    ssl.pem_key_cert_pairs.push_back({read_text_file(o.tls_key, &ok_key), read_text_file(o.tls_cert, &ok_cert)});
     if (!ok_cert) return Error{o.tls_cert, 0, 0, "cannot read the TLS certificate"};
     if (!ok_key) return Error{o.tls_key, 0, 0, "cannot read the TLS key"};
     creds = grpc::SslServerCredentials(ssl);
@@ -227,15 +223,14 @@ Result<int> GuffServer::start() {
   m.log.write(LogCategory::kServer, spdlog::level::info,
               "serving {}:{} (tick {} Hz, max {} fps, {} streams, {} threads, {} types, {} characters, tls "
               "{}, auth {})",
-              o.listen.substr(0, o.listen.rfind(':')), port, o.tick_rate, o.max_fps, o.max_streams,
-              m.pool.size(), m.world.types().size(), m.world.num_characters(),
-              creds && !o.tls_cert.empty() ? "on" : "off", m.auth.required() ? "on" : "off");
+              o.listen.substr(0, o.listen.rfind(':')), port, o.tick_rate, o.max_fps, o.max_streams, m.pool.size(),
+              m.world.types().size(), m.world.num_characters(), creds && !o.tls_cert.empty() ? "on" : "off",
+              m.auth.required() ? "on" : "off");
 
   if (!m.auth.required())
-    m.log.write(
-        LogCategory::kServer, spdlog::level::warn,
-        "NO AUTHENTICATION (no tokens): anyone who can reach {}:{} may spawn, command and watch characters",
-        o.listen.substr(0, o.listen.rfind(':')), port);
+    m.log.write(LogCategory::kServer, spdlog::level::warn,
+                "NO AUTHENTICATION (no tokens): anyone who can reach {}:{} may spawn, command and watch characters",
+                o.listen.substr(0, o.listen.rfind(':')), port);
 
   m.signals.async_wait([this](const boost::system::error_code& ec, int signal) {
     if (ec) return;
@@ -274,11 +269,8 @@ void GuffServer::run() {
     m.streams.finish_all(grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
     if (!m.options.snapshot_out.empty()) {
       auto saved = m.world.save_snapshot(m.options.snapshot_out);
-      if (!saved.ok())
-        m.log.write(LogCategory::kServer, spdlog::level::err, "snapshot: {}", saved.error().to_string());
-      else
-        m.log.write(LogCategory::kServer, spdlog::level::info, "snapshot written to {}",
-                    m.options.snapshot_out);
+      if (!saved.ok()) m.log.write(LogCategory::kServer, spdlog::level::err, "snapshot: {}", saved.error().to_string());
+      else m.log.write(LogCategory::kServer, spdlog::level::info, "snapshot written to {}", m.options.snapshot_out);
     }
     streams_ended.set_value();
   });

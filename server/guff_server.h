@@ -31,14 +31,14 @@ struct ServerOptions {
   int max_streams = 256;
   int max_characters = 20000;
   int world_threads = 1;
-  bool demo = false;                      // a dozen soldiers and a wandering, shooting enemy
+  bool demo = false;  // a dozen soldiers and a wandering, shooting enemy
   int demo_soldiers = 12;
-  std::vector<std::string> tokens;        // empty: no authentication
-  std::string tls_cert, tls_key;          // PEM files; both or neither
-  std::string snapshot_out;               // written at shutdown when not empty
-  std::string snapshot_in;                // loaded at start when not empty
-  std::vector<std::string> type_files;    // character configurations (JSON) to load besides the soldier
-  std::string log_level = "info";         // trace|debug|info|warn|error|off (stderr; log.h)
+  std::vector<std::string> tokens;      // empty: no authentication
+  std::string tls_cert, tls_key;        // PEM files; both or neither
+  std::string snapshot_out;             // written at shutdown when not empty
+  std::string snapshot_in;              // loaded at start when not empty
+  std::vector<std::string> type_files;  // character configurations (JSON) to load besides the soldier
+  std::string log_level = "info";       // trace|debug|info|warn|error|off (stderr; log.h)
 };
 
 class GuffServer {

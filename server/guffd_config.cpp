@@ -9,9 +9,9 @@
 #include <iterator>
 
 #include "guff/base/json.h"
-#include "server_limits.h"
 #include "guff/base/json_reader.h"
 #include "guff/base/suggest.h"
+#include "server_limits.h"
 
 namespace guff::server {
 namespace {
@@ -37,18 +37,38 @@ struct Setting {
 const std::vector<Setting>& settings() {
   static const std::vector<Setting> table = {
       {.key = "listen", .flag = "listen", .kind = Kind::kListen, .text = &GuffdConfig::listen},
-      {.key = "tick_rate", .flag = "tick-rate", .kind = Kind::kNumber, .min = limits::kTickRate.min,
-       .max = limits::kTickRate.max, .number = &GuffdConfig::tick_rate},
-      {.key = "max_fps", .flag = "max-fps", .kind = Kind::kNumber, .min = limits::kMaxFps.min,
-       .max = limits::kMaxFps.max, .number = &GuffdConfig::max_fps},
-      {.key = "max_streams", .flag = "max-streams", .kind = Kind::kInteger,
-       .min = limits::kMaxStreams.min, .max = limits::kMaxStreams.max, .integer = &GuffdConfig::max_streams},
-      {.key = "threads", .flag = "threads", .kind = Kind::kInteger, .min = limits::kThreads.min,
-       .max = limits::kThreads.max, .integer = &GuffdConfig::threads},
+      {.key = "tick_rate",
+       .flag = "tick-rate",
+       .kind = Kind::kNumber,
+       .min = limits::kTickRate.min,
+       .max = limits::kTickRate.max,
+       .number = &GuffdConfig::tick_rate},
+      {.key = "max_fps",
+       .flag = "max-fps",
+       .kind = Kind::kNumber,
+       .min = limits::kMaxFps.min,
+       .max = limits::kMaxFps.max,
+       .number = &GuffdConfig::max_fps},
+      {.key = "max_streams",
+       .flag = "max-streams",
+       .kind = Kind::kInteger,
+       .min = limits::kMaxStreams.min,
+       .max = limits::kMaxStreams.max,
+       .integer = &GuffdConfig::max_streams},
+      {.key = "threads",
+       .flag = "threads",
+       .kind = Kind::kInteger,
+       .min = limits::kThreads.min,
+       .max = limits::kThreads.max,
+       .integer = &GuffdConfig::threads},
       {.key = "log_level", .flag = "log-level", .kind = Kind::kLogLevel, .text = &GuffdConfig::log_level},
       {.key = "demo", .flag = "demo", .kind = Kind::kBool, .boolean = &GuffdConfig::demo},
-      {.key = "demo_soldiers", .flag = "demo-soldiers", .kind = Kind::kInteger,
-       .min = limits::kDemoSoldiers.min, .max = limits::kDemoSoldiers.max, .integer = &GuffdConfig::demo_soldiers},
+      {.key = "demo_soldiers",
+       .flag = "demo-soldiers",
+       .kind = Kind::kInteger,
+       .min = limits::kDemoSoldiers.min,
+       .max = limits::kDemoSoldiers.max,
+       .integer = &GuffdConfig::demo_soldiers},
       {.key = "token_file", .flag = "token-file", .kind = Kind::kPath, .text = &GuffdConfig::token_file},
       {.key = "tls_cert", .flag = "tls-cert", .kind = Kind::kPath, .text = &GuffdConfig::tls_cert},
       {.key = "tls_key", .flag = "tls-key", .kind = Kind::kPath, .text = &GuffdConfig::tls_key},
@@ -142,7 +162,8 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
         return std::string(integer ? "expected an integer" : "expected a number") + ", got " + describe_json(v);
       if (integer && v.number != std::floor(v.number)) return "expected an integer, got " + format_number(v.number);
       if (v.number < s.min || v.number > s.max)
-        return "must be in [" + format_number(s.min) + ", " + format_number(s.max) + "], got " + format_number(v.number);
+        return "must be in [" + format_number(s.min) + ", " + format_number(s.max) + "], got " +
+               format_number(v.number);
       if (integer) config.*s.integer = static_cast<int>(v.number);
       else config.*s.number = v.number;
       return {};

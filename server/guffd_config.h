@@ -16,9 +16,9 @@
 //
 // The file is read by the strict reader of guff/base/json_reader.h (RFC 8259; invalid UTF-8,
 // lone surrogates and duplicate keys are errors). Unknown keys, wrong types and out-of-range values
-// are errors naming the file, line:column and key. Relative paths in a file resolve against the file's directory; relative
-// paths in flags against the working directory; both are made absolute. An empty string or null
-// path means "not set".
+// are errors naming the file, line:column and key. Relative paths in a file resolve against the file's directory;
+// relative paths in flags against the working directory; both are made absolute. An empty string or null path means
+// "not set".
 
 #include <string>
 #include <string_view>

@@ -16,7 +16,7 @@ namespace guff::server {
 
 struct GuffdFlag {
   enum class Kind { kText, kNumber, kList, kSwitch };
-  std::string name;        // without "--"
+  std::string name;  // without "--"
   Kind kind;
   std::string value_name;  // in help, e.g. "HZ"; empty for a switch
   std::string help;

@@ -42,8 +42,9 @@ int main(int argc, char** argv) {
   // Every setting's flag keeps all its values: they are applied below in the order given.
   std::map<const CLI::Option*, std::string> setting_of;
   for (const guff::server::GuffdFlag& f : guff::server::guffd_flags()) {
-    CLI::Option* o = f.kind == guff::server::GuffdFlag::Kind::kSwitch ? app.add_flag("--" + f.name, f.help)
-                                                                       : app.add_option("--" + f.name, f.help)->type_name(f.value_name);
+    CLI::Option* o = f.kind == guff::server::GuffdFlag::Kind::kSwitch
+                         ? app.add_flag("--" + f.name, f.help)
+                         : app.add_option("--" + f.name, f.help)->type_name(f.value_name);
     o->group("Settings")->take_all();
     setting_of[o] = f.name;
   }
@@ -80,7 +81,8 @@ int main(int argc, char** argv) {
   if (auto applied = guff::server::apply_guffd_flags(config, flags); !applied.ok())
     return fail(applied.error().to_string());
   auto fail_with = [](const guff::Error& e) { return fail(e.to_string()); };
-  if (auto checked = guff::server::check_guffd_config(config, config_file); !checked.ok()) return fail_with(checked.error());
+  if (auto checked = guff::server::check_guffd_config(config, config_file); !checked.ok())
+    return fail_with(checked.error());
   if (print_config) {
     std::fputs(guff::server::guffd_config_json(config).c_str(), stdout);
     return 0;

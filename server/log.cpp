@@ -41,18 +41,12 @@ uint64_t RateLimiter::take_suppressed(size_t category) {
 
 std::string_view category_name(LogCategory category) {
   switch (category) {
-    case LogCategory::kServer:
-      return "server";
-    case LogCategory::kStreamStart:
-      return "stream start";
-    case LogCategory::kStreamEnd:
-      return "stream end";
-    case LogCategory::kAuthFailure:
-      return "authentication failure";
-    case LogCategory::kRejected:
-      return "rejected call";
-    case LogCategory::kCount:
-      break;
+    case LogCategory::kServer: return "server";
+    case LogCategory::kStreamStart: return "stream start";
+    case LogCategory::kStreamEnd: return "stream end";
+    case LogCategory::kAuthFailure: return "authentication failure";
+    case LogCategory::kRejected: return "rejected call";
+    case LogCategory::kCount: break;
   }
   return "?";
 }
@@ -89,10 +83,9 @@ double Log::steady_seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-Log::Log(spdlog::level::level_enum level, spdlog::sink_ptr sink, RateLimiter::Options limits,
-         RateLimiter::Clock clock)
-    : logger_(std::make_shared<spdlog::logger>(
-          "guffd", sink ? std::move(sink) : std::make_shared<spdlog::sinks::stderr_sink_mt>())),
+Log::Log(spdlog::level::level_enum level, spdlog::sink_ptr sink, RateLimiter::Options limits, RateLimiter::Clock clock)
+    : logger_(std::make_shared<spdlog::logger>("guffd", sink ? std::move(sink)
+                                                             : std::make_shared<spdlog::sinks::stderr_sink_mt>())),
       limiter_(static_cast<size_t>(LogCategory::kCount), limits, std::move(clock)) {
   logger_->set_level(level);
   logger_->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l guffd: %v");
@@ -117,9 +110,8 @@ void Log::report_suppressed() {
     const uint64_t n = limiter_.take_suppressed(c);
     if (n == 0) continue;
     const int level = suppressed_level_[c].exchange(spdlog::level::off, std::memory_order_relaxed);
-    logger_->log(
-        level == spdlog::level::off ? spdlog::level::info : static_cast<spdlog::level::level_enum>(level),
-        "suppressed {} similar messages ({})", n, category_name(static_cast<LogCategory>(c)));
+    logger_->log(level == spdlog::level::off ? spdlog::level::info : static_cast<spdlog::level::level_enum>(level),
+                 "suppressed {} similar messages ({})", n, category_name(static_cast<LogCategory>(c)));
   }
 }
 

@@ -72,8 +72,8 @@ class Log {
   static double steady_seconds();
 
   // Lines go to `sink` (stderr when null) at `level` and above.
-  explicit Log(spdlog::level::level_enum level, spdlog::sink_ptr sink = nullptr,
-               RateLimiter::Options limits = {}, RateLimiter::Clock clock = &Log::steady_seconds);
+  explicit Log(spdlog::level::level_enum level, spdlog::sink_ptr sink = nullptr, RateLimiter::Options limits = {},
+               RateLimiter::Clock clock = &Log::steady_seconds);
 
   template <class... Args>
   void write(LogCategory category, spdlog::level::level_enum level, fmt::format_string<Args...> format,

@@ -15,10 +15,8 @@ using guff::v1::PoseFormat;
 
 bool wants(const Interest& in, const world::CharacterView& v) {
   switch (in.kind) {
-    case Interest::Kind::kAll:
-      return true;
-    case Interest::Kind::kIds:
-      return std::binary_search(in.ids.begin(), in.ids.end(), v.id);
+    case Interest::Kind::kAll: return true;
+    case Interest::Kind::kIds: return std::binary_search(in.ids.begin(), in.ids.end(), v.id);
     case Interest::Kind::kRadius: {
       const Vec3 d = v.world.translation - in.centre;
       return glm::dot(d, d) <= in.radius * in.radius;
@@ -36,8 +34,7 @@ bool sees_own_pose(const world::CharacterView& v, double fps) {
 }
 
 bool joint_format(PoseFormat f) {
-  return f == guff::v1::POSE_LOCAL_F32 || f == guff::v1::POSE_MODEL_F32 ||
-         f == guff::v1::POSE_JOINTS_QUANTIZED;
+  return f == guff::v1::POSE_LOCAL_F32 || f == guff::v1::POSE_MODEL_F32 || f == guff::v1::POSE_JOINTS_QUANTIZED;
 }
 
 void set_vec(guff::v1::Vec3* out, const Vec3& v) {
@@ -138,10 +135,7 @@ void Publisher::JobIndex::grow() {
 
 // ---- Publisher -----------------------------------------------------------------------------------
 Publisher::Publisher(const TypeCatalogue& types, double tick_rate, ThreadPool* pool)
-    : types_(types),
-      tick_rate_(tick_rate),
-      pool_(pool),
-      scratch_(static_cast<size_t>(pool ? pool->size() : 1)) {}
+    : types_(types), tick_rate_(tick_rate), pool_(pool), scratch_(static_cast<size_t>(pool ? pool->size() : 1)) {}
 
 void Publisher::plan(const world::World& world, std::span<StreamDesc> streams) {
   jobs_.clear();
@@ -202,8 +196,7 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
   out.set_heading(net::heading_of(v.world.rotation));
   out.set_format(format);
   std::span<const Transform> local = v.local, model = v.model;
-  double clock =
-      job.own_pose ? v.clock : playback::ObserverClock(job.fps, v.type->fps_ref()).quantise(v.clock);
+  double clock = job.own_pose ? v.clock : playback::ObserverClock(job.fps, v.type->fps_ref()).quantise(v.clock);
   if (!job.own_pose && joint_format(format)) {
     const size_t joints = static_cast<size_t>(v.type->num_joints());
     scratch.local.resize(joints);
@@ -219,15 +212,9 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
   out.set_frame(std::max(0.0, v.frame - (v.clock - clock)));
   std::string* pose = out.mutable_pose();
   switch (format) {
-    case guff::v1::POSE_LOCAL_F32:
-      net::encode_joints_f32(local, *pose);
-      break;
-    case guff::v1::POSE_MODEL_F32:
-      net::encode_joints_f32(model, *pose);
-      break;
-    case guff::v1::POSE_JOINTS_QUANTIZED:
-      net::encode_joints_quantized(local, types_.bind_local(type), *pose);
-      break;
+    case guff::v1::POSE_LOCAL_F32: net::encode_joints_f32(local, *pose); break;
+    case guff::v1::POSE_MODEL_F32: net::encode_joints_f32(model, *pose); break;
+    case guff::v1::POSE_JOINTS_QUANTIZED: net::encode_joints_quantized(local, types_.bind_local(type), *pose); break;
     case guff::v1::POSE_VERTICES_F32:
     case guff::v1::POSE_VERTICES_Q16: {
       // World::skin honours a transition's per-vertex cross-fade (both sides skinned, lerped)
@@ -236,19 +223,15 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
       if (mesh == nullptr) break;
       scratch.vertices.resize(static_cast<size_t>(mesh->num_vertices()));
       if (!world.skin(v.id, job.own_pose ? 0.0 : job.fps, scratch.vertices, scratch.skin)) break;
-      if (format == guff::v1::POSE_VERTICES_F32)
-        net::encode_vertices_f32(scratch.vertices, *pose);
-      else
-        net::encode_vertices_q16(scratch.vertices, *pose);
+      if (format == guff::v1::POSE_VERTICES_F32) net::encode_vertices_f32(scratch.vertices, *pose);
+      else net::encode_vertices_q16(scratch.vertices, *pose);
       break;
     }
-    default:
-      break;
+    default: break;
   }
 }
 
-void Publisher::build(const world::World& world, const Due& due, int64_t sampled_unix_ns,
-                      FrameSink& sink) const {
+void Publisher::build(const world::World& world, const Due& due, int64_t sampled_unix_ns, FrameSink& sink) const {
   FrameBuffer* buffer = sink.frame_for(due.stream);
   if (buffer == nullptr) return;
   // The sink's buffers are reused: copying this tick's encodings in allocates only when a frame
@@ -265,8 +248,8 @@ void Publisher::build(const world::World& world, const Due& due, int64_t sampled
   sink.frame_ready(due.stream, buffer);
 }
 
-PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc> streams,
-                                int64_t sampled_unix_ns, FrameSink& sink) {
+PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc> streams, int64_t sampled_unix_ns,
+                                FrameSink& sink) {
   plan(world, streams);
   if (due_.empty()) return {};
   if (encodings_.size() < jobs_.size()) encodings_.resize(jobs_.size());

@@ -157,8 +157,7 @@ class Publisher {
   };
 
   void plan(const world::World& world, std::span<StreamDesc> streams);
-  void encode(const world::World& world, const Job& job, Scratch& scratch,
-              guff::v1::CharacterFrame& out) const;
+  void encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out) const;
   void build(const world::World& world, const Due& due, int64_t sampled_unix_ns, FrameSink& sink) const;
 
   const TypeCatalogue& types_;

@@ -16,48 +16,28 @@ const std::string kPositionMessage = "position must be finite (|x| <= 1e7)";
 
 }  // namespace
 
-grpc::Status invalid(const std::string& message) {
-  return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message);
-}
+grpc::Status invalid(const std::string& message) { return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, message); }
 
 std::string_view code_name(grpc::StatusCode code) {
   switch (code) {
-    case grpc::StatusCode::OK:
-      return "OK";
-    case grpc::StatusCode::CANCELLED:
-      return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN:
-      return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND:
-      return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS:
-      return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED:
-      return "PERMISSION_DENIED";
-    case grpc::StatusCode::UNAUTHENTICATED:
-      return "UNAUTHENTICATED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION:
-      return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED:
-      return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE:
-      return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED:
-      return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL:
-      return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE:
-      return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS:
-      return "DATA_LOSS";
-    default:
-      break;
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    default: break;
   }
   return "UNKNOWN_CODE";
 }
@@ -89,8 +69,7 @@ grpc::Status check_command(const guff::v1::CommandRequest& req) {
       if (!valid_name(req.event().event())) return invalid("event name must be 1.." + names + " characters");
       return grpc::Status::OK;
     case guff::v1::CommandRequest::kForceState:
-      if (!valid_name(req.force_state().state()))
-        return invalid("state name must be 1.." + names + " characters");
+      if (!valid_name(req.force_state().state())) return invalid("state name must be 1.." + names + " characters");
       return grpc::Status::OK;
     case guff::v1::CommandRequest::kDamage:
       if (req.damage().hits() == 0 || req.damage().hits() > limits::kMaxHits)
@@ -101,17 +80,14 @@ grpc::Status check_command(const guff::v1::CommandRequest& req) {
       return grpc::Status::OK;
     case guff::v1::CommandRequest::kFire: {
       const auto& c = req.fire();
-      if (!valid_vec(c.origin()) || !valid_vec(c.direction()))
-        return invalid("origin and direction must be finite");
-      if (!std::isfinite(c.range()) || c.range() < 0.0f)
-        return invalid("range must be finite and >= 0 (0: unlimited)");
+      if (!valid_vec(c.origin()) || !valid_vec(c.direction())) return invalid("origin and direction must be finite");
+      if (!std::isfinite(c.range()) || c.range() < 0.0f) return invalid("range must be finite and >= 0 (0: unlimited)");
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::kAddEntity:
       if (!valid_vec(req.add_entity().position())) return invalid(kPositionMessage);
       return grpc::Status::OK;
-    case guff::v1::CommandRequest::COMMAND_NOT_SET:
-      break;
+    case guff::v1::CommandRequest::COMMAND_NOT_SET: break;
   }
   return invalid("command is empty");
 }
@@ -121,9 +97,8 @@ grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, 
   next = current;
   const double fps = report.fps();
   if (!std::isfinite(fps) || fps < 0.0 || fps > limits::kMaxReportedFps)
-    return invalid("fps must be a finite number in (0, " +
-                   std::to_string(static_cast<int>(limits::kMaxReportedFps)) + "], got " +
-                   std::to_string(fps));
+    return invalid("fps must be a finite number in (0, " + std::to_string(static_cast<int>(limits::kMaxReportedFps)) +
+                   "], got " + std::to_string(fps));
   if (fps > 0.0) next.fps = std::min(fps, max_fps);
   if (next.fps <= 0.0) return invalid("the first report must set fps > 0");
   if (!guff::v1::PoseFormat_IsValid(report.format()))

@@ -18,8 +18,8 @@ namespace asio = boost::asio;
 void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
                      const grpc::Status& status) {
   if (!status.ok())
-    p_.log.write(LogCategory::kRejected, spdlog::level::warn, "rejected {} from {}: {} \"{}\"", method,
-                 printable(peer), code_name(status.error_code()), printable(status.error_message()));
+    p_.log.write(LogCategory::kRejected, spdlog::level::warn, "rejected {} from {}: {} \"{}\"", method, printable(peer),
+                 code_name(status.error_code()), printable(status.error_message()));
   reactor->Finish(status);
 }
 
@@ -33,8 +33,7 @@ grpc::ServerUnaryReactor* Service::on_io(grpc::CallbackServerContext* ctx, std::
     return reactor;
   }
   if (p_.stopping.load()) {
-    finish(reactor, method, ctx->peer(),
-           grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
+    finish(reactor, method, ctx->peer(), grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
     return reactor;
   }
   asio::post(p_.io, [this, reactor, method, peer = ctx->peer(), caller = std::move(caller),
@@ -43,8 +42,7 @@ grpc::ServerUnaryReactor* Service::on_io(grpc::CallbackServerContext* ctx, std::
 }
 
 grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ctx,
-                                                 const guff::v1::GetServerInfoRequest*,
-                                                 guff::v1::ServerInfo* reply) {
+                                                 const guff::v1::GetServerInfoRequest*, guff::v1::ServerInfo* reply) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "GetServerInfo", &caller);
@@ -70,8 +68,7 @@ grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ct
   return reactor;
 }
 
-grpc::ServerUnaryReactor* Service::ListTypes(grpc::CallbackServerContext* ctx,
-                                             const guff::v1::ListTypesRequest*,
+grpc::ServerUnaryReactor* Service::ListTypes(grpc::CallbackServerContext* ctx, const guff::v1::ListTypesRequest*,
                                              guff::v1::ListTypesReply* reply) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   Caller caller;
@@ -104,8 +101,8 @@ grpc::ServerUnaryReactor* Service::Spawn(grpc::CallbackServerContext* ctx, const
   });
 }
 
-grpc::ServerUnaryReactor* Service::Despawn(grpc::CallbackServerContext* ctx,
-                                           const guff::v1::DespawnRequest* req, guff::v1::DespawnReply*) {
+grpc::ServerUnaryReactor* Service::Despawn(grpc::CallbackServerContext* ctx, const guff::v1::DespawnRequest* req,
+                                           guff::v1::DespawnReply*) {
   return on_io(ctx, "Despawn", [this, req](const Caller& caller) -> grpc::Status {
     grpc::Status s = p_.owners.check_control(p_.world, caller.token, req->id());
     if (!s.ok()) return s;
@@ -115,12 +112,10 @@ grpc::ServerUnaryReactor* Service::Despawn(grpc::CallbackServerContext* ctx,
   });
 }
 
-grpc::ServerUnaryReactor* Service::Command(grpc::CallbackServerContext* ctx,
-                                           const guff::v1::CommandRequest* req,
+grpc::ServerUnaryReactor* Service::Command(grpc::CallbackServerContext* ctx, const guff::v1::CommandRequest* req,
                                            guff::v1::CommandReply* reply) {
-  return on_io(ctx, "Command", [this, req, reply](const Caller& caller) -> grpc::Status {
-    return command(caller, *req, *reply);
-  });
+  return on_io(ctx, "Command",
+               [this, req, reply](const Caller& caller) -> grpc::Status { return command(caller, *req, *reply); });
 }
 
 grpc::Status Service::command(const Caller& caller, const guff::v1::CommandRequest& req,
@@ -132,16 +127,14 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
       const auto& c = req.event();
       if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
       if (!world.send_event(c.id(), c.event()))
-        return grpc::Status(grpc::StatusCode::NOT_FOUND,
-                            "no event '" + c.event() + "' for this character's type");
+        return grpc::Status(grpc::StatusCode::NOT_FOUND, "no event '" + c.event() + "' for this character's type");
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::kForceState: {
       const auto& c = req.force_state();
       if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
       if (!world.force_state(c.id(), c.state()))
-        return grpc::Status(grpc::StatusCode::NOT_FOUND,
-                            "no state '" + c.state() + "' in this character's type");
+        return grpc::Status(grpc::StatusCode::NOT_FOUND, "no state '" + c.state() + "' in this character's type");
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::kDamage: {
@@ -172,19 +165,17 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
       if (world.entities().size() >= limits::kMaxEntities)
         return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                             "at most " + std::to_string(limits::kMaxEntities) + " entities");
-      reply.set_entity(world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy,
-                                        to_vec(c.position())));
+      reply.set_entity(
+          world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy, to_vec(c.position())));
       return grpc::Status::OK;
     }
-    case guff::v1::CommandRequest::COMMAND_NOT_SET:
-      break;
+    case guff::v1::CommandRequest::COMMAND_NOT_SET: break;
   }
   return invalid("command is empty");  // check_command said so already
 }
 
 grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
-                                               const guff::v1::GetSnapshotRequest* req,
-                                               guff::v1::Snapshot* reply) {
+                                               const guff::v1::GetSnapshotRequest* req, guff::v1::Snapshot* reply) {
   return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller&) -> grpc::Status {
     const world::World& world = p_.world;
     reply->set_tick(world.tick_count());
@@ -216,8 +207,7 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
   });
 }
 
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Service::Stream(
-    grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Service::Stream(grpc::CallbackServerContext* ctx) {
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
   if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator

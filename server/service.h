@@ -47,8 +47,7 @@ class Service final : public guff::v1::Guff::CallbackService {
  public:
   explicit Service(ServiceParts parts) : p_(parts) {}
 
-  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* ctx,
-                                          const guff::v1::GetServerInfoRequest*,
+  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* ctx, const guff::v1::GetServerInfoRequest*,
                                           guff::v1::ServerInfo* reply) override;
   grpc::ServerUnaryReactor* ListTypes(grpc::CallbackServerContext* ctx, const guff::v1::ListTypesRequest*,
                                       guff::v1::ListTypesReply* reply) override;
@@ -58,11 +57,9 @@ class Service final : public guff::v1::Guff::CallbackService {
                                     guff::v1::DespawnReply*) override;
   grpc::ServerUnaryReactor* Command(grpc::CallbackServerContext* ctx, const guff::v1::CommandRequest* req,
                                     guff::v1::CommandReply* reply) override;
-  grpc::ServerUnaryReactor* GetSnapshot(grpc::CallbackServerContext* ctx,
-                                        const guff::v1::GetSnapshotRequest* req,
+  grpc::ServerUnaryReactor* GetSnapshot(grpc::CallbackServerContext* ctx, const guff::v1::GetSnapshotRequest* req,
                                         guff::v1::Snapshot* reply) override;
-  grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Stream(
-      grpc::CallbackServerContext* ctx) override;
+  grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Stream(grpc::CallbackServerContext* ctx) override;
 
  private:
   // Authenticates, then runs fn(caller) on the io thread and finishes the call with its status.
@@ -71,8 +68,7 @@ class Service final : public guff::v1::Guff::CallbackService {
   // Finishes `reactor` with `status`, logging a refusal.
   void finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
               const grpc::Status& status);
-  grpc::Status command(const Caller& caller, const guff::v1::CommandRequest& req,
-                       guff::v1::CommandReply& reply);
+  grpc::Status command(const Caller& caller, const guff::v1::CommandRequest& req, guff::v1::CommandReply& reply);
 
   ServiceParts p_;
   std::vector<world::CharacterId> ids_;  // io thread (GetSnapshot)

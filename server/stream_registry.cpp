@@ -122,8 +122,8 @@ void StreamReactor::OnDone() {
     written = written_;
   }
   registry_->log().write(LogCategory::kStreamEnd, spdlog::level::info,
-                         "stream {} end: status={} \"{}\" frames={} drops={}", number_,
-                         code_name(status.error_code()), printable(status.error_message()), written, drops());
+                         "stream {} end: status={} \"{}\" frames={} drops={}", number_, code_name(status.error_code()),
+                         printable(status.error_message()), written, drops());
   registry_->done(this);
   self_.reset();  // may delete this; nothing may follow
 }
@@ -137,12 +137,12 @@ grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* refused_stream
 }
 
 // ---- StreamRegistry --------------------------------------------------------------------------
-StreamRegistry::StreamRegistry(asio::io_context& io, const std::atomic<bool>& stopping, int max_streams,
-                               double max_fps, Log& log)
+StreamRegistry::StreamRegistry(asio::io_context& io, const std::atomic<bool>& stopping, int max_streams, double max_fps,
+                               Log& log)
     : io_(io), stopping_(stopping), max_streams_(max_streams), max_fps_(max_fps), log_(log) {}
 
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* StreamRegistry::open(
-    grpc::CallbackServerContext* ctx, Caller caller) {
+grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* StreamRegistry::open(grpc::CallbackServerContext* ctx,
+                                                                                       Caller caller) {
   grpc::Status refused;
   if (stopping_.load()) {
     refused = grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down");

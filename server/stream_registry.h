@@ -85,8 +85,8 @@ grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* refused_stream
 
 class StreamRegistry final : public FrameSink {
  public:
-  StreamRegistry(boost::asio::io_context& io, const std::atomic<bool>& stopping, int max_streams,
-                 double max_fps, Log& log);
+  StreamRegistry(boost::asio::io_context& io, const std::atomic<bool>& stopping, int max_streams, double max_fps,
+                 Log& log);
 
   // gRPC thread (Service::Stream, after authentication): a new stream, or a reactor that only
   // finishes with RESOURCE_EXHAUSTED / UNAVAILABLE.

@@ -37,8 +37,8 @@ void TypeCatalogue::describe(const world::World& world) {
       info->add_joint_names(sk.names()[static_cast<size_t>(j)]);
       info->add_parents(sk.parents()[static_cast<size_t>(j)]);
       const Transform& b = sk.bind_local()[static_cast<size_t>(j)];
-      for (float f : {b.translation.x, b.translation.y, b.translation.z, b.rotation.x, b.rotation.y,
-                      b.rotation.z, b.rotation.w})
+      for (float f :
+           {b.translation.x, b.translation.y, b.translation.z, b.rotation.x, b.rotation.y, b.rotation.z, b.rotation.w})
         info->add_bind_local(f);
     }
     bind_local_.emplace_back(sk.bind_local().begin(), sk.bind_local().end());

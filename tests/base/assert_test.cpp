@@ -71,8 +71,7 @@ TEST(GuffAssert, ThreadPoolEnteredFromItsOwnTaskIsABrokenContract) {
   EXPECT_NE(ctx.what.find("GUFF_ASSERT(t_running != this) failed"), std::string::npos) << ctx.what;
   ctx.what.clear();
   try {
-    pool.run_each([](int, void* c) { static_cast<Ctx*>(c)->pool->run_each([](int, void*) {}, nullptr); },
-                  &ctx);
+    pool.run_each([](int, void* c) { static_cast<Ctx*>(c)->pool->run_each([](int, void*) {}, nullptr); }, &ctx);
   } catch (const AssertionError& e) {
     ctx.what = e.what();
   }

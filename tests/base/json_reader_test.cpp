@@ -114,15 +114,15 @@ TEST(JsonReader, InvalidUtf8IsAnErrorAnywhere) {
   };
   for (const Case& c : {
            Case{"[\"a\xff\"]", "t.json:1:4: invalid JSON: invalid UTF-8 (byte 0xFF)"},
-           Case{"[\"\x80\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0x80)"},             // stray continuation
-           Case{"[\"\xc0\xaf\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xC0)"},         // overlong '/'
-           Case{"[\"\xe0\x80\xaf\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xE0)"},     // overlong
-           Case{"[\"\xed\xa0\x80\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xED)"},     // encoded surrogate
-           Case{"[\"\xf4\x90\x80\x80\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xF4)"}, // past U+10FFFF
-           Case{"[\"\xe2\x82\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xE2)"},         // cut short
-           Case{"[\"\xe2\x82", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xE2)"},            // cut at the end
-           Case{"{\"k\xfe\": 1}", "t.json:1:4: invalid JSON: invalid UTF-8 (byte 0xFE)"},         // in a key
-           Case{"[1, \xff]", "t.json:1:5: invalid JSON: invalid UTF-8 (byte 0xFF)"},              // outside strings
+           Case{"[\"\x80\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0x80)"},              // stray continuation
+           Case{"[\"\xc0\xaf\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xC0)"},          // overlong '/'
+           Case{"[\"\xe0\x80\xaf\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xE0)"},      // overlong
+           Case{"[\"\xed\xa0\x80\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xED)"},      // encoded surrogate
+           Case{"[\"\xf4\x90\x80\x80\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xF4)"},  // past U+10FFFF
+           Case{"[\"\xe2\x82\"]", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xE2)"},          // cut short
+           Case{"[\"\xe2\x82", "t.json:1:3: invalid JSON: invalid UTF-8 (byte 0xE2)"},             // cut at the end
+           Case{"{\"k\xfe\": 1}", "t.json:1:4: invalid JSON: invalid UTF-8 (byte 0xFE)"},          // in a key
+           Case{"[1, \xff]", "t.json:1:5: invalid JSON: invalid UTF-8 (byte 0xFF)"},               // outside strings
            Case{"{\"a\": 1}\n\xc3", "t.json:2:1: invalid JSON: invalid UTF-8 (byte 0xC3)"},
        }) {
     EXPECT_EQ(error_of(c.text), c.error);
@@ -271,12 +271,12 @@ TEST(Suggest, ClosestNames) {
   const std::vector<std::string_view> names = {"root_motion", "name", "segments", "timing", "plan"};
   EXPECT_EQ(edit_distance("kitten", "sitting"), 3u);
   EXPECT_EQ(edit_distance("", "abc"), 3u);
-  EXPECT_EQ(closest_name("rootMotion", names), "root_motion");   // case and '_' only
+  EXPECT_EQ(closest_name("rootMotion", names), "root_motion");  // case and '_' only
   EXPECT_EQ(closest_name("root-motion", names), "root_motion");
-  EXPECT_EQ(closest_name("segmets", names), "segments");         // one typo
-  EXPECT_EQ(closest_name("timnig", names), "timing");            // two
-  EXPECT_EQ(closest_name("colour", names), "");                  // nothing close
-  EXPECT_EQ(closest_name("p", {"q"}), "");                       // not the whole name
+  EXPECT_EQ(closest_name("segmets", names), "segments");  // one typo
+  EXPECT_EQ(closest_name("timnig", names), "timing");     // two
+  EXPECT_EQ(closest_name("colour", names), "");           // nothing close
+  EXPECT_EQ(closest_name("p", {"q"}), "");                // not the whole name
   EXPECT_EQ(closest_name("plna", names), "plan");
   EXPECT_EQ(did_you_mean("nmae", names), " (did you mean \"name\"?)");
   EXPECT_EQ(did_you_mean("zzzzzz", names), "");

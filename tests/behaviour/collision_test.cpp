@@ -28,12 +28,12 @@ TEST(CollisionObb, FromBoundsAndTransform) {
 TEST(CollisionSphere, HitsMissesGrazesAndInside) {
   const auto box = turned_box();
   // World extents after the turn: x in [8, 12] (local Y), y in [-1, 1] (local X), z in [0, 6].
-  EXPECT_TRUE(intersects_sphere(box, Vec3(10.0f, 0.0f, 3.0f), 0.0f));   // centre, inside
-  EXPECT_TRUE(intersects_sphere(box, Vec3(11.9f, 0.9f, 5.9f), 0.0f));   // inside near a corner
-  EXPECT_TRUE(intersects_sphere(box, Vec3(10.0f, 3.0f, 3.0f), 2.0f));   // grazing the +y face
-  EXPECT_FALSE(intersects_sphere(box, Vec3(10.0f, 3.0f, 3.0f), 1.99f)); // just short
-  EXPECT_TRUE(intersects_sphere(box, Vec3(14.0f, 0.0f, 3.0f), 2.5f));   // overlaps the +x face
-  EXPECT_FALSE(intersects_sphere(box, Vec3(14.0f, 0.0f, 3.0f), 1.5f));  // 2 units from the +x face
+  EXPECT_TRUE(intersects_sphere(box, Vec3(10.0f, 0.0f, 3.0f), 0.0f));    // centre, inside
+  EXPECT_TRUE(intersects_sphere(box, Vec3(11.9f, 0.9f, 5.9f), 0.0f));    // inside near a corner
+  EXPECT_TRUE(intersects_sphere(box, Vec3(10.0f, 3.0f, 3.0f), 2.0f));    // grazing the +y face
+  EXPECT_FALSE(intersects_sphere(box, Vec3(10.0f, 3.0f, 3.0f), 1.99f));  // just short
+  EXPECT_TRUE(intersects_sphere(box, Vec3(14.0f, 0.0f, 3.0f), 2.5f));    // overlaps the +x face
+  EXPECT_FALSE(intersects_sphere(box, Vec3(14.0f, 0.0f, 3.0f), 1.5f));   // 2 units from the +x face
   // Corner region: distance to the corner (12, 1, 6) from (13, 2, 7) is sqrt(3).
   EXPECT_TRUE(intersects_sphere(box, Vec3(13.0f, 2.0f, 7.0f), 1.7321f));
   EXPECT_FALSE(intersects_sphere(box, Vec3(13.0f, 2.0f, 7.0f), 1.73f));

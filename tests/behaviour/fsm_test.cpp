@@ -226,7 +226,7 @@ std::string state_after(float enemy_x, int ticks) {
 TEST(FsmGuards, NearLostAndNeither) {
   // The chain's box spans x in [-1, 30]: an enemy at 33 is 3 away (near), at 60 detected only.
   EXPECT_EQ(state_after(33.0f, 3), "watch");
-  EXPECT_EQ(state_after(33.0f, 4), "fight");   // at the "near" frame
+  EXPECT_EQ(state_after(33.0f, 4), "fight");  // at the "near" frame
   EXPECT_EQ(state_after(0.0f, 7), "watch");
   EXPECT_EQ(state_after(0.0f, 8), "calm");     // nobody in sight: lost at its frame
   EXPECT_EQ(state_after(60.0f, 40), "watch");  // seen, not near: neither fires, ever

@@ -25,9 +25,9 @@ TEST(CliProgress, LineText) {
 }
 
 TEST(CliProgress, TimeLeftIsTheSoonestKnownLimit) {
-  EXPECT_EQ(Progress::estimate_left(12.3, 369, 0, 0, -1), -1.0);        // nothing known
-  EXPECT_DOUBLE_EQ(Progress::estimate_left(12.0, 360, 30, 0, -1), 18.0);  // --seconds 30
-  EXPECT_DOUBLE_EQ(Progress::estimate_left(10.0, 300, 0, 900, -1), 20.0);  // --frames 900 at 30/s
+  EXPECT_EQ(Progress::estimate_left(12.3, 369, 0, 0, -1), -1.0);            // nothing known
+  EXPECT_DOUBLE_EQ(Progress::estimate_left(12.0, 360, 30, 0, -1), 18.0);    // --seconds 30
+  EXPECT_DOUBLE_EQ(Progress::estimate_left(10.0, 300, 0, 900, -1), 20.0);   // --frames 900 at 30/s
   EXPECT_DOUBLE_EQ(Progress::estimate_left(10.0, 300, 30, 900, -1), 20.0);  // both: the sooner
   EXPECT_DOUBLE_EQ(Progress::estimate_left(10.0, 300, 15, 900, -1), 5.0);
   EXPECT_DOUBLE_EQ(Progress::estimate_left(4.0, 7, 0, 0, 0.25), 12.0);  // a quarter done in 4 s
@@ -66,7 +66,8 @@ TEST(CliProgress, RedrawsAtMostFourTimesASecondAndErasesItself) {
   Captured c;
   ASSERT_NE(c.file, nullptr);
   {
-    Progress p("record", "frames", true, [&c] { return c.now; }, c.file);
+    Progress p(
+        "record", "frames", true, [&c] { return c.now; }, c.file);
     p.set_time_limit(30.0);
     p.update(0);  // the first update draws at once
     EXPECT_EQ(p.draws(), 1);
@@ -86,7 +87,8 @@ TEST(CliProgress, RedrawsAtMostFourTimesASecondAndErasesItself) {
   // Disabled (not a terminal, or --json): nothing at all, not even the erase.
   Captured quiet;
   {
-    Progress p("record", "frames", false, [&quiet] { return quiet.now; }, quiet.file);
+    Progress p(
+        "record", "frames", false, [&quiet] { return quiet.now; }, quiet.file);
     for (int i = 0; i < 10; ++i) {
       quiet.now += 1.0;
       p.update(i);
@@ -98,7 +100,8 @@ TEST(CliProgress, RedrawsAtMostFourTimesASecondAndErasesItself) {
 
 TEST(CliProgress, ClearErasesAndTheNextDueUpdateRedraws) {
   Captured c;
-  Progress p("replay", "frames", true, [&c] { return c.now; }, c.file);
+  Progress p(
+      "replay", "frames", true, [&c] { return c.now; }, c.file);
   p.update(1);
   p.clear();
   EXPECT_TRUE(ends_with(c.text(), "\r\x1b[K"));

@@ -58,7 +58,8 @@ ChainFiles write_chain() {
 TEST(InspectCli, JsonFollowsTheSchemaAndMatchesTheCore) {
   const ChainFiles f = write_chain();
   std::string out, err;
-  ASSERT_EQ(test::run_command(guff() + " inspect " + f.mesh + " --anim " + f.anim + " --frames 0,3 --json", &out, &err), 0)
+  ASSERT_EQ(test::run_command(guff() + " inspect " + f.mesh + " --anim " + f.anim + " --frames 0,3 --json", &out, &err),
+            0)
       << err;
   const Struct doc = parse_json(out);
   EXPECT_EQ(at(doc, "format").string_value(), "guff.inspect.v1");
@@ -133,7 +134,8 @@ TEST(InspectCli, BadInputsExitOneWithTheReason) {
   const ChainFiles f = write_chain();
   const std::string dir = test::temp_dir("inspect-bad");
   const std::string bad = dir + "/bad.md5mesh";
-  std::ofstream(bad) << "MD5Version 10\ncommandline \"\"\nnumJoints 1\nnumMeshes 0\njoints {\n  \"a\" -1 ( 0 0 0 ) 0 0 0 )\n}\n";
+  std::ofstream(bad)
+      << "MD5Version 10\ncommandline \"\"\nnumJoints 1\nnumMeshes 0\njoints {\n  \"a\" -1 ( 0 0 0 ) 0 0 0 )\n}\n";
   std::string out, err;
   EXPECT_EQ(test::run_command(guff() + " inspect " + bad, &out, &err), 1);
   EXPECT_NE(err.find("bad.md5mesh:6:"), std::string::npos) << err;  // file:line:col
@@ -159,7 +161,9 @@ TEST(InspectCli, BobJsonHasEveryKeyframeByDefault) {
   GUFF_REQUIRE_MD5_DATA();
   const std::string d = test::md5_data_dir();
   std::string out, err;
-  ASSERT_EQ(test::run_command(guff() + " inspect " + d + "/Bob.md5mesh --anim " + d + "/Bob.md5anim --json", &out, &err), 0)
+  ASSERT_EQ(test::run_command(guff() + " inspect " + d + "/Bob.md5mesh --anim " + d + "/Bob.md5anim --json", &out,
+                              &err),
+            0)
       << err;
   const Struct doc = parse_json(out);
   const Struct& anim = at(doc, "anim").struct_value();

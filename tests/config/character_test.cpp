@@ -70,16 +70,18 @@ TEST(ConfigLoad, ValidDocumentParses) {
 TEST(ConfigLoad, ErrorsNameFileLineColumnAndFieldPath) {
   EXPECT_EQ(first_error(with(kValid, "\"segments\": [1, 1, 1, 1]", "\"segments\": [1, 1, 1, -1]")),
             "walker.character.json:7:68: sequences[2].segments[3]: must be >= 0");
-  EXPECT_EQ(first_error(with(kValid, "\"from_sequence\": \"run\", \"to\": \"idle\"", "\"from_sequence\": \"run\", \"to\": \"runn\"")),
+  EXPECT_EQ(first_error(with(kValid, "\"from_sequence\": \"run\", \"to\": \"idle\"",
+                             "\"from_sequence\": \"run\", \"to\": \"runn\"")),
             "walker.character.json:12:36: transitions[1].to: no sequence named \"runn\" (did you mean \"run\"?)");
   EXPECT_EQ(first_error(with(kValid, "\"timing\": 1.5", "\"timing\": 0")),
             "walker.character.json:6:80: sequences[1].timing: must be > 0");
   // A missing field: the object that lacks it.
   EXPECT_EQ(first_error(with(kValid, "\"kind\": \"DETERMINISTIC\", ", "")),
             "walker.character.json:12:5: transitions[1].kind: must be DETERMINISTIC or NON_DETERMINISTIC");
-  EXPECT_EQ(first_error(with(kValid, "\"blend_frames\": 2", "\"blend_frames\": 2, \"start_frame\": 1")),
-            "walker.character.json:11:104: transitions[0].start_frame: only DETERMINISTIC transitions have a start frame "
-            "(this one starts on an event)");
+  EXPECT_EQ(
+      first_error(with(kValid, "\"blend_frames\": 2", "\"blend_frames\": 2, \"start_frame\": 1")),
+      "walker.character.json:11:104: transitions[0].start_frame: only DETERMINISTIC transitions have a start frame "
+      "(this one starts on an event)");
   EXPECT_EQ(first_error(with(kValid, "\"start_frame\": 3, ", "")),
             "walker.character.json:12:5: transitions[1].start_frame: is required for a DETERMINISTIC transition");
   EXPECT_EQ(first_error(with(kValid, "\"sequences\": [\"run\", \"stop\"]", "\"sequences\": [\"run\", \"run\"]")),
@@ -141,14 +143,18 @@ TEST(ConfigLoad, ValuesMustHaveTheFieldsType) {
            Case{"\"life\": 3", "\"life\": \"3\"", "14:19: fsm.life: expected an integer, got the string \"3\""},
            Case{"\"detection_radius\": 200", "\"detection_radius\": \"200\"",
                 "14:42: fsm.detection_radius: expected a number, got the string \"200\""},
-           Case{"\"fps_ref\": 60", "\"fps_ref\": \"NaN\"", "14:58: fsm.fps_ref: expected a number, got the string \"NaN\""},
+           Case{"\"fps_ref\": 60", "\"fps_ref\": \"NaN\"",
+                "14:58: fsm.fps_ref: expected a number, got the string \"NaN\""},
            // Integers: no fraction, no exponent, within int32.
            Case{"\"blend_frames\": 2", "\"blend_frames\": 2.5",
-                "11:86: transitions[0].blend_frames: expected an integer (digits only, no fraction or exponent), got 2.5"},
+                "11:86: transitions[0].blend_frames: expected an integer (digits only, no fraction or exponent), got "
+                "2.5"},
            Case{"\"blend_frames\": 2", "\"blend_frames\": 2.0",
-                "11:86: transitions[0].blend_frames: expected an integer (digits only, no fraction or exponent), got 2.0"},
+                "11:86: transitions[0].blend_frames: expected an integer (digits only, no fraction or exponent), got "
+                "2.0"},
            Case{"\"blend_frames\": 2", "\"blend_frames\": 2e0",
-                "11:86: transitions[0].blend_frames: expected an integer (digits only, no fraction or exponent), got 2e0"},
+                "11:86: transitions[0].blend_frames: expected an integer (digits only, no fraction or exponent), got "
+                "2e0"},
            Case{"\"life\": 3", "\"life\": 3000000000",
                 "14:19: fsm.life: must be an integer in [-2147483648, 2147483647], got 3000000000"},
            Case{"\"life\": 3", "\"life\": -2147483649",
@@ -164,19 +170,23 @@ TEST(ConfigLoad, ValuesMustHaveTheFieldsType) {
                 "12:52: transitions[1].kind: expected the name of a Kind (KIND_UNSPECIFIED, DETERMINISTIC, "
                 "NON_DETERMINISTIC), got the number 1"},
            // Arrays, objects, strings, booleans.
-           Case{"\"segments\": [2, 2, 2, 2]", "\"segments\": 2", "6:56: sequences[1].segments: expected an array, got the number 2"},
+           Case{"\"segments\": [2, 2, 2, 2]", "\"segments\": 2",
+                "6:56: sequences[1].segments: expected an array, got the number 2"},
            Case{"\"segments\": [2, 2, 2, 2]", "\"segments\": [2, \"2\"]",
                 "6:60: sequences[1].segments[1]: expected an integer, got the string \"2\""},
            Case{"\"mesh\": \"chain.md5mesh\",", "\"mesh\": \"chain.md5mesh\", \"analysis\": [],",
                 "3:40: analysis: expected an object (a guff.config.v1.AnalysisSettings), got an array"},
            Case{"\"name\": \"walker\"", "\"name\": 5", "2:11: name: expected a string, got the number 5"},
-           Case{"\"cycles\": true", "\"cycles\": \"true\"", "5:56: sequences[0].cycles: expected true or false, got the string \"true\""},
+           Case{"\"cycles\": true", "\"cycles\": \"true\"",
+                "5:56: sequences[0].cycles: expected true or false, got the string \"true\""},
            // null is not a value (leave the field out).
-           Case{"\"timing\": 1.5", "\"timing\": null", "6:80: sequences[1].timing: null is not a value here (leave the field out for its default)"},
+           Case{"\"timing\": 1.5", "\"timing\": null",
+                "6:80: sequences[1].timing: null is not a value here (leave the field out for its default)"},
            Case{"[\"run\", \"stop\"]", "[\"run\", null]", "9:93: states[1].sequences[1]: null is not a value here"},
            // A oneof takes one member.
            Case{"{\"from_state\": \"idle\", ", "{\"from_state\": \"idle\", \"from_sequence\": \"idle\", ",
-                "11:28: transitions[0].from_sequence: only one of from_state and from_sequence may be set (\"from_state\" "
+                "11:28: transitions[0].from_sequence: only one of from_state and from_sequence may be set "
+                "(\"from_state\" "
                 "is, at line 11)"},
        }) {
     EXPECT_EQ(first_error(with(kValid, c.from, c.to)), std::string("walker.character.json:") + c.error) << c.to;
@@ -185,7 +195,8 @@ TEST(ConfigLoad, ValuesMustHaveTheFieldsType) {
 
 TEST(ConfigLoad, MalformedJsonIsReportedWhereItBreaks) {
   EXPECT_EQ(first_error(""), "walker.character.json:1:1: invalid JSON: expected a value, got the end of the file");
-  EXPECT_EQ(first_error("[]"), "walker.character.json:1:1: expected an object (a guff.config.v1.Character), got an array");
+  EXPECT_EQ(first_error("[]"),
+            "walker.character.json:1:1: expected an object (a guff.config.v1.Character), got an array");
   EXPECT_EQ(first_error("{}"),
             "walker.character.json:1:1: name: is required\n"
             "walker.character.json:1:1: mesh: is required (the .md5mesh file)\n"
@@ -196,7 +207,9 @@ TEST(ConfigLoad, MalformedJsonIsReportedWhereItBreaks) {
   // Text that is not UTF-8.
   EXPECT_EQ(first_error(with(kValid, "\"walker\"", "\"walk\xff\"")),
             "walker.character.json:2:16: name: invalid JSON: invalid UTF-8 (byte 0xFF)");
-  EXPECT_EQ(first_error(with(kValid, "\"idle.md5anim\"", "\"idle\xc0\xae" "md5anim\"")),
+  EXPECT_EQ(first_error(with(kValid, "\"idle.md5anim\"",
+                             "\"idle\xc0\xae"
+                             "md5anim\"")),
             "walker.character.json:5:35: sequences[0].anim: invalid JSON: invalid UTF-8 (byte 0xC0)");
   // Syntax errors name the field they are in.
   EXPECT_EQ(first_error(with(kValid, "\"anim\": \"run.md5anim\",", "\"anim\": \"run.md5anim\"")),
@@ -314,9 +327,10 @@ TEST(ConfigFiles, AssetsAreCheckedAgainstTheConfiguration) {
     CheckReport r = check_character(dir + "/walker.character.json");
     ASSERT_EQ(r.errors.size(), 1u);
     // Errors found with the assets point into the configuration too.
-    EXPECT_EQ(r.errors[0].located("w.json"),
-              "w.json:6:56: sequences[1].segments: has 3 values but run.md5anim has 5 keyframes: give 4 values (one per "
-              "keyframe pair) or none");
+    EXPECT_EQ(
+        r.errors[0].located("w.json"),
+        "w.json:6:56: sequences[1].segments: has 3 values but run.md5anim has 5 keyframes: give 4 values (one per "
+        "keyframe pair) or none");
     EXPECT_EQ(r.exit_code(), 1);
     const std::string json = check_report_json(r);  // guff tune check --json
     EXPECT_NE(json.find("\"line\":6,\"column\":56,"), std::string::npos) << json;

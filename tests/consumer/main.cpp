@@ -33,8 +33,8 @@ void check(bool ok, const char* what) {
 }
 
 bool finite(const guff::Transform& t) {
-  const float v[] = {t.translation.x, t.translation.y, t.translation.z, t.rotation.x, t.rotation.y, t.rotation.z,
-                     t.rotation.w};
+  const float v[] = {t.translation.x, t.translation.y, t.translation.z, t.rotation.x,
+                     t.rotation.y,    t.rotation.z,    t.rotation.w};
   for (float x : v)
     if (!std::isfinite(x)) return false;
   return true;

@@ -23,8 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       const auto nv = static_cast<int>(part.vertices.size());
       const auto nw = static_cast<long long>(part.weights.size());
       for (const auto& v : part.vertices) {
-        if (v.weight_count < 1 || v.weight_start < 0 ||
-            static_cast<long long>(v.weight_start) + v.weight_count > nw) {
+        if (v.weight_count < 1 || v.weight_start < 0 || static_cast<long long>(v.weight_start) + v.weight_count > nw) {
           __builtin_trap();
         }
       }

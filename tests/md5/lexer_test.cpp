@@ -45,18 +45,23 @@ std::vector<std::string> values(std::string_view text, bool concat = false) {
 using Strings = std::vector<std::string>;
 
 TEST(LexerTest, WhitespaceIsEveryByteUpTo0x20) {
-  EXPECT_EQ(values("a\tb\x01" "c\x0b" "d\x1f" "e\r\nf\x0c" "g"),
+  EXPECT_EQ(values("a\tb\x01"
+                   "c\x0b"
+                   "d\x1f"
+                   "e\r\nf\x0c"
+                   "g"),
             (Strings{"a", "b", "c", "d", "e", "f", "g"}));
 }
 
 TEST(LexerTest, HighBytesOutsideQuotesAreWhitespaceInsideKept) {
   // UTF-8 "é" (C3 A9) splits a bare word, as Doom's signed-char test does; in quotes it stays.
-  EXPECT_EQ(values("ab\xC3\xA9" "cd \"x\xC3\xA9y\""), (Strings{"ab", "cd", "x\xC3\xA9y"}));
+  EXPECT_EQ(values("ab\xC3\xA9"
+                   "cd \"x\xC3\xA9y\""),
+            (Strings{"ab", "cd", "x\xC3\xA9y"}));
 }
 
 TEST(LexerTest, LineCommentsAndBlockCommentsBetweenTokens) {
-  EXPECT_EQ(values("a // b c\nd /* e\n f */ g /**/ h\"s\"// x\n0/**/ 1"),
-            (Strings{"a", "d", "g", "h", "s", "0", "1"}));
+  EXPECT_EQ(values("a // b c\nd /* e\n f */ g /**/ h\"s\"// x\n0/**/ 1"), (Strings{"a", "d", "g", "h", "s", "0", "1"}));
 }
 
 TEST(LexerTest, SlashInsideANameIsNotAComment) {
@@ -65,7 +70,9 @@ TEST(LexerTest, SlashInsideANameIsNotAComment) {
 }
 
 TEST(LexerTest, LinesAndColumnsCountBytesAndCrLf) {
-  const auto t = lex("a\r\n  bc /* \n */ d\n\xC3\xA9" "e");
+  const auto t =
+      lex("a\r\n  bc /* \n */ d\n\xC3\xA9"
+          "e");
   ASSERT_EQ(t.size(), 5u);
   EXPECT_EQ(t[0].line, 1);
   EXPECT_EQ(t[0].column, 1);
@@ -78,9 +85,7 @@ TEST(LexerTest, LinesAndColumnsCountBytesAndCrLf) {
   EXPECT_EQ(t[4].kind, TokenKind::kEnd);
 }
 
-TEST(LexerTest, SlashStarSlashIsAClosedCommentAsInDoom) {
-  EXPECT_EQ(values("a /*/ b"), (Strings{"a", "b"}));
-}
+TEST(LexerTest, SlashStarSlashIsAClosedCommentAsInDoom) { EXPECT_EQ(values("a /*/ b"), (Strings{"a", "b"})); }
 
 TEST(LexerTest, TokenGluedToCommentEndIsAnError) {
   const auto t = lex("a /* x */b");
@@ -246,7 +251,7 @@ TEST(LexerTest, IntegerOverflowIsAnError) {
   EXPECT_FALSE(ok);
   int_of("4294967295", false, &ok);  // Doom reads -1 here
   EXPECT_FALSE(ok);
-  int_of("2147483648", true, &ok);   // magnitude rule: -2147483648 is refused too
+  int_of("2147483648", true, &ok);  // magnitude rule: -2147483648 is refused too
   EXPECT_FALSE(ok);
   int_of("0xffffffffffffffffff", false, &ok);
   EXPECT_FALSE(ok);
@@ -336,8 +341,7 @@ TEST(LexerReader, LexicalErrorsCarryTheExpectation) {
   const Error e = r.take_error();
   EXPECT_EQ(e.line, 2);
   EXPECT_EQ(e.column, 3);
-  EXPECT_EQ(e.message,
-            "newline inside a quoted string (strings must close on their line), expected joint name");
+  EXPECT_EQ(e.message, "newline inside a quoted string (strings must close on their line), expected joint name");
 }
 
 TEST(LexerReader, MinusThenNumberAcrossComments) {

@@ -51,8 +51,7 @@ inline ::testing::AssertionResult same_mesh(const MeshFile& a, const MeshFile& b
     }
     for (std::size_t i = 0; i < p.vertices.size(); ++i) {
       const auto &x = p.vertices[i], &y = q.vertices[i];
-      if (!same_vec(x.uv, y.uv) || x.weight_start != y.weight_start ||
-          x.weight_count != y.weight_count) {
+      if (!same_vec(x.uv, y.uv) || x.weight_start != y.weight_start || x.weight_count != y.weight_count) {
         return fail(at + "vertex " + std::to_string(i) + " differs");
       }
     }
@@ -94,8 +93,7 @@ inline ::testing::AssertionResult same_anim(const AnimFile& a, const AnimFile& b
   }
   if (a.components.size() != b.components.size()) return fail("component count differs");
   for (std::size_t i = 0; i < a.components.size(); ++i) {
-    if (!same(a.components[i], b.components[i]))
-      return fail("component " + std::to_string(i) + " differs");
+    if (!same(a.components[i], b.components[i])) return fail("component " + std::to_string(i) + " differs");
   }
   return ::testing::AssertionSuccess();
 }
@@ -120,8 +118,7 @@ inline std::string strip_line_comments(std::string_view text) {
 
 // Replaces each run of whitespace outside quoted strings by `sep` (`\n` runs by `nl_sep` when it
 // is given). Text must have no comments (see strip_line_comments).
-inline std::string replace_separators(std::string_view text, std::string_view sep,
-                                      const char* nl_sep = nullptr) {
+inline std::string replace_separators(std::string_view text, std::string_view sep, const char* nl_sep = nullptr) {
   std::string out;
   bool in_string = false;
   for (std::size_t i = 0; i < text.size();) {

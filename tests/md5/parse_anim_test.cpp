@@ -19,30 +19,30 @@ using test::replace_once;
 // Line numbers below refer to this text. root animates Tx Ty (flags 3) from component 0,
 // child Qx Qz (flags 40) from component 2.
 const std::string kAnim =
-    "MD5Version 10\n"                  // 1
-    "commandline \"x\"\n"              // 2
-    "numFrames 2\n"                    // 3
-    "numJoints 2\n"                    // 4
-    "frameRate 24\n"                   // 5
-    "numAnimatedComponents 4\n"        // 6
-    "hierarchy {\n"                    // 7
-    "\"root\" -1 3 0\n"                // 8
-    "\"child\" 0 40 2\n"               // 9
-    "}\n"                              // 10
-    "bounds {\n"                       // 11
-    "( -1 -1 -1 ) ( 1 1 1 )\n"         // 12
-    "( -2 -2 -2 ) ( 2 2 2 )\n"         // 13
-    "}\n"                              // 14
-    "baseframe {\n"                    // 15
-    "( 0 0 0 ) ( 0 0 0 )\n"            // 16
-    "( 1 0 0 ) ( 0 0.5 0 )\n"          // 17
-    "}\n"                              // 18
-    "frame 0 {\n"                      // 19
-    "1 2 3 4\n"                        // 20
-    "}\n"                              // 21
-    "frame 1 {\n"                      // 22
-    "5 6 7 8\n"                        // 23
-    "}\n";                             // 24
+    "MD5Version 10\n"            // 1
+    "commandline \"x\"\n"        // 2
+    "numFrames 2\n"              // 3
+    "numJoints 2\n"              // 4
+    "frameRate 24\n"             // 5
+    "numAnimatedComponents 4\n"  // 6
+    "hierarchy {\n"              // 7
+    "\"root\" -1 3 0\n"          // 8
+    "\"child\" 0 40 2\n"         // 9
+    "}\n"                        // 10
+    "bounds {\n"                 // 11
+    "( -1 -1 -1 ) ( 1 1 1 )\n"   // 12
+    "( -2 -2 -2 ) ( 2 2 2 )\n"   // 13
+    "}\n"                        // 14
+    "baseframe {\n"              // 15
+    "( 0 0 0 ) ( 0 0 0 )\n"      // 16
+    "( 1 0 0 ) ( 0 0.5 0 )\n"    // 17
+    "}\n"                        // 18
+    "frame 0 {\n"                // 19
+    "1 2 3 4\n"                  // 20
+    "}\n"                        // 21
+    "frame 1 {\n"                // 22
+    "5 6 7 8\n"                  // 23
+    "}\n";                       // 24
 
 Result<AnimFile> parse(const std::string& text) { return parse_anim(text, "t.md5anim"); }
 
@@ -88,8 +88,7 @@ TEST(Md5AnimParse, FrameNumberMustEqualIndex) {
 
 TEST(Md5AnimParse, MissingFrame) {
   const std::string cut = kAnim.substr(0, kAnim.find("frame 1"));
-  GUFF_EXPECT_MD5_ERROR(parse(cut), 22, 1,
-                        "unexpected end of file, expected 'frame' (frame 1 of 2)");
+  GUFF_EXPECT_MD5_ERROR(parse(cut), 22, 1, "unexpected end of file, expected 'frame' (frame 1 of 2)");
   GUFF_EXPECT_MD5_ERROR(parse(cut + "bounds"), 22, 1, "expected 'frame', found 'bounds' (frame 1 of 2)");
 }
 
@@ -107,20 +106,15 @@ TEST(Md5AnimParse, HeaderChecks) {
                         "expected 'commandline' after the version");
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numFrames 2", "numFrames 0")), 3, 11,
                         "numFrames 0 is not allowed (must be >= 1)");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numJoints 2", "numJoints 0")), 4, 11,
-                        "numJoints 0 is not allowed");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "frameRate 24", "frameRate 0")), 5, 11,
-                        "frameRate 0 must be > 0");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "frameRate 24", "frameRate -3")), 5, 11,
-                        "frameRate -3 must be > 0");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numJoints 2", "numJoints 0")), 4, 11, "numJoints 0 is not allowed");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "frameRate 24", "frameRate 0")), 5, 11, "frameRate 0 must be > 0");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "frameRate 24", "frameRate -3")), 5, 11, "frameRate -3 must be > 0");
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "frameRate 24", "frameRate 24.0")), 5, 11,
                         "expected integer frame rate after 'frameRate', found number '24.0'");
-  GUFF_EXPECT_MD5_ERROR(
-      parse(replace_once(kAnim, "numAnimatedComponents 4", "numAnimatedComponents 13")), 6, 23,
-      "numAnimatedComponents 13 is not in 0..12");
-  GUFF_EXPECT_MD5_ERROR(
-      parse(replace_once(kAnim, "numAnimatedComponents 4", "numAnimatedComponents -1")), 6, 23,
-      "numAnimatedComponents -1 is not in 0..12");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numAnimatedComponents 4", "numAnimatedComponents 13")), 6, 23,
+                        "numAnimatedComponents 13 is not in 0..12");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "numAnimatedComponents 4", "numAnimatedComponents -1")), 6, 23,
+                        "numAnimatedComponents -1 is not in 0..12");
 }
 
 TEST(Md5AnimParse, SectionOrderIsFixed) {
@@ -130,17 +124,14 @@ TEST(Md5AnimParse, SectionOrderIsFixed) {
   swapped = replace_once(swapped, bounds, "@B@");
   swapped = replace_once(swapped, base, bounds);
   swapped = replace_once(swapped, "@B@", base);
-  GUFF_EXPECT_MD5_ERROR(parse(swapped), 11, 1,
-                        "expected 'bounds' after the hierarchy, found 'baseframe'");
+  GUFF_EXPECT_MD5_ERROR(parse(swapped), 11, 1, "expected 'bounds' after the hierarchy, found 'baseframe'");
 }
 
 TEST(Md5AnimParse, HierarchyParents) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0", "\"child\" 1")), 9, 9,
                         "parent 1 of joint 1 must be an earlier joint");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0", "\"child\" -1")), 9, 9,
-                        "only joint 0 may be a root");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"root\" -1", "\"root\" 0")), 8, 8,
-                        "joint 0 must be the root");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0", "\"child\" -1")), 9, 9, "only joint 0 may be a root");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"root\" -1", "\"root\" 0")), 8, 8, "joint 0 must be the root");
   const auto r = parse(replace_once(kAnim, "\"root\" -1", "\"root\" -2"));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->hierarchy[0].parent, -1);
@@ -155,8 +146,7 @@ TEST(Md5AnimParse, FlagsAndComponentRanges) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0 40 2", "\"child\" 0 40 3")), 9, 14,
                         "joint 1: components 3..4 (flags 40) are outside the frame's "
                         "numAnimatedComponents 4");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0 40 2", "\"child\" 0 40 -1")), 9,
-                        14, "components -1..0");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0 40 2", "\"child\" 0 40 -1")), 9, 14, "components -1..0");
   // Flags 0: start unused but still within Doom's check.
   auto r = parse(replace_once(kAnim, "\"child\" 0 40 2", "\"child\" 0 0 3"));
   EXPECT_TRUE(r.ok());
@@ -212,8 +202,8 @@ TEST(Md5AnimParse, BoundsAndBaseframeCounts) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "( 1 0 0 ) ( 0 0.5 0 )\n",
                                            "( 1 0 0 ) ( 0 0.5 0 )\n( 1 0 0 ) ( 0 0.5 0 )\n")),
                         18, 1, "expected '}' after the last baseframe joint (numJoints is 2)");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "( 1 0 0 ) ( 0 0.5 0 )", "( 1 0 0 ) ( 0 0.5 )")),
-                        17, 19, "expected number in baseframe orientation, found ')'");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "( 1 0 0 ) ( 0 0.5 0 )", "( 1 0 0 ) ( 0 0.5 )")), 17, 19,
+                        "expected number in baseframe orientation, found ')'");
 }
 
 TEST(Md5AnimParse, NumbersInFrames) {
@@ -229,9 +219,7 @@ TEST(Md5AnimParse, NumbersInFrames) {
                         "number 1e39 is out of the float range");
 }
 
-TEST(Md5AnimParse, TrailingTextIsNotRead) {
-  EXPECT_TRUE(parse(kAnim + "frame 2 { garbage \"\n").ok());
-}
+TEST(Md5AnimParse, TrailingTextIsNotRead) { EXPECT_TRUE(parse(kAnim + "frame 2 { garbage \"\n").ok()); }
 
 // ---- check_compatible --------------------------------------------------------------------------
 
@@ -247,8 +235,7 @@ AnimFile anim_with(std::initializer_list<std::pair<const char*, int>> joints) {
 }
 
 TEST(Md5Compatible, MatchingHierarchies) {
-  EXPECT_EQ(check_compatible(mesh_with({{"a", -1}, {"b", 0}}), anim_with({{"a", -1}, {"b", 0}})),
-            "");
+  EXPECT_EQ(check_compatible(mesh_with({{"a", -1}, {"b", 0}}), anim_with({{"a", -1}, {"b", 0}})), "");
 }
 
 TEST(Md5Compatible, JointCount) {
@@ -257,18 +244,14 @@ TEST(Md5Compatible, JointCount) {
 }
 
 TEST(Md5Compatible, NamesInOrderCaseSensitive) {
-  EXPECT_EQ(check_compatible(mesh_with({{"a", -1}, {"neck", 0}}),
-                             anim_with({{"a", -1}, {"neck2", 0}})),
+  EXPECT_EQ(check_compatible(mesh_with({{"a", -1}, {"neck", 0}}), anim_with({{"a", -1}, {"neck2", 0}})),
             "joint 1: anim names it \"neck2\" but mesh names it \"neck\"");
-  EXPECT_NE(check_compatible(mesh_with({{"a", -1}, {"Neck", 0}}), anim_with({{"a", -1}, {"neck", 0}})),
-            "");
-  EXPECT_NE(check_compatible(mesh_with({{"a", -1}, {"b", 0}}), anim_with({{"b", -1}, {"a", 0}})),
-            "");
+  EXPECT_NE(check_compatible(mesh_with({{"a", -1}, {"Neck", 0}}), anim_with({{"a", -1}, {"neck", 0}})), "");
+  EXPECT_NE(check_compatible(mesh_with({{"a", -1}, {"b", 0}}), anim_with({{"b", -1}, {"a", 0}})), "");
 }
 
 TEST(Md5Compatible, Parents) {
-  EXPECT_EQ(check_compatible(mesh_with({{"a", -1}, {"b", 0}, {"c", 1}}),
-                             anim_with({{"a", -1}, {"b", 0}, {"c", 0}})),
+  EXPECT_EQ(check_compatible(mesh_with({{"a", -1}, {"b", 0}, {"c", 1}}), anim_with({{"a", -1}, {"b", 0}, {"c", 0}})),
             "joint 2 (\"c\"): anim parent is 0 but mesh parent is 1");
 }
 

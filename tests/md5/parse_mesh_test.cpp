@@ -17,27 +17,27 @@ using test::replace_once;
 
 // Line numbers below refer to this text.
 const std::string kMesh =
-    "MD5Version 10\n"                        // 1
-    "commandline \"\"\n"                     // 2
-    "numJoints 2\n"                          // 3
-    "numMeshes 1\n"                          // 4
-    "joints {\n"                             // 5
-    "\"root\" -1 ( 0 0 0 ) ( 0 0 0 )\n"      // 6
-    "\"child\" 0 ( 1 2 3 ) ( 0.5 0 0 )\n"    // 7
-    "}\n"                                    // 8
-    "mesh {\n"                               // 9
-    "shader \"skin\"\n"                      // 10
-    "numverts 3\n"                           // 11
-    "vert 0 ( 0 0 ) 0 1\n"                   // 12
-    "vert 1 ( 1 0 ) 1 1\n"                   // 13
-    "vert 2 ( 0 1 ) 2 1\n"                   // 14
-    "numtris 1\n"                            // 15
-    "tri 0 0 1 2\n"                          // 16
-    "numweights 3\n"                         // 17
-    "weight 0 0 1 ( 0 0 0 )\n"               // 18
-    "weight 1 1 1 ( 1 0 0 )\n"               // 19
-    "weight 2 1 0.5 ( 0 1 0 )\n"             // 20
-    "}\n";                                   // 21
+    "MD5Version 10\n"                      // 1
+    "commandline \"\"\n"                   // 2
+    "numJoints 2\n"                        // 3
+    "numMeshes 1\n"                        // 4
+    "joints {\n"                           // 5
+    "\"root\" -1 ( 0 0 0 ) ( 0 0 0 )\n"    // 6
+    "\"child\" 0 ( 1 2 3 ) ( 0.5 0 0 )\n"  // 7
+    "}\n"                                  // 8
+    "mesh {\n"                             // 9
+    "shader \"skin\"\n"                    // 10
+    "numverts 3\n"                         // 11
+    "vert 0 ( 0 0 ) 0 1\n"                 // 12
+    "vert 1 ( 1 0 ) 1 1\n"                 // 13
+    "vert 2 ( 0 1 ) 2 1\n"                 // 14
+    "numtris 1\n"                          // 15
+    "tri 0 0 1 2\n"                        // 16
+    "numweights 3\n"                       // 17
+    "weight 0 0 1 ( 0 0 0 )\n"             // 18
+    "weight 1 1 1 ( 1 0 0 )\n"             // 19
+    "weight 2 1 0.5 ( 0 1 0 )\n"           // 20
+    "}\n";                                 // 21
 
 Result<MeshFile> parse(const std::string& text) { return parse_mesh(text, "t.md5mesh"); }
 
@@ -95,10 +95,9 @@ TEST(Md5MeshParse, OptionalNameLine) {
 }
 
 TEST(Md5MeshParse, ZeroMeshesAndEmptyMeshes) {
-  auto r = parse(kMesh.substr(0, kMesh.find("mesh {")) );
+  auto r = parse(kMesh.substr(0, kMesh.find("mesh {")));
   EXPECT_FALSE(r.ok());  // numMeshes 1 but no block
-  const std::string none = replace_once(kMesh.substr(0, kMesh.find("mesh {")), "numMeshes 1",
-                                        "numMeshes 0");
+  const std::string none = replace_once(kMesh.substr(0, kMesh.find("mesh {")), "numMeshes 1", "numMeshes 0");
   r = parse(none);
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   EXPECT_TRUE(r->meshes.empty());
@@ -137,10 +136,8 @@ TEST(Md5MeshParse, IntegerOverflowIsAnError) {
 TEST(Md5MeshParse, JointParentChecks) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\" 0", "\"child\" 1")), 7, 9,
                         "parent 1 of joint 1 must be an earlier joint (0..0)");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\" 0", "\"child\" -1")), 7, 9,
-                        "only joint 0 may be a root");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"root\" -1", "\"root\" 0")), 6, 8,
-                        "joint 0 must be the root");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\" 0", "\"child\" -1")), 7, 9, "only joint 0 may be a root");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"root\" -1", "\"root\" 0")), 6, 8, "joint 0 must be the root");
   // Any negative parent is a root and is stored as -1.
   const auto r = parse(replace_once(kMesh, "\"root\" -1", "\"root\" -7"));
   ASSERT_TRUE(r.ok());
@@ -150,8 +147,7 @@ TEST(Md5MeshParse, JointParentChecks) {
 TEST(Md5MeshParse, NumJointsMustBePositive) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numJoints 2", "numJoints 0")), 3, 11,
                         "numJoints 0 is not allowed (must be >= 1)");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numMeshes 1", "numMeshes -1")), 4, 11,
-                        "numMeshes -1 is negative");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numMeshes 1", "numMeshes -1")), 4, 11, "numMeshes -1 is negative");
 }
 
 TEST(Md5MeshParse, JointCountMustMatchLines) {
@@ -171,15 +167,15 @@ TEST(Md5MeshParse, PerLineIndexMustEqualPosition) {
 }
 
 TEST(Md5MeshParse, VertexNeedsAWeight) {
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "vert 2 ( 0 1 ) 2 1", "vert 2 ( 0 1 ) 2 0")), 14,
-                        18, "vertex 2 has weight count 0");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "vert 2 ( 0 1 ) 2 1", "vert 2 ( 0 1 ) -1 1")),
-                        14, 16, "vertex 2: first weight index -1 is negative");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "vert 2 ( 0 1 ) 2 1", "vert 2 ( 0 1 ) 2 0")), 14, 18,
+                        "vertex 2 has weight count 0");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "vert 2 ( 0 1 ) 2 1", "vert 2 ( 0 1 ) -1 1")), 14, 16,
+                        "vertex 2: first weight index -1 is negative");
 }
 
 TEST(Md5MeshParse, WeightRangeMustFit) {
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "vert 2 ( 0 1 ) 2 1", "vert 2 ( 0 1 ) 2 2")), 14,
-                        16, "vertex 2: weights 2..3 are out of range (mesh has 3 weights");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "vert 2 ( 0 1 ) 2 1", "vert 2 ( 0 1 ) 2 2")), 14, 16,
+                        "vertex 2: weights 2..3 are out of range (mesh has 3 weights");
 }
 
 TEST(Md5MeshParse, TriangleIndicesInRange) {
@@ -219,8 +215,8 @@ TEST(Md5MeshParse, HugeCountsFailBeforeAllocating) {
                         "numverts 2000000000 is more than the rest of the file can hold");
   GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numtris 1", "numtris 1000000000")), 15, 9,
                         "numtris 1000000000 is more than the rest of the file can hold");
-  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numweights 3", "numweights 2147483647")), 17,
-                        12, "numweights 2147483647 is more than the rest of the file can hold");
+  GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numweights 3", "numweights 2147483647")), 17, 12,
+                        "numweights 2147483647 is more than the rest of the file can hold");
   GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numJoints 2", "numJoints 1000000000")), 3, 11,
                         "numJoints 1000000000 is more than the rest of the file can hold");
   GUFF_EXPECT_MD5_ERROR(parse_counted(replace_once(kMesh, "numMeshes 1", "numMeshes 100000")), 4, 11,
@@ -239,8 +235,7 @@ TEST(Md5MeshParse, FloatsOutOfRangeAndNonNumbers) {
                         "float exceptions such as 1.#INF");
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "( 1 2 3 )", "( 1 nan 3 )")), 7, 15,
                         "expected number in joint position, found 'nan'");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "( 1 2 3 )", "( 1 inf 3 )")), 7, 15,
-                        "found 'inf'");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "( 1 2 3 )", "( 1 inf 3 )")), 7, 15, "found 'inf'");
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "( 1 2 3 )", "( 1 +2 3 )")), 7, 15,
                         "expected number in joint position, found '+'");
 }
@@ -265,8 +260,8 @@ TEST(Md5MeshParse, NegativeZeroAndSeparateMinus) {
 }
 
 TEST(Md5MeshParse, OctalHexAndSuffixes) {
-  const auto r = parse(replace_once(replace_once(kMesh, "( 1 2 3 )", "( 010 0x10 1.5f )"),
-                                    "numverts 3", "numverts 03"));
+  const auto r =
+      parse(replace_once(replace_once(kMesh, "( 1 2 3 )", "( 010 0x10 1.5f )"), "numverts 3", "numverts 03"));
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   EXPECT_EQ(r->joints[1].position, Vec3(8, 16, 1.5f));
   // "08" is the two numbers 0 and 8: one number too many inside the vector.
@@ -287,16 +282,14 @@ TEST(Md5MeshParse, StringsAndKeywords) {
   r = parse(replace_once(kMesh, "\"child\"", "\"ch\xC3\xA9\""));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->joints[1].name, "ch\xC3\xA9");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\"", "\"child")), 7, 1,
-                        "newline inside a quoted string");
+  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\"", "\"child")), 7, 1, "newline inside a quoted string");
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\"", "12")), 7, 1,
                         "expected joint name, found number '12' (joint 1 of 2)");
 }
 
 TEST(Md5MeshParse, EndOfFileMessages) {
   const std::string cut = kMesh.substr(0, kMesh.find("( 0 1 ) 2 1"));
-  GUFF_EXPECT_MD5_ERROR(parse(cut), 14, 8,
-                        "unexpected end of file, expected '(' before the texture coordinates");
+  GUFF_EXPECT_MD5_ERROR(parse(cut), 14, 8, "unexpected end of file, expected '(' before the texture coordinates");
   GUFF_EXPECT_MD5_ERROR(parse(cut + "/* open comment"), 14, 23,
                         "unexpected end of file inside an unterminated /* comment");
   GUFF_EXPECT_MD5_ERROR(parse(""), 1, 1, "unexpected end of file, expected 'MD5Version'");
@@ -310,9 +303,7 @@ TEST(Md5MeshParse, EmbeddedNulEndsTheFile) {
   EXPECT_TRUE(r.ok());
 }
 
-TEST(Md5MeshParse, TrailingTextIsNotRead) {
-  EXPECT_TRUE(parse(kMesh + "\"unterminated garbage\n").ok());
-}
+TEST(Md5MeshParse, TrailingTextIsNotRead) { EXPECT_TRUE(parse(kMesh + "\"unterminated garbage\n").ok()); }
 
 TEST(Md5MeshParse, CommentGluedTokenIsRejected) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numtris 1", "/* x */numtris 1")), 15, 8,

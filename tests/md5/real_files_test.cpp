@@ -21,8 +21,7 @@ TEST(Md5RealFiles, SimpleCube) {
   GUFF_REQUIRE_MD5_DATA();
   const auto r = load_mesh(data("SimpleCube.md5mesh"));
   ASSERT_TRUE(r.ok()) << r.error().to_string();
-  EXPECT_EQ(r->commandline,
-            "mesh models/code/code.ma -dest models/code/code.md5mesh -game blackrose -game sw");
+  EXPECT_EQ(r->commandline, "mesh models/code/code.ma -dest models/code/code.md5mesh -game blackrose -game sw");
   ASSERT_EQ(r->joints.size(), 3u);
   EXPECT_EQ(r->joints[0].name, "origin");
   EXPECT_EQ(r->joints[1].name, "root");
@@ -49,12 +48,11 @@ TEST(Md5RealFiles, BobMesh) {
   const auto r = load_mesh(data("Bob.md5mesh"));
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   EXPECT_EQ(r->commandline, "");
-  const char* names[] = {"origin", "sheath", "sword", "pubis", "pelvis", "spine", "neck",
-                         "head", "upperarm.L", "forearm.L", "wrist.L", "thumb.L", "thm_end.L",
-                         "fingers.L", "fingerstip.L", "lamp", "upperarm.R", "forearm.R",
-                         "wrist.R", "thumb.R", "thm_end.R", "fingers.R", "fingerstip.R",
-                         "thigh.R", "shin.R", "ankle.R", "toe.R", "tiptoe.R", "thigh.L",
-                         "shin.L", "ankle.L", "toe.L", "tiptoe.L"};
+  const char* names[] = {"origin",       "sheath",       "sword",      "pubis",     "pelvis",  "spine",     "neck",
+                         "head",         "upperarm.L",   "forearm.L",  "wrist.L",   "thumb.L", "thm_end.L", "fingers.L",
+                         "fingerstip.L", "lamp",         "upperarm.R", "forearm.R", "wrist.R", "thumb.R",   "thm_end.R",
+                         "fingers.R",    "fingerstip.R", "thigh.R",    "shin.R",    "ankle.R", "toe.R",     "tiptoe.R",
+                         "thigh.L",      "shin.L",       "ankle.L",    "toe.L",     "tiptoe.L"};
   ASSERT_EQ(r->joints.size(), 33u);
   for (std::size_t i = 0; i < 33; ++i) {
     EXPECT_EQ(r->joints[i].name, names[i]);
@@ -65,13 +63,14 @@ TEST(Md5RealFiles, BobMesh) {
   EXPECT_TRUE(std::signbit(r->joints[0].position.x));
   EXPECT_EQ(r->joints[0].position.y, 0.016430f);
 
-  struct Expect { const char* shader; std::size_t v, t, w; int max_weights; };
-  const Expect expect[] = {{"guard1_body.png", 494, 628, 867, 4},
-                           {"guard1_face.png", 110, 177, 220, 2},
-                           {"guard1_helmet.png", 80, 78, 80, 1},
-                           {"iron_grill.png", 18, 16, 18, 1},
-                           {"round_grill.png", 38, 22, 38, 1},
-                           {"guard1_body.png", 135, 106, 135, 1}};
+  struct Expect {
+    const char* shader;
+    std::size_t v, t, w;
+    int max_weights;
+  };
+  const Expect expect[] = {{"guard1_body.png", 494, 628, 867, 4}, {"guard1_face.png", 110, 177, 220, 2},
+                           {"guard1_helmet.png", 80, 78, 80, 1},  {"iron_grill.png", 18, 16, 18, 1},
+                           {"round_grill.png", 38, 22, 38, 1},    {"guard1_body.png", 135, 106, 135, 1}};
   ASSERT_EQ(r->meshes.size(), 6u);
   std::size_t tv = 0, tt = 0, tw = 0;
   for (std::size_t m = 0; m < 6; ++m) {
@@ -122,8 +121,8 @@ TEST(Md5RealFiles, BobAnim) {
   EXPECT_EQ(r->frame(0)[6 + 4], -0.133633f);
   EXPECT_EQ(r->frame(0)[6 + 5], -0.852233f);
   // 2541 "-0.000000" in the file: at least some come out as negative zeros.
-  const auto negative_zeros = std::count_if(r->components.begin(), r->components.end(),
-                                            [](float f) { return f == 0.0f && std::signbit(f); });
+  const auto negative_zeros =
+      std::count_if(r->components.begin(), r->components.end(), [](float f) { return f == 0.0f && std::signbit(f); });
   EXPECT_GT(negative_zeros, 0);
 }
 
@@ -138,8 +137,7 @@ TEST(Md5RealFiles, BobMeshAndAnimAreCompatible) {
   EXPECT_EQ(check_compatible(*cube, *anim), "anim has 33 joints but mesh has 3");
   MeshFile renamed = *mesh;
   renamed.joints[6].name = "neck2";
-  EXPECT_EQ(check_compatible(renamed, *anim),
-            "joint 6: anim names it \"neck\" but mesh names it \"neck2\"");
+  EXPECT_EQ(check_compatible(renamed, *anim), "joint 6: anim names it \"neck\" but mesh names it \"neck2\"");
 }
 
 TEST(Md5RealFiles, BoarMan) {
@@ -172,10 +170,14 @@ TEST(Md5RealFiles, BoarMan) {
 // reason for each are in the README table.
 TEST(Md5RealFiles, InvalidFilesAreRejected) {
   GUFF_REQUIRE_MD5_DATA();
-  struct Case { const char* file; int line; int column; const char* fragment; };
+  struct Case {
+    const char* file;
+    int line;
+    int column;
+    const char* fragment;
+  };
   const Case cases[] = {
-      {"InvalidBoneIndex.md5mesh", 23, 10,
-       "weight 0: joint index 999 is out of range (mesh has 1 joint)"},
+      {"InvalidBoneIndex.md5mesh", 23, 10, "weight 0: joint index 999 is out of range (mesh has 1 joint)"},
       {"OverflowingTriangleIndex.md5mesh", 18, 5, "integer 4294967295 is out of range"},
       {"OverflowingVertexIndex.md5mesh", 15, 6, "integer 4294967295 is out of range"},
       {"OverflowingWeightIndex.md5mesh", 21, 8, "integer 4294967295 is out of range"},
@@ -202,13 +204,13 @@ TEST(Md5RealFiles, CameraFileIsNotAMeshOrAnAnim) {
   ASSERT_FALSE(m.ok());
   EXPECT_EQ(m.error().file, path);
   EXPECT_EQ(m.error().line, 4);
-  EXPECT_NE(m.error().message.find("expected 'numJoints' after the commandline, found 'numFrames'"),
-            std::string::npos) << m.error().to_string();
+  EXPECT_NE(m.error().message.find("expected 'numJoints' after the commandline, found 'numFrames'"), std::string::npos)
+      << m.error().to_string();
   const auto a = load_anim(path);
   ASSERT_FALSE(a.ok());
   EXPECT_EQ(a.error().line, 5);
-  EXPECT_NE(a.error().message.find("expected 'numJoints' after numFrames, found 'frameRate'"),
-            std::string::npos) << a.error().to_string();
+  EXPECT_NE(a.error().message.find("expected 'numJoints' after numFrames, found 'frameRate'"), std::string::npos)
+      << a.error().to_string();
 }
 
 // Every invalid/ file, whatever its kind, is refused by both parsers (none is a valid anim).
@@ -236,8 +238,7 @@ TEST(Md5RealFiles, EveryInvalidFileFailsBothParsers) {
 // The fuzz seeds in tests/fuzz/corpus are meant to be valid files (so mutations start from deep
 // inside the grammar). Found through this file's own path, which CMake passes in full.
 TEST(Md5FuzzSeeds, AllParse) {
-  const std::filesystem::path corpus =
-      std::filesystem::path(GUFF_SOURCE_DIR) / "tests" / "fuzz" / "corpus";
+  const std::filesystem::path corpus = std::filesystem::path(GUFF_SOURCE_DIR) / "tests" / "fuzz" / "corpus";
   if (!std::filesystem::is_directory(corpus)) GTEST_SKIP() << "no " << corpus;
   int files = 0;
   for (const char* kind : {"mesh", "anim"}) {

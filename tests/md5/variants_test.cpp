@@ -31,9 +31,7 @@ const Variant kVariants[] = {
     {"block comment between every token",
      [](const std::string& t) { return replace_separators(strip_line_comments(t), " /* x */ "); }},
     {"block comments spanning lines",
-     [](const std::string& t) {
-       return replace_separators(strip_line_comments(t), " ", " /* a\n b */\n");
-     }},
+     [](const std::string& t) { return replace_separators(strip_line_comments(t), " ", " /* a\n b */\n"); }},
     {"line comment after every line", [](const std::string& t) { return replace_all(t, "\n", " // c\n"); }},
     {"tabs", [](const std::string& t) { return replace_separators(strip_line_comments(t), "\t", "\n\t"); }},
     {"control bytes and UTF-8 between tokens",
@@ -156,28 +154,27 @@ void check_truncations(const std::string& text, std::size_t step, Parse parse, S
 TEST(Md5Variants, TruncatedSimpleCubeAtEveryByte) {
   GUFF_REQUIRE_MD5_DATA();
   const std::string text = guff::test::read_file(data("SimpleCube.md5mesh"));
-  check_truncations(text, 1, [](std::string_view t) { return parse_mesh(t, "cube"); },
-                    test::same_mesh);
+  check_truncations(
+      text, 1, [](std::string_view t) { return parse_mesh(t, "cube"); }, test::same_mesh);
 }
 
 TEST(Md5Variants, TruncatedBobMeshEvery37Bytes) {
   GUFF_REQUIRE_MD5_DATA();
   const std::string text = guff::test::read_file(data("Bob.md5mesh"));
-  check_truncations(text, 37, [](std::string_view t) { return parse_mesh(t, "bob"); },
-                    test::same_mesh);
+  check_truncations(
+      text, 37, [](std::string_view t) { return parse_mesh(t, "bob"); }, test::same_mesh);
 }
 
 TEST(Md5Variants, TruncatedBobAnimEvery997Bytes) {
   GUFF_REQUIRE_MD5_DATA();
   const std::string text = guff::test::read_file(data("Bob.md5anim"));
-  check_truncations(text, 997, [](std::string_view t) { return parse_anim(t, "bob"); },
-                    test::same_anim);
+  check_truncations(
+      text, 997, [](std::string_view t) { return parse_anim(t, "bob"); }, test::same_anim);
 }
 
 TEST(Md5Variants, TruncatedOneLineAnimEndsWithEndOfFileMessages) {
   GUFF_REQUIRE_MD5_DATA();
-  const std::string text =
-      replace_separators(strip_line_comments(guff::test::read_file(data("Bob.md5anim"))), " ");
+  const std::string text = replace_separators(strip_line_comments(guff::test::read_file(data("Bob.md5anim"))), " ");
   // Cuts at token boundaries (just before a space) end in "unexpected end of file" once the
   // cut is far enough from the header that the counts still fit in the text that is left.
   int checked = 0;
@@ -187,8 +184,7 @@ TEST(Md5Variants, TruncatedOneLineAnimEndsWithEndOfFileMessages) {
     ASSERT_FALSE(r.ok());
     EXPECT_EQ(r.error().line, 1);
     EXPECT_EQ(r.error().column, static_cast<int>(n) + 1);
-    EXPECT_NE(r.error().message.find("unexpected end of file, expected"), std::string::npos)
-        << r.error().to_string();
+    EXPECT_NE(r.error().message.find("unexpected end of file, expected"), std::string::npos) << r.error().to_string();
     ++checked;
   }
   EXPECT_GT(checked, 50);

@@ -65,7 +65,8 @@ TEST(E2eCli, SpawnEventWatchSnapshotLoad) {
   // A watch that is already running sees the event take effect: started first, the event sent once
   // it prints frames, stopped once a frame shows the attack (or after the 60 s hang guard).
   const std::string watched = temp_dir("cli") + "/watch.jsonl";
-  const pid_t watcher = start_guff({"watch", "--json", "--fps", "30", "--ids", "13", "--server", server.address()}, watched);
+  const pid_t watcher =
+      start_guff({"watch", "--json", "--fps", "30", "--ids", "13", "--server", server.address()}, watched);
   ASSERT_GT(watcher, 0);
   const auto watched_text = [&] {
     std::ifstream in(watched, std::ios::binary);
@@ -76,7 +77,8 @@ TEST(E2eCli, SpawnEventWatchSnapshotLoad) {
   EXPECT_TRUE(wait_until([&] {
     const std::string text = watched_text();
     return text.find("\"state\": \"attack\"") != std::string::npos && watch_marks(text).size() >= 20;
-  })) << "no attacking frame in 60 s:\n" << watched_text();
+  })) << "no attacking frame in 60 s:\n"
+      << watched_text();
   kill(watcher, SIGTERM);  // watch has no bound here: it runs until it is stopped
   int status = 0;
   ASSERT_EQ(waitpid(watcher, &status, 0), watcher);
@@ -98,11 +100,14 @@ TEST(E2eCli, SpawnEventWatchSnapshotLoad) {
   EXPECT_NE(out.find("\"id\": 13"), std::string::npos) << out;
   ASSERT_EQ(run_command(guff + "snapshot --json" + at, &out, &err), 0) << err;
   EXPECT_NE(out.find("\"id\": 13"), std::string::npos);
-  ASSERT_EQ(run_command(guff + "load --json --clients 2 --characters 4 --fps 30 --seconds 1" + at, &out, &err), 0) << err;
-  for (const char* key : {"\"frames_per_second\"", "\"drops\": 0", "\"errors\": 0", "\"bytes_per_second\"", "\"p99\"", "\"max\""})
+  ASSERT_EQ(run_command(guff + "load --json --clients 2 --characters 4 --fps 30 --seconds 1" + at, &out, &err), 0)
+      << err;
+  for (const char* key :
+       {"\"frames_per_second\"", "\"drops\": 0", "\"errors\": 0", "\"bytes_per_second\"", "\"p99\"", "\"max\""})
     EXPECT_NE(out.find(key), std::string::npos) << key << " in " << out;
   // --watch K: each client watches K of the server's characters; the summary says what arrived.
-  ASSERT_EQ(run_command(guff + "load --json --clients 3 --watch 4 --fps 30 --seconds 1 --timeout 5" + at, &out, &err), 0)
+  ASSERT_EQ(run_command(guff + "load --json --clients 3 --watch 4 --fps 30 --seconds 1 --timeout 5" + at, &out, &err),
+            0)
       << err;
   for (const char* key : {"\"watch\": 4", "\"errors\": 0", "\"bytes_per_character_frame\"", "\"client_fps\"",
                           "\"server\": {\"characters\": 13"})

@@ -81,7 +81,8 @@ TEST(GuffdConfig, ErrorsNameFileLineColumnAndKey) {
   EXPECT_EQ(error_of("{\n  \"tick_rate\": 30,\n  \"tick-rate\": 5\n}"),
             "guffd.json:3:3: unknown key \"tick-rate\" (did you mean \"tick_rate\"?)");
   EXPECT_EQ(error_of("{\"colour\": 1}"), "guffd.json:1:2: unknown key \"colour\"");
-  EXPECT_EQ(error_of("{\"tick_rate\": \"60\"}"), "guffd.json:1:15: tick_rate: expected a number, got the string \"60\"");
+  EXPECT_EQ(error_of("{\"tick_rate\": \"60\"}"),
+            "guffd.json:1:15: tick_rate: expected a number, got the string \"60\"");
   EXPECT_EQ(error_of("{\"tick_rate\": 0}"), "guffd.json:1:15: tick_rate: must be in [1, 1000], got 0");
   EXPECT_EQ(error_of("{\"max_fps\": 1e9}"), "guffd.json:1:13: max_fps: must be in [1, 1000], got 1000000000");
   EXPECT_EQ(error_of("{\"max_streams\": 2.5}"), "guffd.json:1:17: max_streams: expected an integer, got 2.5");
@@ -92,14 +93,16 @@ TEST(GuffdConfig, ErrorsNameFileLineColumnAndKey) {
   EXPECT_EQ(error_of("{\"demo\": \"yes\"}"), "guffd.json:1:10: demo: expected true or false, got the string \"yes\"");
   EXPECT_EQ(error_of("{\"token_file\": 3}"),
             "guffd.json:1:16: token_file: expected a path (a string) or null, got the number 3");
-  EXPECT_EQ(error_of("{\"tls_cert\": [\"a\"]}"), "guffd.json:1:14: tls_cert: expected a path (a string) or null, got an array");
+  EXPECT_EQ(error_of("{\"tls_cert\": [\"a\"]}"),
+            "guffd.json:1:14: tls_cert: expected a path (a string) or null, got an array");
   EXPECT_EQ(error_of("{\"listen\": \"7777\"}"),
             "guffd.json:1:12: listen: expected HOST:PORT with a port in 0..65535, got the string \"7777\"");
   EXPECT_EQ(error_of("{\"listen\": \"h:70000\"}"),
             "guffd.json:1:12: listen: expected HOST:PORT with a port in 0..65535, got the string \"h:70000\"");
   EXPECT_EQ(error_of("{\"format\": \"guff.guffd.config.v2\"}"),
             "guffd.json:1:12: format: expected \"guff.guffd.config.v1\", got the string \"guff.guffd.config.v2\"");
-  EXPECT_EQ(error_of("{\"threads\": 1,\n \"threads\": 2}"), "guffd.json:2:2: duplicate key \"threads\" (first at line 1)");
+  EXPECT_EQ(error_of("{\"threads\": 1,\n \"threads\": 2}"),
+            "guffd.json:2:2: duplicate key \"threads\" (first at line 1)");
   EXPECT_EQ(error_of("[1, 2]"), "guffd.json:1:1: a guffd config is one JSON object, got an array");
 }
 
@@ -112,7 +115,8 @@ TEST(GuffdConfig, MalformedJsonIsReportedWhereItBreaks) {
   EXPECT_EQ(error_of("{\"tick_rate\": 01}"), "guffd.json:1:16: invalid JSON: expected ',' or '}', got '1'");
   EXPECT_EQ(error_of("{\"tick_rate\": 1e999}"), "guffd.json:1:15: invalid JSON: number out of range");
   EXPECT_EQ(error_of("{\"tick_rate\": .5}"), "guffd.json:1:15: invalid JSON: expected a value, got '.'");
-  EXPECT_EQ(error_of("{\"listen\": \"a\nb\"}"), "guffd.json:1:14: invalid JSON: control character in a string (escape it)");
+  EXPECT_EQ(error_of("{\"listen\": \"a\nb\"}"),
+            "guffd.json:1:14: invalid JSON: control character in a string (escape it)");
   EXPECT_EQ(error_of("{\"listen\": \"\\x\"}"), "guffd.json:1:14: invalid JSON: unknown escape '\\x'");
   EXPECT_EQ(error_of("{\"listen\": \"abc"), "guffd.json:1:16: invalid JSON: unterminated string");
   EXPECT_EQ(error_of("{} {}"), "guffd.json:1:4: invalid JSON: unexpected text after the JSON value");
@@ -163,7 +167,8 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   EXPECT_EQ(bad("tick-rate", ""), "--tick-rate needs a number, got ''");
   EXPECT_EQ(bad("tick-rate", "5000"), "--tick-rate: must be in [1, 1000], got 5000");
   EXPECT_EQ(bad("threads", "1.5"), "--threads: expected an integer, got 1.5");
-  EXPECT_EQ(bad("listen", "nowhere"), "--listen: expected HOST:PORT with a port in 0..65535, got the string \"nowhere\"");
+  EXPECT_EQ(bad("listen", "nowhere"),
+            "--listen: expected HOST:PORT with a port in 0..65535, got the string \"nowhere\"");
   EXPECT_EQ(bad("no-threads", ""), "unknown option --no-threads");
   EXPECT_EQ(bad("threads", " 2"), "--threads needs a number, got ' 2'");
   EXPECT_EQ(bad("tick-rate", "nan"), "--tick-rate needs a number, got 'nan'");
@@ -223,7 +228,8 @@ TEST(GuffdConfig, PrintedConfigReadsBackTheSame) {
                      "tls_cert": "a \"quoted\" path", "tls_key": "k"})");
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   const std::string printed = server::guffd_config_json(*r);
-  EXPECT_EQ(printed.rfind("{\n  \"format\": \"guff.guffd.config.v1\",\n  \"listen\": \"0.0.0.0:1\",\n", 0), 0u) << printed;
+  EXPECT_EQ(printed.rfind("{\n  \"format\": \"guff.guffd.config.v1\",\n  \"listen\": \"0.0.0.0:1\",\n", 0), 0u)
+      << printed;
   EXPECT_NE(printed.find("\"snapshot_in\": null"), std::string::npos) << printed;
   auto again = parse(printed, "/elsewhere");  // absolute paths do not move with the file
   ASSERT_TRUE(again.ok()) << again.error().to_string() << "\n" << printed;
@@ -346,11 +352,14 @@ TEST(GuffdConfigE2e, BadFilesExitOneWithTheMessage) {
     const char* message;
   };
   for (const Case& c : {
-           Case{"unknown.json", "{\n  \"tick_rate\": 30,\n  \"max_sreams\": 4\n}", "unknown.json:3:3: unknown key \"max_sreams\" (did you mean \"max_streams\"?)"},
-           Case{"type.json", "{\"threads\": \"2\"}", "type.json:1:13: threads: expected an integer, got the string \"2\""},
+           Case{"unknown.json", "{\n  \"tick_rate\": 30,\n  \"max_sreams\": 4\n}",
+                "unknown.json:3:3: unknown key \"max_sreams\" (did you mean \"max_streams\"?)"},
+           Case{"type.json", "{\"threads\": \"2\"}",
+                "type.json:1:13: threads: expected an integer, got the string \"2\""},
            Case{"range.json", "{\"max_fps\": 5000}", "range.json:1:13: max_fps: must be in [1, 1000], got 5000"},
            Case{"syntax.json", "{\"demo\": true,,}", "syntax.json:1:15: invalid JSON: expected a string key"},
-           Case{"tls.json", "{\"tls_key\": \"k.pem\"}", "tls.json: tls_cert and tls_key (--tls-cert, --tls-key) go together"},
+           Case{"tls.json", "{\"tls_key\": \"k.pem\"}",
+                "tls.json: tls_cert and tls_key (--tls-cert, --tls-key) go together"},
        }) {
     write(dir + "/" + c.name, c.text);
     std::string out, err;
@@ -376,7 +385,8 @@ TEST(GuffdConfigE2e, PrintConfigShowsTheEffectiveSettings) {
   const std::string dir = temp_dir("guffd-print-config");
   write(dir + "/guffd.json", R"({"tick_rate": 30, "token_file": "tokens.txt"})");
   std::string out, err;
-  ASSERT_EQ(run_command(bin_path("guffd") + " --config " + dir + "/guffd.json --max-fps 90 --print-config", &out, &err), 0)
+  ASSERT_EQ(run_command(bin_path("guffd") + " --config " + dir + "/guffd.json --max-fps 90 --print-config", &out, &err),
+            0)
       << err;
   auto printed = server::parse_guffd_config(out, "printed", "/unused");
   ASSERT_TRUE(printed.ok()) << printed.error().to_string() << "\n" << out;

@@ -122,8 +122,8 @@ class Guffd {
 // A client context with a deadline and, when given, the bearer token.
 inline std::unique_ptr<grpc::ClientContext> context(double seconds = 5.0, const std::string& token = "") {
   auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::milliseconds>(
-                                                          std::chrono::duration<double>(seconds)));
+  ctx->set_deadline(std::chrono::system_clock::now() +
+                    std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::duration<double>(seconds)));
   if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
   return ctx;
 }
@@ -156,7 +156,7 @@ struct FrameMark {
 // alone say which frames were lost, and the drops field must agree with them frame by frame.
 // `lost` (when given) receives the number of frames lost between the first and the last.
 inline ::testing::AssertionResult on_frame_grid(const std::vector<FrameMark>& got, uint64_t step,
-                                               uint64_t* lost = nullptr) {
+                                                uint64_t* lost = nullptr) {
   if (got.size() < 2) return ::testing::AssertionFailure() << "only " << got.size() << " frames";
   if (got[0].drops != 0) return ::testing::AssertionFailure() << "the first frame reports " << got[0].drops << " drops";
   const uint64_t first_grid = (got[0].tick / step + 1) * step;  // the first grid tick after the first frame
@@ -172,9 +172,9 @@ inline ::testing::AssertionResult on_frame_grid(const std::vector<FrameMark>& go
     const uint64_t lost_before = index - k;
     const uint64_t own = index - 1 > prev_index ? 1 : 0;  // the frame just before it was replaced by it
     if (f.drops != lost_before - own)
-      return ::testing::AssertionFailure() << "frame " << k << " at tick " << f.tick << " reports " << f.drops
-                                           << " drops; the ticks say " << lost_before << " frames were lost before it"
-                                           << (own ? " (one of them replaced by this frame)" : "");
+      return ::testing::AssertionFailure()
+             << "frame " << k << " at tick " << f.tick << " reports " << f.drops << " drops; the ticks say "
+             << lost_before << " frames were lost before it" << (own ? " (one of them replaced by this frame)" : "");
     prev_index = index;
   }
   if (lost) *lost = prev_index + 1 - got.size();

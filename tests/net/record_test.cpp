@@ -16,9 +16,9 @@
 #include <mutex>
 #include <thread>
 
-#include "net/net_support.h"
-#include "guff/wire/recording.h"
 #include "guff/wire/pose_codec.h"
+#include "guff/wire/recording.h"
+#include "net/net_support.h"
 
 namespace guff::test {
 namespace {
@@ -128,7 +128,8 @@ guff::v1::Frame tiny_frame(uint64_t tick) {
   c->set_format(guff::v1::POSE_LOCAL_F32);
   std::vector<Transform> pose(2);
   pose[1].translation = Vec3(0.0f, 0.0f, 1.0f);
-  pose[1].rotation = Quat(std::cos(0.1f * static_cast<float>(tick)), 0.0f, 0.0f, std::sin(0.1f * static_cast<float>(tick)));
+  pose[1].rotation =
+      Quat(std::cos(0.1f * static_cast<float>(tick)), 0.0f, 0.0f, std::sin(0.1f * static_cast<float>(tick)));
   net::encode_joints_f32(pose, *c->mutable_pose());
   return f;
 }
@@ -150,7 +151,9 @@ std::vector<uint64_t> write_tiny(const std::string& path, int frames) {
 // A raw record (kind, payload) with a correct CRC, as the writer frames it.
 std::string raw_record(uint32_t kind, const std::string& payload, int64_t ns = 0) {
   std::string r;
-  auto u32 = [&](uint32_t v) { for (int i = 0; i < 4; ++i) r.push_back(static_cast<char>((v >> (8 * i)) & 0xffu)); };
+  auto u32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) r.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
+  };
   u32(kind);
   u32(static_cast<uint32_t>(payload.size()));
   for (int i = 0; i < 8; ++i) r.push_back(static_cast<char>((static_cast<uint64_t>(ns) >> (8 * i)) & 0xffu));
@@ -292,7 +295,8 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
     EXPECT_NE(line.find("\"id\": " + std::to_string(id)), std::string::npos) << line;
     EXPECT_EQ(json_number(line, "pose_bytes"), static_cast<double>(l.frames[i].frame.characters(0).pose().size()));
     EXPECT_GE(json_number(line, "latency_ms"), 0.0) << line;
-    for (const char* key : {"\"server_time\": ", "\"drops\": ", "\"bytes\": ", "\"sequence\": ", "\"clock\": ", "\"position\": ["})
+    for (const char* key :
+         {"\"server_time\": ", "\"drops\": ", "\"bytes\": ", "\"sequence\": ", "\"clock\": ", "\"position\": ["})
       EXPECT_NE(line.find(key), std::string::npos) << key << " in " << line;
   }
 
@@ -312,8 +316,10 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
   EXPECT_LT(patrol, attack);
   // The human summary names the server, the type and the change.
   ASSERT_EQ(run_command(guff + " replay " + file, &out, &err), 0) << err;
-  for (const std::string& key : std::vector<std::string>{"Guff recording v1", "tick rate 60 Hz", "type 0 soldier: " + std::to_string(joints) + " joints",
-                                "frames: 45", "45 quantized", "character " + std::to_string(id) + " (soldier)", "patrol@", "-> attack@"})
+  for (const std::string& key :
+       std::vector<std::string>{"Guff recording v1", "tick rate 60 Hz",
+                                "type 0 soldier: " + std::to_string(joints) + " joints", "frames: 45", "45 quantized",
+                                "character " + std::to_string(id) + " (soldier)", "patrol@", "-> attack@"})
     EXPECT_NE(out.find(key), std::string::npos) << key << " in " << out;
   EXPECT_EQ(server.stop(), 0);
 }
@@ -331,7 +337,8 @@ TEST(RecordE2e, SecondsBoundRealtimeReplayAndTheSummaryLine) {
   const std::string file = dir + "/one-second.guffrec";
   const std::string guff = bin_path("guff");
   std::string out, err;
-  ASSERT_EQ(run_command(guff + " record --server " + server.address() + " --fps 20 --format none --seconds 1 -o " + file,
+  ASSERT_EQ(run_command(guff + " record --server " + server.address() + " --fps 20 --format none --seconds 1 -o " +
+                            file,
                         &out, &err),
             0)
       << err;
@@ -508,7 +515,9 @@ TEST(RecordCli, BadFlagsAndUnreachableServerExitOneWithAMessage) {
     EXPECT_NE(err.find(message), std::string::npos) << cmd << ": " << err;
   }
   // No server on this port: the error is the connection's and no file is created.
-  EXPECT_EQ(run_command(guff + " record --server 127.0.0.1:1 --timeout 2 --frames 3 -o " + dir + "/none.guffrec", &out, &err), 1);
+  EXPECT_EQ(run_command(guff + " record --server 127.0.0.1:1 --timeout 2 --frames 3 -o " + dir + "/none.guffrec", &out,
+                        &err),
+            1);
   EXPECT_NE(err.find("guff record: unavailable"), std::string::npos) << err;
   struct stat st {};
   EXPECT_NE(stat((dir + "/none.guffrec").c_str(), &st), 0);
@@ -581,9 +590,11 @@ TEST(RecordFile, EveryTruncationKeepsTheCompleteFramesOrFailsInTheHeader) {
       EXPECT_EQ(next, rec::Reader::Next::kEnd) << len << ": " << r.error();
     } else {
       ASSERT_EQ(next, rec::Reader::Next::kTruncated) << len << ": " << r.error();
-      EXPECT_NE(r.error().find(": offset " + std::to_string(offsets[complete]) + ": truncated record"), std::string::npos)
+      EXPECT_NE(r.error().find(": offset " + std::to_string(offsets[complete]) + ": truncated record"),
+                std::string::npos)
           << r.error();
-      EXPECT_NE(r.error().find("after " + std::to_string(complete) + " complete frames"), std::string::npos) << r.error();
+      EXPECT_NE(r.error().find("after " + std::to_string(complete) + " complete frames"), std::string::npos)
+          << r.error();
     }
   }
   // Through the binary: a header cut is an error, a mid-record cut a warning with the offset (exit 0),
@@ -599,10 +610,12 @@ TEST(RecordFile, EveryTruncationKeepsTheCompleteFramesOrFailsInTheHeader) {
   write_file(cut, bytes.substr(0, offsets[0]));
   ASSERT_EQ(run_command(guff + " replay " + cut, &out, &err), 0) << err;
   EXPECT_NE(out.find("frames: 0"), std::string::npos) << out;
-  for (size_t len : {static_cast<size_t>(offsets[2] + 7), static_cast<size_t>(offsets[2] + 30), static_cast<size_t>(offsets[3] - 1)}) {
+  for (size_t len : {static_cast<size_t>(offsets[2] + 7), static_cast<size_t>(offsets[2] + 30),
+                     static_cast<size_t>(offsets[3] - 1)}) {
     write_file(cut, bytes.substr(0, len));
     ASSERT_EQ(run_command(guff + " replay --summary --json " + cut, &out, &err), 0) << len << ": " << err;
-    EXPECT_NE(err.find("warning: truncated tail after 2 frames at offset " + std::to_string(offsets[2])), std::string::npos)
+    EXPECT_NE(err.find("warning: truncated tail after 2 frames at offset " + std::to_string(offsets[2])),
+              std::string::npos)
         << err;
     EXPECT_EQ(json_number(out, "frames"), 2) << out;
     EXPECT_EQ(json_number(out, "truncated_at"), static_cast<double>(offsets[2])) << out;
@@ -624,7 +637,8 @@ TEST(RecordFile, GarbageAndCorruptRecordsAreErrorsNamingFileAndOffset) {
     write_file(bad, bytes);
     std::string out, err;
     EXPECT_EQ(run_command(guff + " replay " + bad, &out, &err), 1) << what;
-    EXPECT_NE(err.find("guff replay: " + bad + ": offset " + offset_and_message), std::string::npos) << what << ": " << err;
+    EXPECT_NE(err.find("guff replay: " + bad + ": offset " + offset_and_message), std::string::npos)
+        << what << ": " << err;
     EXPECT_EQ(run_command(guff + " replay --json " + bad, &out, &err), 1) << what;
   };
   expect_error("this is not a recording at all, just text\n", "0: not a Guff recording", "garbage");
@@ -637,7 +651,8 @@ TEST(RecordFile, GarbageAndCorruptRecordsAreErrorsNamingFileAndOffset) {
   expect_error(s, "12: unknown header flags 1", "flags");
   s = good;
   put_u32_at(s, offsets[1] + 4, 0x7fffffffu);
-  expect_error(s, std::to_string(offsets[1] + 4) + ": record length 2147483647 exceeds the 67108864-byte limit", "length");
+  expect_error(s, std::to_string(offsets[1] + 4) + ": record length 2147483647 exceeds the 67108864-byte limit",
+               "length");
   s = good;
   s[offsets[1] + 30] = static_cast<char>(s[offsets[1] + 30] ^ 0x40);
   expect_error(s, std::to_string(offsets[1]) + ": Frame record of ", "payload bit flip");
@@ -663,7 +678,8 @@ TEST(RecordFile, GarbageAndCorruptRecordsAreErrorsNamingFileAndOffset) {
   write_file(bad, good + raw_record(5, f.SerializeAsString()));
   std::string out, err;
   EXPECT_EQ(run_command(guff + " replay " + bad, &out, &err), 1);
-  EXPECT_NE(err.find(bad + ": offset " + std::to_string(offsets[3]) + ": frame 3 (tick 9), character 7: 27-byte float32"),
+  EXPECT_NE(err.find(bad + ": offset " + std::to_string(offsets[3]) +
+                     ": frame 3 (tick 9), character 7: 27-byte float32"),
             std::string::npos)
       << err;
   // A bad header record (a ListTypesReply that does not parse; a type whose bind pose is short).

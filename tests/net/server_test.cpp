@@ -9,16 +9,17 @@
 #include "guff/config/character_type.h"
 #include "guff/jobs/jobs.h"
 #include "guff/rig/mesh.h"
+#include "guff/wire/pose_codec.h"
 #include "guff/world/world.h"
 #include "net/net_support.h"
-#include "guff/wire/pose_codec.h"
 
 namespace guff::test {
 namespace {
 
 using Stream = grpc::ClientReaderWriter<guff::v1::ClientReport, guff::v1::Frame>;
 
-uint32_t spawn(guff::v1::Guff::Stub& stub, float x = 0.0f, const std::string& token = "", grpc::Status* status = nullptr) {
+uint32_t spawn(guff::v1::Guff::Stub& stub, float x = 0.0f, const std::string& token = "",
+               grpc::Status* status = nullptr) {
   guff::v1::SpawnRequest req;
   req.set_type("soldier");
   req.mutable_position()->set_x(x);
@@ -29,7 +30,8 @@ uint32_t spawn(guff::v1::Guff::Stub& stub, float x = 0.0f, const std::string& to
   return reply.id();
 }
 
-grpc::Status force_state(guff::v1::Guff::Stub& stub, uint32_t id, const std::string& state, const std::string& token = "") {
+grpc::Status force_state(guff::v1::Guff::Stub& stub, uint32_t id, const std::string& state,
+                         const std::string& token = "") {
   guff::v1::CommandRequest req;
   req.mutable_force_state()->set_id(id);
   req.mutable_force_state()->set_state(state);
@@ -117,7 +119,8 @@ TEST(ServerE2e, InfoTypesSpawnWatchEventsSnapshot) {
   }
   EXPECT_TRUE(seen.count("death"));
   stream->WritesDone();
-  while (stream->Read(&f)) {}
+  while (stream->Read(&f)) {
+  }
   EXPECT_TRUE(stream->Finish().ok());
 
   guff::v1::GetSnapshotRequest sreq;
@@ -351,11 +354,14 @@ TEST(ServerValidation, BadInputsGetCodesAndTheServerKeepsServing) {
     guff::v1::SpawnReply reply;
     return stub->Spawn(context().get(), req, &reply);
   };
-  EXPECT_EQ(spawn_with([](auto& r) { r.mutable_position()->set_x(NAN); }).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_EQ(spawn_with([](auto& r) { r.mutable_position()->set_z(INFINITY); }).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(spawn_with([](auto& r) { r.mutable_position()->set_x(NAN); }).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(spawn_with([](auto& r) { r.mutable_position()->set_z(INFINITY); }).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(spawn_with([](auto& r) { r.set_heading(NAN); }).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(spawn_with([](auto& r) { r.set_type("dragon"); }).error_code(), grpc::StatusCode::NOT_FOUND);
-  EXPECT_EQ(spawn_with([](auto& r) { r.set_type(std::string(5000, 'x')); }).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(spawn_with([](auto& r) { r.set_type(std::string(5000, 'x')); }).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(spawn_with([](auto& r) { r.set_state("flying"); }).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(force_state(*stub, 999, "attack").error_code(), grpc::StatusCode::NOT_FOUND);
   const uint32_t id = spawn(*stub);
@@ -379,7 +385,8 @@ TEST(ServerValidation, BadInputsGetCodesAndTheServerKeepsServing) {
     auto stream = stub->Stream(ctx.get());
     stream->Write(r);
     guff::v1::Frame f;
-    while (stream->Read(&f)) {}
+    while (stream->Read(&f)) {
+    }
     return stream->Finish();
   };
   for (double fps : {-1.0, 0.0, double{NAN}, double{INFINITY}, 1e9}) {
@@ -499,7 +506,8 @@ TEST(ServerShutdown, SigtermWhileStreamingEndsStreamsWithAStatus) {
   guff::v1::Frame f;
   ASSERT_TRUE(stream->Read(&f));
   kill(server.pid(), SIGTERM);
-  while (stream->Read(&f)) {}
+  while (stream->Read(&f)) {
+  }
   const grpc::Status s = stream->Finish();
   EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAVAILABLE) << s.error_message();
   EXPECT_EQ(server.stop(SIGTERM, 10.0), 0);

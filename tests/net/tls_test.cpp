@@ -34,8 +34,8 @@ class Tls : public ::testing::Test {
             "ca.pem -addext basicConstraints=critical,CA:TRUE -addext keyUsage=critical,keyCertSign,cRLSign",
         "openssl req -batch" + ec + " -subj '/CN=localhost' -keyout " + d + "server.key -out " + d +
             "server.csr -addext subjectAltName=IP:127.0.0.1,DNS:localhost",
-        "openssl x509 -req -days 2 -in " + d + "server.csr -CA " + d + "ca.pem -CAkey " + d + "ca.key -CAcreateserial -out " +
-            d + "server.pem -copy_extensions copyall",
+        "openssl x509 -req -days 2 -in " + d + "server.csr -CA " + d + "ca.pem -CAkey " + d +
+            "ca.key -CAcreateserial -out " + d + "server.pem -copy_extensions copyall",
         "openssl req -batch -x509" + ec + " -days 2 -subj '/CN=Some other CA' -keyout " + d + "other.key -out " + d +
             "other.pem -addext basicConstraints=critical,CA:TRUE",
         "openssl verify -CAfile " + d + "ca.pem " + d + "server.pem",
@@ -59,7 +59,8 @@ class Tls : public ::testing::Test {
     dir_ = log_ = nullptr;
   }
   void SetUp() override {
-    if (!has_openssl_) GTEST_SKIP() << "the openssl CLI is not on PATH (tools/install-deps.sh installs it): TLS tests skipped";
+    if (!has_openssl_)
+      GTEST_SKIP() << "the openssl CLI is not on PATH (tools/install-deps.sh installs it): TLS tests skipped";
     ASSERT_TRUE(certs_ok_) << "generating the test certificates failed:\n" << *log_;
   }
 
@@ -129,7 +130,8 @@ TEST_F(Tls, StubTrustingTheCaSpawnsAndStreams) {
   EXPECT_EQ(with_pose, 10);
   stream->WritesDone();
   guff::v1::Frame rest;
-  while (stream->Read(&rest)) {}
+  while (stream->Read(&rest)) {
+  }
   EXPECT_TRUE(stream->Finish().ok());
   EXPECT_EQ(server.stop(), 0);
 }
@@ -178,8 +180,9 @@ TEST_F(Tls, TokensStillRequiredOverTls) {
 
 TEST_F(Tls, GuffClientWithTlsCa) {
   // TLS configured through a config file with relative paths (resolved against its directory).
-  write(path("guffd-tls.json"),
-        R"({"tls_cert": "server.pem", "tls_key": "server.key", "token_file": "tokens.txt", "demo": true, "demo_soldiers": 2})");
+  write(
+      path("guffd-tls.json"),
+      R"({"tls_cert": "server.pem", "tls_key": "server.key", "token_file": "tokens.txt", "demo": true, "demo_soldiers": 2})");
   Guffd server({"--config", path("guffd-tls.json")});
   ASSERT_GT(server.port(), 0);
   const std::string guff = bin_path("guff") + " ";

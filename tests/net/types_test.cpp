@@ -4,10 +4,10 @@
 #include <fstream>
 #include <string>
 
+#include "guff/wire/pose_codec.h"
 #include "guffd_config.h"
 #include "guffd_flags.h"
 #include "net/net_support.h"
-#include "guff/wire/pose_codec.h"
 
 namespace guff::test {
 namespace {
@@ -99,7 +99,8 @@ TEST(GuffdTypes, ABadTypeFileStopsTheServerWithItsLocation) {
   const auto at = json.find("\"name\": \"trooper\"");
   json.replace(at, std::string("\"name\": \"trooper\"").size(), "\"name\": \"soldier\"");
   write(dir + "/dup.character.json", json);
-  EXPECT_EQ(run_command(bin_path("guffd") + " --listen 127.0.0.1:0 --types " + dir + "/dup.character.json", &out, &err), 1);
+  EXPECT_EQ(run_command(bin_path("guffd") + " --listen 127.0.0.1:0 --types " + dir + "/dup.character.json", &out, &err),
+            1);
   EXPECT_NE(err.find("soldier"), std::string::npos) << err;
 }
 

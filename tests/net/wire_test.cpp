@@ -9,8 +9,8 @@
 #include "guff/jobs/jobs.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
-#include "guff/world/world.h"
 #include "guff/wire/pose_codec.h"
+#include "guff/world/world.h"
 
 namespace guff::net {
 namespace {
@@ -92,10 +92,11 @@ TEST(NetWire, QuantizedJointsWithinDocumentedErrorAndUnderFourBytesPerJoint) {
   EXPECT_LE(worst_angle, kMaxRotationError);
   const double per_joint = static_cast<double>(bytes_total) / static_cast<double>(joints_total);
   EXPECT_LE(per_joint, 4.0);
-  std::printf("[ quantized joints: %.3f bytes/joint, max angle error %.5f rad (%.3f deg), max translation "
-              "error %.6f units (bound %.6f) ]\n",
-              per_joint, static_cast<double>(worst_angle), static_cast<double>(worst_angle) * 57.29578,
-              static_cast<double>(worst_translation), static_cast<double>(worst_bound));
+  std::printf(
+      "[ quantized joints: %.3f bytes/joint, max angle error %.5f rad (%.3f deg), max translation "
+      "error %.6f units (bound %.6f) ]\n",
+      per_joint, static_cast<double>(worst_angle), static_cast<double>(worst_angle) * 57.29578,
+      static_cast<double>(worst_translation), static_cast<double>(worst_bound));
 }
 
 TEST(NetWire, SkinnedVerticesF32ExactAndQ16WithinBounds) {

@@ -18,8 +18,7 @@ using playback::BlendPolicy;
 constexpr double kTick = 1.0 / 60.0;  // one playback frame per tick at fps_ref 60
 
 // Two 5-keyframe sequences of 16 playback frames; "b" bends the other way.
-ChainBuilder two_sequences(float root_step_a = 0.0f, bool a_cycles = true, float b_phase = 1.0f,
-                           float b_spin = -0.2f) {
+ChainBuilder two_sequences(float root_step_a = 0.0f, bool a_cycles = true, float b_phase = 1.0f, float b_spin = -0.2f) {
   ChainBuilder b;
   b.sequence("a", chain_anim(5, root_step_a, 0.2f), {3, 3, 3, 3}, a_cycles);
   b.sequence("b", chain_anim(5, 0.0f, b_spin, b_phase), {3, 3, 3, 3}, true);
@@ -192,10 +191,8 @@ TEST(TransitionPositioning, WithoutRemapTheFollowingJumpsBack) {
     // Where b's centre is once the folded offset moves the character (b itself stands still).
     const float moved =
         std::fabs(anim.pose_centre(seqs).x + step.folded_offset.x - playback::sequence_centre(seqs[0], 12.0).x);
-    if (positioning)
-      EXPECT_LT(moved + std::fabs(anim.current.frame - 6.0), 1.0f);
-    else
-      EXPECT_GT(moved, 10.0f);
+    if (positioning) EXPECT_LT(moved + std::fabs(anim.current.frame - 6.0), 1.0f);
+    else EXPECT_GT(moved, 10.0f);
   }
 }
 

@@ -108,7 +108,8 @@ TEST(RigClip, RebasesTheRootAndKeepsKeyframes) {
   // Root translation re-based on the baseframe (5, 1, 0): frame f is (2f, 0, 0).
   for (int f = 0; f < 5; ++f) {
     EXPECT_NEAR(glm::length(c.keyframe(f)[0].translation - Vec3(2.0f * float(f), 0, 0)), 0.0f, 1e-5f) << f;
-    EXPECT_NEAR(rotation_angle_between(c.keyframe(f)[2].rotation, test::axis_angle(Vec3(0, 0, 1), 0.2f + 0.3f * float(f))),
+    EXPECT_NEAR(rotation_angle_between(c.keyframe(f)[2].rotation,
+                                       test::axis_angle(Vec3(0, 0, 1), 0.2f + 0.3f * float(f))),
                 0.0f, 1e-5f);
   }
   EXPECT_NEAR(glm::length(c.total_delta() - Vec3(8, 0, 0)), 0.0f, 1e-5f);

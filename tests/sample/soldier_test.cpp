@@ -97,9 +97,10 @@ TEST(SoldierRig, JointCountHierarchyAndNames) {
     // A proper unit quaternion: x^2 + y^2 + z^2 <= 1.
     EXPECT_LE(glm::dot(j.orientation, j.orientation), 1.0f + 1e-6f) << j.name;
   }
-  for (const char* n : {"pelvis", "spine1", "spine2", "spine3", "neck", "head", "jaw", "helmet", "backpack", "rifle",
-                        "rifle_muzzle", "clavicle_l", "upperarm_l", "forearm_l", "hand_l", "index1_l", "index2_l",
-                        "index3_l", "thumb3_r", "thigh_r", "shin_r", "foot_r", "toe_r", "thigh_l", "toe_l"})
+  for (const char* n : {"pelvis", "spine1",   "spine2",   "spine3",       "neck",       "head",       "jaw",
+                        "helmet", "backpack", "rifle",    "rifle_muzzle", "clavicle_l", "upperarm_l", "forearm_l",
+                        "hand_l", "index1_l", "index2_l", "index3_l",     "thumb3_r",   "thigh_r",    "shin_r",
+                        "foot_r", "toe_r",    "thigh_l",  "toe_l"})
     EXPECT_TRUE(names.count(n)) << "missing joint " << n;
 }
 
@@ -224,8 +225,8 @@ TEST(SoldierClips, AllClipsPresentAndCompatible) {
 
 TEST(SoldierClips, DurationsAndLooping) {
   const std::map<std::string, std::pair<float, bool>> expected = {
-      {"idle", {2.0f, true}},    {"walk", {1.0f, true}},   {"run", {0.67f, true}},  {"attack", {1.5f, false}},
-      {"pain", {0.6f, false}},   {"death", {1.5f, false}}, {"alert", {0.8f, false}},
+      {"idle", {2.0f, true}},  {"walk", {1.0f, true}},   {"run", {0.67f, true}},   {"attack", {1.5f, false}},
+      {"pain", {0.6f, false}}, {"death", {1.5f, false}}, {"alert", {0.8f, false}},
   };
   for (const auto& [name, e] : expected) {
     const SampleClip* c = find_clip(name);

@@ -82,18 +82,18 @@ void expect_same(const AnimFile& a, const AnimFile& b) {
 }
 
 // Awkward floats: tiny, huge, subnormal, negative zero, values that need 9 digits.
-const float kAwkward[] = {0.0f,        -0.0f,      0.5f,         -0.5f,       1.0f / 3.0f,    -2.0f / 3.0f,
-                          1e-5f,       -1.5e-5f,   1e-30f,       3.0e38f,     -1.17549435e-38f, 1.4e-45f,
-                          0.1f,        16777217.0f, 123456.789f, 0.70710677f, -0.99999994f,   1e7f};
+const float kAwkward[] = {0.0f,  -0.0f,       0.5f,        -0.5f,       1.0f / 3.0f,      -2.0f / 3.0f,
+                          1e-5f, -1.5e-5f,    1e-30f,      3.0e38f,     -1.17549435e-38f, 1.4e-45f,
+                          0.1f,  16777217.0f, 123456.789f, 0.70710677f, -0.99999994f,     1e7f};
 
 MeshFile small_mesh() {
   MeshFile m;
   m.commandline = "mayaexport \"odd\" path\\with\\backslashes";
   m.joints.push_back({"origin", -1, Vec3(0.0f), Vec3(0.0f)});
-  m.joints.push_back({"upperarm.L", 0, Vec3(kAwkward[2], kAwkward[3], kAwkward[4]),
-                      Vec3(kAwkward[5], kAwkward[6], kAwkward[7])});
-  m.joints.push_back({"Bip01 R Hand", 1, Vec3(kAwkward[8], kAwkward[9], kAwkward[10]),
-                      Vec3(kAwkward[14], kAwkward[1], kAwkward[16])});
+  m.joints.push_back(
+      {"upperarm.L", 0, Vec3(kAwkward[2], kAwkward[3], kAwkward[4]), Vec3(kAwkward[5], kAwkward[6], kAwkward[7])});
+  m.joints.push_back(
+      {"Bip01 R Hand", 1, Vec3(kAwkward[8], kAwkward[9], kAwkward[10]), Vec3(kAwkward[14], kAwkward[1], kAwkward[16])});
   MeshPart p;
   p.name = "body";
   p.shader = "models/test/skin";

@@ -81,26 +81,22 @@ TEST(RateLimiter, ABurstThenOnePerSecondPerCategory) {
 TEST(Log, LinesAreLevelledTimestampedAndLimited) {
   double now = 0.0;
   std::ostringstream out;
-  Log log(spdlog::level::info, std::make_shared<spdlog::sinks::ostream_sink_mt>(out), {3.0, 1.0},
-          [&] { return now; });
+  Log log(spdlog::level::info, std::make_shared<spdlog::sinks::ostream_sink_mt>(out), {3.0, 1.0}, [&] { return now; });
   for (int i = 0; i < 10; ++i)
     log.write(LogCategory::kRejected, spdlog::level::warn, "rejected {} from {}: {}", "Spawn", "peer", i);
   log.write(LogCategory::kStreamStart, spdlog::level::debug, "below the level: neither written nor counted");
-  for (int i = 0; i < 5; ++i)
-    log.write(LogCategory::kServer, spdlog::level::info, "server line {}", i);  // not limited
+  for (int i = 0; i < 5; ++i) log.write(LogCategory::kServer, spdlog::level::info, "server line {}", i);  // not limited
   log.report_suppressed();
   log.report_suppressed();  // nothing new: no line
   const auto lines = lines_of(out.str());
   ASSERT_EQ(lines.size(), 3u + 5u + 1u) << out.str();
-  const std::regex stamp(
-      "^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}\\.[0-9]{3} (warning|info) guffd: ");
+  const std::regex stamp("^[0-9]{4}-[0-9]{2}-[0-9]{2}T[0-9]{2}:[0-9]{2}:[0-9]{2}\\.[0-9]{3} (warning|info) guffd: ");
   for (const std::string& l : lines) EXPECT_TRUE(std::regex_search(l, stamp)) << l;
   EXPECT_NE(lines[0].find("warning guffd: rejected Spawn from peer: 0"), std::string::npos) << lines[0];
   EXPECT_EQ(count_containing(lines, "rejected Spawn"), 3u);
   EXPECT_EQ(count_containing(lines, "below the level"), 0u);
   // The report carries the suppressed messages' level.
-  EXPECT_NE(lines.back().find("warning guffd: suppressed 7 similar messages (rejected call)"),
-            std::string::npos)
+  EXPECT_NE(lines.back().find("warning guffd: suppressed 7 similar messages (rejected call)"), std::string::npos)
       << lines.back();
   now += 1.0;
   log.write(LogCategory::kRejected, spdlog::level::warn, "one more after a second");
@@ -249,8 +245,7 @@ TEST(GuffdLog, FiveHundredBadSpawnsLogABoundedNumberOfLines) {
       EXPECT_TRUE(std::regex_search(l, stamp)) << l;
     }
   EXPECT_EQ(count_containing(lines, "warning guffd: NO AUTHENTICATION"), 1u);
-  EXPECT_EQ(count_containing(lines, "info guffd: serving 127.0.0.1:" + std::to_string(server.port()) + " "),
-            1u);
+  EXPECT_EQ(count_containing(lines, "info guffd: serving 127.0.0.1:" + std::to_string(server.port()) + " "), 1u);
   // A burst of 20, then at most one a second: the whole run took `seconds`.
   const size_t logged = count_containing(lines, "rejected Spawn from ipv4:127.0.0.1:");
   EXPECT_GE(logged, 20u);
@@ -273,8 +268,7 @@ TEST(GuffdLog, AuthFailuresNameThePeerMethodAndReasonNeverTheToken) {
   auto stub = server.stub();
   guff::v1::GetServerInfoRequest req;
   guff::v1::ServerInfo info;
-  EXPECT_EQ(stub->GetServerInfo(context(bad).get(), req, &info).error_code(),
-            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(stub->GetServerInfo(context(bad).get(), req, &info).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   EXPECT_EQ(stub->GetServerInfo(context().get(), req, &info).error_code(), grpc::StatusCode::UNAUTHENTICATED);
   ASSERT_TRUE(stub->GetServerInfo(context(good).get(), req, &info).ok());
   EXPECT_EQ(info.version(), "0.1.0");  // project(guff VERSION ...)
@@ -288,9 +282,7 @@ TEST(GuffdLog, AuthFailuresNameThePeerMethodAndReasonNeverTheToken) {
   const auto lines = lines_of(text);
   EXPECT_EQ(count_containing(lines, "auth failure: peer=ipv4:127.0.0.1:"), 2u) << text;
   EXPECT_EQ(count_containing(lines, "method=GetServerInfo reason=unknown token"), 1u) << text;
-  EXPECT_EQ(
-      count_containing(lines, "method=GetServerInfo reason=missing 'authorization: Bearer <token>' metadata"),
-      1u)
+  EXPECT_EQ(count_containing(lines, "method=GetServerInfo reason=missing 'authorization: Bearer <token>' metadata"), 1u)
       << text;
   EXPECT_EQ(count_containing(lines, "rejected Despawn from ipv4:127.0.0.1:"), 1u) << text;
   EXPECT_EQ(count_containing(lines, "NOT_FOUND \"no character 424242\""), 1u) << text;

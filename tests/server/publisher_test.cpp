@@ -233,16 +233,14 @@ void expect_pose(const world::World& world, const server::TypeCatalogue& types, 
       Aabb box;
       for (const Vec3& p : want) box.add(p);
       const bool f32 = c.format() == v1::POSE_VERTICES_F32;
-      ASSERT_TRUE(f32 ? net::decode_vertices_f32(c.pose(), vertices)
-                      : net::decode_vertices_q16(c.pose(), vertices));
+      ASSERT_TRUE(f32 ? net::decode_vertices_f32(c.pose(), vertices) : net::decode_vertices_q16(c.pose(), vertices));
       const float tol = f32 ? 0.0f : glm::length(box.size()) / 65535.0f + 1e-4f;
       float worst = 0.0f;
       for (size_t i = 0; i < n; ++i) worst = std::max(worst, glm::length(vertices[i] - want[i]));
       EXPECT_LE(worst, tol);
       break;
     }
-    default:
-      EXPECT_TRUE(c.pose().empty());
+    default: EXPECT_TRUE(c.pose().empty());
   }
 }
 
@@ -285,24 +283,14 @@ TEST(Publisher, CopyCharacterFrameCopiesEveryField) {
     const auto* f = d->field(i);
     const int v = i + 2;
     switch (f->cpp_type()) {
-      case google::protobuf::FieldDescriptor::CPPTYPE_UINT32:
-        r->SetUInt32(&from, f, static_cast<uint32_t>(v));
-        break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_INT32:
-        r->SetInt32(&from, f, -v);
-        break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE:
-        r->SetDouble(&from, f, v + 0.5);
-        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_UINT32: r->SetUInt32(&from, f, static_cast<uint32_t>(v)); break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_INT32: r->SetInt32(&from, f, -v); break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE: r->SetDouble(&from, f, v + 0.5); break;
       case google::protobuf::FieldDescriptor::CPPTYPE_FLOAT:
         r->SetFloat(&from, f, static_cast<float>(v) + 0.25f);
         break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_ENUM:
-        r->SetEnumValue(&from, f, 3);
-        break;
-      case google::protobuf::FieldDescriptor::CPPTYPE_STRING:
-        r->SetString(&from, f, "pose bytes");
-        break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_ENUM: r->SetEnumValue(&from, f, 3); break;
+      case google::protobuf::FieldDescriptor::CPPTYPE_STRING: r->SetString(&from, f, "pose bytes"); break;
       case google::protobuf::FieldDescriptor::CPPTYPE_MESSAGE: {
         v1::Vec3* p = from.mutable_position();
         p->set_x(1.0f);
@@ -310,8 +298,7 @@ TEST(Publisher, CopyCharacterFrameCopiesEveryField) {
         p->set_z(3.0f);
         break;
       }
-      default:
-        ADD_FAILURE() << "unexpected field type of " << f->name();
+      default: ADD_FAILURE() << "unexpected field type of " << f->name();
     }
   }
   v1::CharacterFrame to;

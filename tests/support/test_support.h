@@ -22,8 +22,8 @@ std::string bin_path(const std::string& name);
 }  // namespace guff::test
 
 // Skips the test with a clear message when ../shared/data/md5 is not there.
-#define GUFF_REQUIRE_MD5_DATA()                                                              \
-  do {                                                                                       \
-    if (::guff::test::md5_data_dir().empty())                                                \
+#define GUFF_REQUIRE_MD5_DATA()                                                             \
+  do {                                                                                      \
+    if (::guff::test::md5_data_dir().empty())                                               \
       GTEST_SKIP() << "../shared/data/md5 is absent: real-asset test skipped (see README)"; \
   } while (0)

@@ -72,8 +72,7 @@ TEST(TuningUniformity, NormalisationAndRelation) {
   EXPECT_DOUBLE_EQ(r[0], 0.0625);
   EXPECT_DOUBLE_EQ(r[2], 1.0);
   // A static clip: no preference, equal weights.
-  EXPECT_EQ(relation_weights(normalize_distances(std::vector<double>{0, 0, 0}), 1.0),
-            (std::vector<double>{1, 1, 1}));
+  EXPECT_EQ(relation_weights(normalize_distances(std::vector<double>{0, 0, 0}), 1.0), (std::vector<double>{1, 1, 1}));
   // Garbage in: no NaN out.
   const std::vector<double> bad = {-1.0, std::nan(""), 3.0};
   EXPECT_EQ(normalize_distances(bad), (std::vector<double>{0.0, 0.0, 1.0}));
@@ -208,10 +207,17 @@ TEST(TuningAnalyze, TableColumnsAreConsistent) {
   ASSERT_EQ(t.rows.size(), 6u);
   long long u = 0, s = 0, p = 0, c = 0, comb = 0;
   for (const auto& row : t.rows) {
-    u += row.uniformity; s += row.sine; p += row.parabola; c += row.cubic; comb += row.combined;
+    u += row.uniformity;
+    s += row.sine;
+    p += row.parabola;
+    c += row.cubic;
+    comb += row.combined;
     EXPECT_EQ(row.to, row.from + 1);
   }
-  EXPECT_EQ(u, 30); EXPECT_EQ(s, 30); EXPECT_EQ(p, 30); EXPECT_EQ(c, 30);
+  EXPECT_EQ(u, 30);
+  EXPECT_EQ(s, 30);
+  EXPECT_EQ(p, 30);
+  EXPECT_EQ(c, 30);
   EXPECT_EQ(comb, 60);  // timing 2 on the sine plan
   EXPECT_EQ(t.combined_total, 60);
   EXPECT_DOUBLE_EQ(t.rows[0].normalized, 1.0);

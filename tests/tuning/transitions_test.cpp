@@ -148,7 +148,8 @@ TEST(TuningTransitions, HitAndBackWhenTheWayOutStartsDuringTheWayIn) {
   out.index = 1;
   auto w = s.run({in, out});
   ASSERT_EQ(count(w, WarningKind::kHitAndBack), 1);
-  const Warning& h = *std::find_if(w.begin(), w.end(), [](const Warning& x) { return x.kind == WarningKind::kHitAndBack; });
+  const Warning& h =
+      *std::find_if(w.begin(), w.end(), [](const Warning& x) { return x.kind == WarningKind::kHitAndBack; });
   EXPECT_EQ(h.transition, 1);
   EXPECT_EQ(h.other_transition, 0);
   EXPECT_EQ(h.current, "run");

@@ -38,7 +38,9 @@ TEST(TuneCli, AnalyzeBobJsonHasOneRowPerKeyframePair) {
   GUFF_REQUIRE_MD5_DATA();
   std::string out, err;
   ASSERT_EQ(test::run_command(guff_cmd() + " tune analyze " + bob("Bob.md5mesh") + " " + bob("Bob.md5anim") + " --json",
-                              &out, &err), 0) << err;
+                              &out, &err),
+            0)
+      << err;
   const Struct doc = parse_json(out);
   EXPECT_EQ(at(doc, "format").string_value(), "guff.tune.analyze.v1");
   const auto& rows = at(doc, "segments").list_value().values();
@@ -71,7 +73,9 @@ TEST(TuneCli, AnalyzeBobJsonHasOneRowPerKeyframePair) {
   // Timing scales the combined column only.
   ASSERT_EQ(test::run_command(guff_cmd() + " tune analyze " + bob("Bob.md5mesh") + " " + bob("Bob.md5anim") +
                                   " --json --timing 2 --mean 4",
-                              &out, &err), 0) << err;
+                              &out, &err),
+            0)
+      << err;
   const Struct timed = parse_json(out);
   EXPECT_EQ(at(timed, "total").number_value(), 556);
   EXPECT_EQ(at(at(timed, "totals").struct_value(), "combined").number_value(), 1112);
@@ -86,7 +90,9 @@ TEST(TuneCli, PlanWritesAConfigurationThatLoadsAndChecksClean) {
   std::string out, err;
   ASSERT_EQ(test::run_command(guff_cmd() + " tune plan " + bob("Bob.md5mesh") + " " + bob("Bob.md5anim") +
                                   " --uniformity --evolution cubic --timing 1.2 -o " + dir + "/bob.character.json",
-                              &out, &err), 0) << err;
+                              &out, &err),
+            0)
+      << err;
   auto c = config::load_character(dir + "/bob.character.json");
   ASSERT_TRUE(c) << c.error().to_string();
   ASSERT_EQ(c->config.sequences_size(), 1);
@@ -99,8 +105,11 @@ TEST(TuneCli, PlanWritesAConfigurationThatLoadsAndChecksClean) {
   EXPECT_FALSE(std::filesystem::path(c->config.mesh()).is_absolute());
   EXPECT_EQ(test::run_command(guff_cmd() + " tune check " + dir + "/bob.character.json", &out, &err), 0) << out << err;
   // Without --uniformity / --evolution: Doom's default.
-  ASSERT_EQ(test::run_command(guff_cmd() + " tune plan " + bob("Bob.md5mesh") + " " + bob("Bob.md5anim") + " -o " + dir +
-                                  "/doom.json", &out, &err), 0) << err;
+  ASSERT_EQ(test::run_command(guff_cmd() + " tune plan " + bob("Bob.md5mesh") + " " + bob("Bob.md5anim") + " -o " +
+                                  dir + "/doom.json",
+                              &out, &err),
+            0)
+      << err;
   auto d = config::load_character(dir + "/doom.json");
   ASSERT_TRUE(d);
   EXPECT_EQ(d->config.sequences(0).segments(0), 2);
@@ -128,7 +137,8 @@ std::string synthetic_character(const std::string& transitions) {
   write(dir + "/other.md5anim", md5::write_anim(sliding_anim()));
   write(dir + "/c.json", R"({"name": "chain", "mesh": "chain.md5mesh", "sequences": [
       {"name": "loop", "anim": "loop.md5anim"}, {"name": "other", "anim": "other.md5anim"}],
-      "transitions": [)" + transitions + "]}");
+      "transitions": [)" + transitions +
+                             "]}");
   return dir + "/c.json";
 }
 
@@ -176,7 +186,10 @@ TEST(TuneCli, ReduceBobWritesAValidAnimAndItsPlan) {
   const std::string dir = test::temp_dir("tune-reduce");
   std::string out, err;
   ASSERT_EQ(test::run_command(guff_cmd() + " tune reduce " + bob("Bob.md5anim") + " --tolerance 0.2 --json -o " + dir +
-                                  "/bob_reduced.md5anim", &out, &err), 0) << err;
+                                  "/bob_reduced.md5anim",
+                              &out, &err),
+            0)
+      << err;
   const Struct doc = parse_json(out);
   EXPECT_EQ(at(doc, "format").string_value(), "guff.tune.reduce.v1");
   EXPECT_EQ(at(doc, "metric").string_value(), "vertices");  // found Bob.md5mesh beside the anim
@@ -196,7 +209,9 @@ TEST(TuneCli, ReduceBobWritesAValidAnimAndItsPlan) {
   EXPECT_EQ(plan.plan().method(), config::v1::PlanSettings::REDUCED);
   // Default tolerance (0.5 mm-equivalent): Bob's baked frames are all real keyframes.
   ASSERT_EQ(test::run_command(guff_cmd() + " tune reduce " + bob("Bob.md5anim") + " --json -o " + dir + "/b2.md5anim",
-                              &out, &err), 0) << err;
+                              &out, &err),
+            0)
+      << err;
   EXPECT_NEAR(at(parse_json(out), "tolerance").number_value(), 66.76 * 0.0005 / 1.8, 1e-3);
 }
 
@@ -205,7 +220,10 @@ TEST(TuneCli, PlotWritesAReadableSvg) {
   const std::string dir = test::temp_dir("tune-plot");
   std::string out, err;
   ASSERT_EQ(test::run_command(guff_cmd() + " tune plot " + bob("Bob.md5mesh") + " " + bob("Bob.md5anim") +
-                                  " --mean 4 -o " + dir + "/bob.svg", &out, &err), 0) << err;
+                                  " --mean 4 -o " + dir + "/bob.svg",
+                              &out, &err),
+            0)
+      << err;
   const std::string svg = test::read_file(dir + "/bob.svg");
   EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
   EXPECT_NE(svg.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
@@ -232,7 +250,9 @@ TEST(TuneCli, SampleSoldierConfigurationPassesCheck) {
   EXPECT_EQ(at(doc, "sequences").list_value().values_size(), 8);
   // analyze on the soldier works as well.
   EXPECT_EQ(test::run_command(guff_cmd() + " tune analyze " + dir + "/soldier.md5mesh " + dir + "/walk.md5anim --json",
-                              &out, &err), 0) << err;
+                              &out, &err),
+            0)
+      << err;
   EXPECT_EQ(at(parse_json(out), "segments").list_value().values_size(), 24);
 }
 

@@ -85,14 +85,13 @@ void check_joints(const Asset& a) {
       const float angle = rotation_angle_between(out[j].rotation, s.local[j].rotation);
       worst_angle = std::max(worst_angle, angle);
       EXPECT_LE(angle, kMaxRotationError) << s.label << " joint " << j << " " << names[j];
-      const bool sent = glm::any(
-          glm::greaterThan(glm::abs(s.local[j].translation - bind[j].translation), Vec3(kStaticTolerance)));
+      const bool sent =
+          glm::any(glm::greaterThan(glm::abs(s.local[j].translation - bind[j].translation), Vec3(kStaticTolerance)));
       for (int c = 0; c < 3; ++c) {
         const double e = std::fabs(static_cast<double>(out[j].translation[c]) - s.local[j].translation[c]);
         if (sent) {
           worst_t_ratio = std::max(worst_t_ratio, static_cast<float>(e / static_cast<double>(range)));
-          EXPECT_LE(e, t_bound) << s.label << " joint " << j << " " << names[j] << " component " << c << " R "
-                                << range;
+          EXPECT_LE(e, t_bound) << s.label << " joint " << j << " " << names[j] << " component " << c << " R " << range;
         } else {
           worst_unsent = std::max(worst_unsent, static_cast<float>(e));
           EXPECT_LE(e, kStaticTolerance) << s.label << " joint " << j << " " << names[j] << " (not sent)";

@@ -33,18 +33,12 @@ using Row = std::vector<float>;  // 7 floats per joint (tx ty tz qx qy qz qw) or
 enum class Kind { kNone, kLocalF32, kModelF32, kQuantized, kVerticesF32, kVerticesQ16 };
 const char* kind_name(Kind k) {
   switch (k) {
-    case Kind::kNone:
-      return "POSE_NONE";
-    case Kind::kLocalF32:
-      return "POSE_LOCAL_F32";
-    case Kind::kModelF32:
-      return "POSE_MODEL_F32";
-    case Kind::kQuantized:
-      return "POSE_JOINTS_QUANTIZED";
-    case Kind::kVerticesF32:
-      return "POSE_VERTICES_F32";
-    case Kind::kVerticesQ16:
-      return "POSE_VERTICES_Q16";
+    case Kind::kNone: return "POSE_NONE";
+    case Kind::kLocalF32: return "POSE_LOCAL_F32";
+    case Kind::kModelF32: return "POSE_MODEL_F32";
+    case Kind::kQuantized: return "POSE_JOINTS_QUANTIZED";
+    case Kind::kVerticesF32: return "POSE_VERTICES_F32";
+    case Kind::kVerticesQ16: return "POSE_VERTICES_Q16";
   }
   return "";
 }
@@ -77,28 +71,18 @@ std::vector<Vec3> to_vertices(const std::vector<Row>& rows) {
   return out;
 }
 Row joint_row(const Transform& t) {
-  return {t.translation.x, t.translation.y, t.translation.z, t.rotation.x,
-          t.rotation.y,    t.rotation.z,    t.rotation.w};
+  return {t.translation.x, t.translation.y, t.translation.z, t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w};
 }
 
 std::string encode(const Case& c) {
   std::string out;
   switch (c.kind) {
-    case Kind::kNone:
-      break;
+    case Kind::kNone: break;
     case Kind::kLocalF32:
-    case Kind::kModelF32:
-      encode_joints_f32(to_joints(c.input), out);
-      break;
-    case Kind::kQuantized:
-      encode_joints_quantized(to_joints(c.input), to_joints(c.bind_local), out);
-      break;
-    case Kind::kVerticesF32:
-      encode_vertices_f32(to_vertices(c.input), out);
-      break;
-    case Kind::kVerticesQ16:
-      encode_vertices_q16(to_vertices(c.input), out);
-      break;
+    case Kind::kModelF32: encode_joints_f32(to_joints(c.input), out); break;
+    case Kind::kQuantized: encode_joints_quantized(to_joints(c.input), to_joints(c.bind_local), out); break;
+    case Kind::kVerticesF32: encode_vertices_f32(to_vertices(c.input), out); break;
+    case Kind::kVerticesQ16: encode_vertices_q16(to_vertices(c.input), out); break;
   }
   return out;
 }
@@ -110,24 +94,21 @@ bool decode(const Case& c, std::vector<Row>& rows) {
   if (c.kind == Kind::kNone) return c.payload.empty();
   if (is_joints(c.kind)) {
     std::vector<Transform> out(n);
-    const bool ok = c.kind == Kind::kQuantized
-                        ? decode_joints_quantized(c.payload, to_joints(c.bind_local), out)
-                        : decode_joints_f32(c.payload, out);
+    const bool ok = c.kind == Kind::kQuantized ? decode_joints_quantized(c.payload, to_joints(c.bind_local), out)
+                                               : decode_joints_f32(c.payload, out);
     if (!ok) return false;
     for (const Transform& t : out) rows.push_back(joint_row(t));
     return true;
   }
   std::vector<Vec3> out(n);
-  const bool ok = c.kind == Kind::kVerticesQ16 ? decode_vertices_q16(c.payload, out)
-                                               : decode_vertices_f32(c.payload, out);
+  const bool ok =
+      c.kind == Kind::kVerticesQ16 ? decode_vertices_q16(c.payload, out) : decode_vertices_f32(c.payload, out);
   if (!ok) return false;
   for (const Vec3& v : out) rows.push_back({v.x, v.y, v.z});
   return true;
 }
 
-Row q(float tx, float ty, float tz, float qx, float qy, float qz, float qw) {
-  return {tx, ty, tz, qx, qy, qz, qw};
-}
+Row q(float tx, float ty, float tz, float qx, float qy, float qz, float qw) { return {tx, ty, tz, qx, qy, qz, qw}; }
 
 // The cases, as code. The generator encodes and decodes them; the test checks that the files hold
 // these inputs (so a changed case is noticed until the files are regenerated on purpose).
@@ -152,14 +133,12 @@ std::vector<Case> make_cases() {
       {q(0.1f, 0.2f, 0.3f, 0.18257418f, 0.36514837f, 0.5477226f, 0.73029673f)});
   add("local_f32_zero_joints", Kind::kLocalF32, "a type with no joints: empty payload", {});
 
-  const std::vector<Row> bind3 = {q(0, 0, 0, 0, 0, 0, 1), q(0, 10.0f, 0, 0, 0, 0, 1),
-                                  q(0, 0, 5.5f, 0, 0, 0, 1)};
+  const std::vector<Row> bind3 = {q(0, 0, 0, 0, 0, 0, 1), q(0, 10.0f, 0, 0, 0, 0, 1), q(0, 0, 5.5f, 0, 0, 0, 1)};
   add("quantized_zero_joints", Kind::kQuantized, "no joints: the 6-byte header only (R = 0)", {}, {});
   add("quantized_none_sent", Kind::kQuantized,
       "every translation equals the bind pose's: no translation sent, R = 0, translations decode to "
       "bind_local",
-      {q(0, 0, 0, 0, 0, 0, 1), q(0, 10.0f, 0, 0.25881904f, 0, 0, 0.9659258f), q(0, 0, 5.5f, 0, 0, 0, 1)},
-      bind3);
+      {q(0, 0, 0, 0, 0, 0, 1), q(0, 10.0f, 0, 0.25881904f, 0, 0, 0.9659258f), q(0, 0, 5.5f, 0, 0, 0, 1)}, bind3);
   add("quantized_all_sent", Kind::kQuantized,
       "every translation moves: all sent, R = 12 (the largest |component|), components at -R, +R and 0",
       {q(-12.0f, 0, 3.0f, 0, 0, 0, 1), q(1.0f, 12.0f, -0.001f, 0, 0, 0.38268343f, 0.9238795f),
@@ -180,8 +159,7 @@ std::vector<Case> make_cases() {
       {q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1)});
   add("quantized_components_at_inv_sqrt2", Kind::kQuantized,
       "components at exactly +-float(1/sqrt2) (codes 0 and 511); ties of the largest keep the first index",
-      {q(0, 0, 0, kS, 0, 0, kS), q(0, 0, 0, 0, -kS, kS, 0), q(0, 0, 0, 0, 0, -kS, -kS),
-       q(0, 0, 0, h, h, h, h)},
+      {q(0, 0, 0, kS, 0, 0, kS), q(0, 0, 0, 0, -kS, kS, 0), q(0, 0, 0, 0, 0, -kS, -kS), q(0, 0, 0, h, h, h, h)},
       {q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1)});
   add("quantized_non_finite_inputs", Kind::kQuantized,
       "encoder input handling: a NaN or zero rotation is sent as the identity, an unnormalised one is "
@@ -189,14 +167,12 @@ std::vector<Case> make_cases() {
       {q(kNaN, 1.0f, 2.0f, kNaN, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 0), q(0, 0, 0, 0, 0, 0, 2.0f)},
       {q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1)});
   add("quantized_no_bind_for_joint", Kind::kQuantized,
-      "bind_local shorter than the pose: joints without a bind pose are always sent",
-      {q(0, 0, 0, 0, 0, 0, 1)}, {});
+      "bind_local shorter than the pose: joints without a bind pose are always sent", {q(0, 0, 0, 0, 0, 0, 1)}, {});
 
   add("vertices_f32_three", Kind::kVerticesF32, "three model-space vertices",
       {{0, 0, 0}, {-1.5f, 2.25f, 67.125f}, {1e-30f, -3.4e38f, 0.1f}});
   add("vertices_f32_zero", Kind::kVerticesF32, "no vertices: empty payload", {});
-  add("vertices_q16_four", Kind::kVerticesQ16,
-      "a box from (-10, 0, -1) to (30, 72.5, 1); corners and an inside point",
+  add("vertices_q16_four", Kind::kVerticesQ16, "a box from (-10, 0, -1) to (30, 72.5, 1); corners and an inside point",
       {{-10.0f, 0, -1.0f}, {30.0f, 72.5f, 1.0f}, {0, 36.25f, 0}, {1.2345f, 7.0f, -0.3333f}});
   add("vertices_q16_degenerate_box", Kind::kVerticesQ16,
       "every vertex the same point: min == max on all axes, every code 0, decoded as min",
@@ -248,14 +224,13 @@ std::vector<Case> make_cases() {
   const std::string one_joint_unsent("\x01\x00\x00\x00\x00\x00\x00\x00\x00\x00", 10);  // n=1, R=0, 30 bits
   const std::vector<Row> bind1 = {q(0, 0, 0, 0, 0, 0, 1)};
   reject("reject_none_with_bytes", Kind::kNone, "POSE_NONE with a non-empty pose", 0, std::string("\x00", 1));
-  reject("reject_f32_short", Kind::kLocalF32, "27 bytes for one joint (28 expected)", 1,
-         std::string(27, '\0'));
+  reject("reject_f32_short", Kind::kLocalF32, "27 bytes for one joint (28 expected)", 1, std::string(27, '\0'));
   reject("reject_quantized_short_header", Kind::kQuantized, "5 bytes: shorter than the header", 0,
          std::string(5, '\0'));
   reject("reject_quantized_count_mismatch", Kind::kQuantized, "the header says 1 joint, the type has 2", 2,
          one_joint_unsent, {q(0, 0, 0, 0, 0, 0, 1), q(0, 0, 0, 0, 0, 0, 1)});
-  reject("reject_quantized_truncated", Kind::kQuantized, "the bit stream ends inside joint 0 (3 of 4 bytes)",
-         1, one_joint_unsent.substr(0, 9), bind1);
+  reject("reject_quantized_truncated", Kind::kQuantized, "the bit stream ends inside joint 0 (3 of 4 bytes)", 1,
+         one_joint_unsent.substr(0, 9), bind1);
   reject("reject_quantized_trailing_byte", Kind::kQuantized, "one byte more than the bit stream needs", 1,
          one_joint_unsent + std::string("\x00", 1), bind1);
   reject("reject_quantized_negative_range", Kind::kQuantized, "R = -1", 1,
@@ -264,13 +239,10 @@ std::vector<Case> make_cases() {
          std::string("\x01\x00\x00\x00\xc0\x7f\x00\x00\x00\x00", 10), bind1);
   reject("reject_quantized_unsent_without_bind", Kind::kQuantized,
          "joint 0 is not sent but the type has no bind pose for it", 1, one_joint_unsent, {});
-  reject("reject_vertices_f32_size", Kind::kVerticesF32, "13 bytes: not a multiple of 12", 1,
-         std::string(13, '\0'));
-  reject("reject_vertices_f32_count", Kind::kVerticesF32, "one vertex, the type has two", 2,
-         std::string(12, '\0'));
+  reject("reject_vertices_f32_size", Kind::kVerticesF32, "13 bytes: not a multiple of 12", 1, std::string(13, '\0'));
+  reject("reject_vertices_f32_count", Kind::kVerticesF32, "one vertex, the type has two", 2, std::string(12, '\0'));
   reject("reject_q16_short", Kind::kVerticesQ16, "23 bytes: shorter than the box", 0, std::string(23, '\0'));
-  reject("reject_q16_size", Kind::kVerticesQ16, "24 + 5 bytes: not 24 + 6 per vertex", 1,
-         std::string(29, '\0'));
+  reject("reject_q16_size", Kind::kVerticesQ16, "24 + 5 bytes: not 24 + 6 per vertex", 1, std::string(29, '\0'));
   {
     std::string inf_box(30, '\0');
     inf_box[2] = '\x80';
@@ -348,8 +320,7 @@ float to_float(const Value& v, const std::string& where) {
   ADD_FAILURE() << where << ": not a number";
   return 0.0f;
 }
-std::vector<Row> to_rows(const google::protobuf::Struct& s, const std::string& key,
-                         const std::string& where) {
+std::vector<Row> to_rows(const google::protobuf::Struct& s, const std::string& key, const std::string& where) {
   std::vector<Row> rows;
   const auto it = s.fields().find(key);
   if (it == s.fields().end()) {
@@ -365,8 +336,7 @@ std::vector<Row> to_rows(const google::protobuf::Struct& s, const std::string& k
 }
 std::string from_hex(const std::string& h) {
   std::string out;
-  for (size_t i = 0; i + 1 < h.size(); i += 2)
-    out += static_cast<char>(std::stoi(h.substr(i, 2), nullptr, 16));
+  for (size_t i = 0; i + 1 < h.size(); i += 2) out += static_cast<char>(std::stoi(h.substr(i, 2), nullptr, 16));
   return out;
 }
 

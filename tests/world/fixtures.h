@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "guff/config/character_type.h"
 #include "guff/config/assets.h"
+#include "guff/config/character_type.h"
 #include "guff/config/v1/character.pb.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/model.h"
@@ -99,7 +99,8 @@ struct ChainBuilder {
 // Largest distance between matching joints' model-space positions of two poses.
 inline float max_joint_distance(std::span<const Transform> a, std::span<const Transform> b) {
   float d = 0.0f;
-  for (size_t i = 0; i < a.size() && i < b.size(); ++i) d = std::max(d, glm::length(a[i].translation - b[i].translation));
+  for (size_t i = 0; i < a.size() && i < b.size(); ++i)
+    d = std::max(d, glm::length(a[i].translation - b[i].translation));
   return d;
 }
 

@@ -469,8 +469,7 @@ TEST(SnapshotIds, UnknownVersionsNameBothReadableOnes) {
   bytes[8] = 4;
   const auto r = a.load_snapshot_bytes(bytes);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("unsupported snapshot version 4 (this build reads 2 and 3)"),
-            std::string::npos)
+  EXPECT_NE(r.error().message.find("unsupported snapshot version 4 (this build reads 2 and 3)"), std::string::npos)
       << r.error().message;
 }
 

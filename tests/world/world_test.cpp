@@ -42,8 +42,7 @@ struct Busy {
   void step(int tick) {
     w.move_entity(e1, Vec3(-600.0f + 5.0f * float(tick), 300.0f, 40.0f));
     w.move_entity(e2, Vec3(2400.0f - 3.0f * float(tick), 900.0f, 40.0f));
-    if (tick % 17 == 0)
-      w.fire(world::Shot{e1, Vec3(-600.0f + 5.0f * float(tick), 300.0f, 40.0f), Vec3(1, 0.05f, 0)});
+    if (tick % 17 == 0) w.fire(world::Shot{e1, Vec3(-600.0f + 5.0f * float(tick), 300.0f, 40.0f), Vec3(1, 0.05f, 0)});
     if (tick % 29 == 0) w.damage(ids[size_t(tick) % ids.size()]);
     if (tick % 41 == 0) w.force_state(ids[size_t(tick * 7) % ids.size()], "flee");
     w.tick(kTick);

@@ -10,7 +10,8 @@ Result<std::string> read_tls_roots(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in.is_open()) return Error{path, 0, 0, "cannot read the file"};
   std::string pem((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (pem.find("-----BEGIN CERTIFICATE-----") == std::string::npos) return Error{path, 0, 0, "holds no PEM certificate"};
+  if (pem.find("-----BEGIN CERTIFICATE-----") == std::string::npos)
+    return Error{path, 0, 0, "holds no PEM certificate"};
   return pem;
 }
 

@@ -40,10 +40,28 @@ void JsonWriter::separate() {
   }
 }
 
-JsonWriter& JsonWriter::begin_object() { separate(); out_ += '{'; first_.push_back(true); return *this; }
-JsonWriter& JsonWriter::end_object() { out_ += '}'; first_.pop_back(); return *this; }
-JsonWriter& JsonWriter::begin_array() { separate(); out_ += '['; first_.push_back(true); return *this; }
-JsonWriter& JsonWriter::end_array() { out_ += ']'; first_.pop_back(); return *this; }
+JsonWriter& JsonWriter::begin_object() {
+  separate();
+  out_ += '{';
+  first_.push_back(true);
+  return *this;
+}
+JsonWriter& JsonWriter::end_object() {
+  out_ += '}';
+  first_.pop_back();
+  return *this;
+}
+JsonWriter& JsonWriter::begin_array() {
+  separate();
+  out_ += '[';
+  first_.push_back(true);
+  return *this;
+}
+JsonWriter& JsonWriter::end_array() {
+  out_ += ']';
+  first_.pop_back();
+  return *this;
+}
 
 JsonWriter& JsonWriter::key(std::string_view k) {
   separate();
@@ -53,11 +71,18 @@ JsonWriter& JsonWriter::key(std::string_view k) {
   return *this;
 }
 
-JsonWriter& JsonWriter::value(std::string_view s) { separate(); append_json_string(out_, s); return *this; }
+JsonWriter& JsonWriter::value(std::string_view s) {
+  separate();
+  append_json_string(out_, s);
+  return *this;
+}
 
 JsonWriter& JsonWriter::value(double d) {
   separate();
-  if (!std::isfinite(d)) { out_ += "null"; return *this; }
+  if (!std::isfinite(d)) {
+    out_ += "null";
+    return *this;
+  }
   char buf[32];
   auto r = std::to_chars(buf, buf + sizeof buf, d);
   out_.append(buf, r.ptr);
@@ -66,7 +91,10 @@ JsonWriter& JsonWriter::value(double d) {
 
 JsonWriter& JsonWriter::value(float f) {
   separate();
-  if (!std::isfinite(f)) { out_ += "null"; return *this; }
+  if (!std::isfinite(f)) {
+    out_ += "null";
+    return *this;
+  }
   char buf[32];
   auto r = std::to_chars(buf, buf + sizeof buf, f);
   out_.append(buf, r.ptr);
@@ -74,17 +102,47 @@ JsonWriter& JsonWriter::value(float f) {
 }
 
 JsonWriter& JsonWriter::value(int i) { return value(static_cast<long long>(i)); }
-JsonWriter& JsonWriter::value(long long i) { separate(); out_ += std::to_string(i); return *this; }
-JsonWriter& JsonWriter::value(unsigned long long i) { separate(); out_ += std::to_string(i); return *this; }
-JsonWriter& JsonWriter::value(bool b) { separate(); out_ += b ? "true" : "false"; return *this; }
-JsonWriter& JsonWriter::null() { separate(); out_ += "null"; return *this; }
+JsonWriter& JsonWriter::value(long long i) {
+  separate();
+  out_ += std::to_string(i);
+  return *this;
+}
+JsonWriter& JsonWriter::value(unsigned long long i) {
+  separate();
+  out_ += std::to_string(i);
+  return *this;
+}
+JsonWriter& JsonWriter::value(bool b) {
+  separate();
+  out_ += b ? "true" : "false";
+  return *this;
+}
+JsonWriter& JsonWriter::null() {
+  separate();
+  out_ += "null";
+  return *this;
+}
 
-JsonWriter& JsonWriter::value(const Vec2& v) { begin_array(); value(v.x); value(v.y); return end_array(); }
+JsonWriter& JsonWriter::value(const Vec2& v) {
+  begin_array();
+  value(v.x);
+  value(v.y);
+  return end_array();
+}
 JsonWriter& JsonWriter::value(const Vec3& v) {
-  begin_array(); value(v.x); value(v.y); value(v.z); return end_array();
+  begin_array();
+  value(v.x);
+  value(v.y);
+  value(v.z);
+  return end_array();
 }
 JsonWriter& JsonWriter::value(const Quat& q) {
-  begin_array(); value(q.x); value(q.y); value(q.z); value(q.w); return end_array();
+  begin_array();
+  value(q.x);
+  value(q.y);
+  value(q.z);
+  value(q.w);
+  return end_array();
 }
 
 }  // namespace guff

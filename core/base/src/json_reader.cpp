@@ -141,9 +141,9 @@ class Reader {
       out.type = JsonValue::Type::kNumber;
       return number(out);
     }
-    for (const auto& [word, type, b] : {std::tuple{"true", JsonValue::Type::kBool, true},
-                                        std::tuple{"false", JsonValue::Type::kBool, false},
-                                        std::tuple{"null", JsonValue::Type::kNull, false}}) {
+    for (const auto& [word, type, b] :
+         {std::tuple{"true", JsonValue::Type::kBool, true}, std::tuple{"false", JsonValue::Type::kBool, false},
+          std::tuple{"null", JsonValue::Type::kNull, false}}) {
       const std::string_view w(word);
       if (s_.substr(i_, w.size()) == w) {
         i_ += w.size();

@@ -13,7 +13,10 @@ double dot4(const Quat& a, const Quat& b) {
 Quat slerp_reference(const Quat& a, const Quat& b, double t) {
   double dot = dot4(a, b);
   double s = 1.0;
-  if (dot < 0.0) { dot = -dot; s = -1.0; }
+  if (dot < 0.0) {
+    dot = -dot;
+    s = -1.0;
+  }
   dot = std::min(dot, 1.0);
   const double angle = std::acos(dot);
   double wa, wb;
@@ -26,7 +29,9 @@ Quat slerp_reference(const Quat& a, const Quat& b, double t) {
     wb = std::sin(t * angle) / sn;
   }
   wb *= s;
-  const auto mix = [&](float x, float y) { return static_cast<float>(wa * static_cast<double>(x) + wb * static_cast<double>(y)); };
+  const auto mix = [&](float x, float y) {
+    return static_cast<float>(wa * static_cast<double>(x) + wb * static_cast<double>(y));
+  };
   return Quat(mix(a.w, b.w), mix(a.x, b.x), mix(a.y, b.y), mix(a.z, b.z));
 }
 

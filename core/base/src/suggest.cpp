@@ -34,8 +34,7 @@ size_t edit_distance(std::string_view a, std::string_view b) {
   return row[b.size()];
 }
 
-std::string closest_name(std::string_view name, const std::vector<std::string_view>& candidates,
-                         size_t max_distance) {
+std::string closest_name(std::string_view name, const std::vector<std::string_view>& candidates, size_t max_distance) {
   const std::string key = folded(name);
   if (!key.empty())
     for (const std::string_view c : candidates)
@@ -52,8 +51,7 @@ std::string closest_name(std::string_view name, const std::vector<std::string_vi
   return std::string(best);
 }
 
-std::string did_you_mean(std::string_view name, const std::vector<std::string_view>& candidates,
-                         size_t max_distance) {
+std::string did_you_mean(std::string_view name, const std::vector<std::string_view>& candidates, size_t max_distance) {
   const std::string best = closest_name(name, candidates, max_distance);
   if (best.empty()) return {};
   std::string out = " (did you mean ";

@@ -18,15 +18,11 @@ inline bool is_space(char c) {
 }
 inline bool is_digit(char c) { return c >= '0' && c <= '9'; }
 inline bool is_alpha(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); }
-inline bool is_name_start(char c) {
-  return is_alpha(c) || c == '_' || c == '/' || c == '\\' || c == '.';
-}
+inline bool is_name_start(char c) { return is_alpha(c) || c == '_' || c == '/' || c == '\\' || c == '.'; }
 inline bool is_name_char(char c) {
   return is_alpha(c) || is_digit(c) || c == '_' || c == '/' || c == '\\' || c == ':' || c == '.';
 }
-inline bool is_hex_digit(char c) {
-  return is_digit(c) || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F');
-}
+inline bool is_hex_digit(char c) { return is_digit(c) || (c >= 'a' && c <= 'f') || (c >= 'A' && c <= 'F'); }
 inline int digit_value(char c) {
   if (is_digit(c)) return c - '0';
   if (c >= 'a' && c <= 'f') return c - 'a' + 10;
@@ -40,8 +36,14 @@ bool accumulate(const Token& t, std::uint64_t limit, std::uint64_t& out) {
   switch (t.base) {
     case NumberBase::kDecimal: break;
     case NumberBase::kOctal: base = 8; break;
-    case NumberBase::kHex: base = 16; digits.remove_prefix(2); break;
-    case NumberBase::kBinary: base = 2; digits.remove_prefix(2); break;
+    case NumberBase::kHex:
+      base = 16;
+      digits.remove_prefix(2);
+      break;
+    case NumberBase::kBinary:
+      base = 2;
+      digits.remove_prefix(2);
+      break;
   }
   std::uint64_t v = 0;
   for (const char c : digits) {
@@ -326,7 +328,8 @@ NumberStatus to_float(const Token& t, bool negative, float& out) {
       // values beyond the float range are errors.
       double d = 0.0;
       const auto rd = std::from_chars(first, last, d);
-      if (rd.ec != std::errc() || rd.ptr != last || !(std::fabs(d) <= static_cast<double>(std::numeric_limits<float>::max())))
+      if (rd.ec != std::errc() || rd.ptr != last ||
+          !(std::fabs(d) <= static_cast<double>(std::numeric_limits<float>::max())))
         return NumberStatus::kOutOfRange;
       f = static_cast<float>(d);
     } else if (r.ec != std::errc() || r.ptr != last) {
@@ -405,8 +408,7 @@ bool Reader::fail_expected(std::string_view what) {
 bool Reader::keyword(std::string_view kw, std::string_view what) {
   if (failed_) return false;
   const Token& t = peek();
-  if ((t.kind == TokenKind::kName || t.kind == TokenKind::kString || t.kind == TokenKind::kPunct) &&
-      t.value == kw) {
+  if ((t.kind == TokenKind::kName || t.kind == TokenKind::kString || t.kind == TokenKind::kPunct) && t.value == kw) {
     last_ = Where{t.line, t.column};
     consume();
     return true;
@@ -467,8 +469,8 @@ bool Reader::read_number(float& out, std::string_view prefix, std::string_view w
     return prefix.empty() ? fail_expected(what) : fail_expected(std::string(prefix) += what);
   }
   if (to_float(*t, negative, out) != NumberStatus::kOk) {
-    return fail_at(first, "number " + std::string(negative ? "-" : "") + printable(t->text) +
-                              " is out of the float range");
+    return fail_at(first,
+                   "number " + std::string(negative ? "-" : "") + printable(t->text) + " is out of the float range");
   }
   last_ = first;
   consume();
@@ -510,8 +512,8 @@ bool Reader::count(int& out, std::string_view keyword_name, std::string_view wha
   if (!integer(out, what)) return false;
   const std::string head = std::string(keyword_name) + ' ' + std::to_string(out);
   if (out < min_value) {
-    return fail_last(head + (min_value == 0 ? " is negative" : " is not allowed") + " (must be >= " +
-                     std::to_string(min_value) + ")");
+    return fail_last(head + (min_value == 0 ? " is negative" : " is not allowed") +
+                     " (must be >= " + std::to_string(min_value) + ")");
   }
   if (std::int64_t{out} * min_bytes_per_item > static_cast<std::int64_t>(remaining())) {
     return fail_last(head + " is more than the rest of the file can hold");

@@ -31,13 +31,13 @@ enum class NumberBase : std::uint8_t { kDecimal, kOctal, kHex, kBinary };
 
 struct Token {
   TokenKind kind = TokenKind::kEnd;
-  std::string_view text;    // the source bytes (quotes, "0x", suffixes included)
-  std::string_view value;   // name / punctuation byte / string contents (after concatenation) /
-                            // number without its suffix. Valid until the next Lexer::next().
-  std::string_view note;    // kError: what is wrong; kEnd: why the text ended ("" = normally)
-  int line = 1;             // 1-based
-  int column = 1;           // 1-based, counted in bytes
-  bool is_float = false;    // numbers: has a '.' or an 'e' exponent
+  std::string_view text;   // the source bytes (quotes, "0x", suffixes included)
+  std::string_view value;  // name / punctuation byte / string contents (after concatenation) /
+                           // number without its suffix. Valid until the next Lexer::next().
+  std::string_view note;   // kError: what is wrong; kEnd: why the text ended ("" = normally)
+  int line = 1;            // 1-based
+  int column = 1;          // 1-based, counted in bytes
+  bool is_float = false;   // numbers: has a '.' or an 'e' exponent
   NumberBase base = NumberBase::kDecimal;
 };
 
@@ -64,9 +64,9 @@ class Lexer {
   std::size_t line_start_ = 0;  // offset of the first byte of the current line
   int line_ = 1;
   bool concatenate_ = false;
-  bool nul_terminated_ = false;     // the text was cut at a NUL byte
-  bool open_comment_ = false;       // the text ended inside /* ... */
-  std::string concat_;              // storage for concatenated strings
+  bool nul_terminated_ = false;  // the text was cut at a NUL byte
+  bool open_comment_ = false;    // the text ended inside /* ... */
+  std::string concat_;           // storage for concatenated strings
 };
 
 // Number conversion. `negative` applies a preceding '-' token.
@@ -84,7 +84,7 @@ struct Context {
   const char* item = nullptr;  // "joint", "vert", "frame", ... or nullptr
   int index = 0;
   int count = 0;
-  int mesh = -1;               // >= 0: inside mesh block `mesh`
+  int mesh = -1;  // >= 0: inside mesh block `mesh`
 };
 
 // A token position remembered for a later error.
@@ -128,8 +128,7 @@ class Reader {
   // Reads "INT" as a count of items that each take at least `min_bytes_per_item` bytes of text,
   // checking `min_value <= n`, n <= kMaxCount and that the rest of the text could hold n items.
   // `keyword` names the count in messages ("numverts").
-  bool count(int& out, std::string_view keyword, std::string_view what, int min_value,
-             std::int64_t min_bytes_per_item);
+  bool count(int& out, std::string_view keyword, std::string_view what, int min_value, std::int64_t min_bytes_per_item);
 
   // Fails at the first token of the last value read, or at `where`.
   bool fail_last(std::string message);

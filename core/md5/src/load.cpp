@@ -72,14 +72,13 @@ std::string check_compatible(const MeshFile& mesh, const AnimFile& anim) {
     // Case-sensitive on purpose: Doom looks joints up case-insensitively, but a case
     // difference between two exports of one rig is a mistake worth reporting.
     if (a.name != m.name) {
-      return "joint " + std::to_string(i) + ": anim names it \"" + a.name +
-             "\" but mesh names it \"" + m.name + "\"";
+      return "joint " + std::to_string(i) + ": anim names it \"" + a.name + "\" but mesh names it \"" + m.name + "\"";
     }
     const int pa = a.parent < 0 ? -1 : a.parent;
     const int pm = m.parent < 0 ? -1 : m.parent;
     if (pa != pm) {
-      return "joint " + std::to_string(i) + " (\"" + a.name + "\"): anim parent is " +
-             std::to_string(pa) + " but mesh parent is " + std::to_string(pm);
+      return "joint " + std::to_string(i) + " (\"" + a.name + "\"): anim parent is " + std::to_string(pa) +
+             " but mesh parent is " + std::to_string(pm);
     }
   }
   return std::string();

@@ -24,8 +24,7 @@ constexpr std::int64_t kMinComponentBytes = 2;   // a digit and a separator
 bool parse_hierarchy(Reader& r, AnimFile& a) {
   const int nj = static_cast<int>(a.hierarchy.size());
   const int nc = a.num_animated_components;
-  if (!r.keyword("hierarchy", "'hierarchy' after numAnimatedComponents") ||
-      !r.keyword("{", "'{' after 'hierarchy'")) {
+  if (!r.keyword("hierarchy", "'hierarchy' after numAnimatedComponents") || !r.keyword("{", "'{' after 'hierarchy'")) {
     return false;
   }
   for (int i = 0; i < nj; ++i) {
@@ -34,38 +33,32 @@ bool parse_hierarchy(Reader& r, AnimFile& a) {
     if (!detail::read_joint_name_and_parent(r, i, j.name, j.parent)) return false;
     if (!r.integer(j.flags, "integer component flags after the parent index")) return false;
     if (j.flags < 0 || j.flags > 63) {
-      return r.fail_last("joint " + std::to_string(i) + ": flags " + std::to_string(j.flags) +
-                         " are not in 0..63");
+      return r.fail_last("joint " + std::to_string(i) + ": flags " + std::to_string(j.flags) + " are not in 0..63");
     }
     if (!r.integer(j.start, "integer first component index after the flags")) return false;
     const int used = std::popcount(static_cast<unsigned>(j.flags));
     if (used > 0) {
       // Doom checks only start < numAnimatedComponents; the joint's components must all fit.
       if (j.start < 0 || std::int64_t{j.start} + used > nc) {
-        return r.fail_last("joint " + std::to_string(i) + ": components " +
-                           std::to_string(j.start) + ".." +
-                           std::to_string(std::int64_t{j.start} + used - 1) +
-                           " (flags " + std::to_string(j.flags) +
-                           ") are outside the frame's numAnimatedComponents " +
-                           std::to_string(nc));
+        return r.fail_last("joint " + std::to_string(i) + ": components " + std::to_string(j.start) + ".." +
+                           std::to_string(std::int64_t{j.start} + used - 1) + " (flags " + std::to_string(j.flags) +
+                           ") are outside the frame's numAnimatedComponents " + std::to_string(nc));
       }
     } else if (nc > 0 && (j.start < 0 || j.start >= nc)) {
       // Unused for flags 0, but Doom range-checks it, so a file Doom refuses is refused here.
-      return r.fail_last("joint " + std::to_string(i) + ": first component " +
-                         std::to_string(j.start) + " is not in 0.." + std::to_string(nc - 1));
+      return r.fail_last("joint " + std::to_string(i) + ": first component " + std::to_string(j.start) +
+                         " is not in 0.." + std::to_string(nc - 1));
     }
   }
   r.ctx = {};
   if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last joint of the hierarchy (numJoints is " +
-                           std::to_string(nj) + ")");
+    return r.fail_expected("'}' after the last joint of the hierarchy (numJoints is " + std::to_string(nj) + ")");
   }
   return r.keyword("}", "'}'");
 }
 
 bool parse_bounds(Reader& r, AnimFile& a) {
-  if (!r.keyword("bounds", "'bounds' after the hierarchy") ||
-      !r.keyword("{", "'{' after 'bounds'")) {
+  if (!r.keyword("bounds", "'bounds' after the hierarchy") || !r.keyword("{", "'{' after 'bounds'")) {
     return false;
   }
   for (int f = 0; f < a.num_frames; ++f) {
@@ -78,16 +71,14 @@ bool parse_bounds(Reader& r, AnimFile& a) {
   }
   r.ctx = {};
   if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last bounds (numFrames is " +
-                           std::to_string(a.num_frames) + ")");
+    return r.fail_expected("'}' after the last bounds (numFrames is " + std::to_string(a.num_frames) + ")");
   }
   return r.keyword("}", "'}'");
 }
 
 bool parse_baseframe(Reader& r, AnimFile& a) {
   const int nj = static_cast<int>(a.baseframe.size());
-  if (!r.keyword("baseframe", "'baseframe' after the bounds") ||
-      !r.keyword("{", "'{' after 'baseframe'")) {
+  if (!r.keyword("baseframe", "'baseframe' after the bounds") || !r.keyword("{", "'{' after 'baseframe'")) {
     return false;
   }
   for (int i = 0; i < nj; ++i) {
@@ -100,8 +91,7 @@ bool parse_baseframe(Reader& r, AnimFile& a) {
   }
   r.ctx = {};
   if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last baseframe joint (numJoints is " +
-                           std::to_string(nj) + ")");
+    return r.fail_expected("'}' after the last baseframe joint (numJoints is " + std::to_string(nj) + ")");
   }
   return r.keyword("}", "'}'");
 }
@@ -111,20 +101,18 @@ bool parse_frames(Reader& r, AnimFile& a) {
   for (int f = 0; f < a.num_frames; ++f) {
     r.ctx = {"frame", f, a.num_frames, -1};
     int number = 0;
-    if (!r.keyword("frame", "'frame'") ||
-        !r.integer(number, "integer frame number after 'frame'")) {
+    if (!r.keyword("frame", "'frame'") || !r.integer(number, "integer frame number after 'frame'")) {
       return false;
     }
     if (number != f) {
-      return r.fail_last("frame number " + std::to_string(number) + " must equal its position " +
-                         std::to_string(f));
+      return r.fail_last("frame number " + std::to_string(number) + " must equal its position " + std::to_string(f));
     }
     if (!r.keyword("{", "'{' after the frame number")) return false;
     float* dst = a.components.data() + static_cast<std::size_t>(f) * static_cast<std::size_t>(nc);
     for (int c = 0; c < nc; ++c) {
       if (r.at_punct('}')) {
-        return r.fail_expected("frame component " + std::to_string(c) + " (a frame holds " +
-                               std::to_string(nc) + " numbers, numAnimatedComponents)");
+        return r.fail_expected("frame component " + std::to_string(c) + " (a frame holds " + std::to_string(nc) +
+                               " numbers, numAnimatedComponents)");
       }
       if (!r.number(dst[c], "frame component")) return false;
     }
@@ -143,8 +131,7 @@ bool parse_anim_file(Reader& r, AnimFile& a) {
   if (!detail::read_header(r, a.commandline)) return false;
   int nj = 0;
   if (!r.keyword("numFrames", "'numFrames' after the commandline") ||
-      !r.count(a.num_frames, "numFrames", "integer frame count after 'numFrames'", 1,
-               kMinFrameBytes) ||
+      !r.count(a.num_frames, "numFrames", "integer frame count after 'numFrames'", 1, kMinFrameBytes) ||
       !r.keyword("numJoints", "'numJoints' after numFrames") ||
       !r.count(nj, "numJoints", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
       !r.keyword("frameRate", "'frameRate' after numJoints") ||
@@ -161,12 +148,11 @@ bool parse_anim_file(Reader& r, AnimFile& a) {
     return false;
   }
   if (nc < 0 || nc > 6 * nj) {
-    return r.fail_last("numAnimatedComponents " + std::to_string(nc) + " is not in 0.." +
-                       std::to_string(6 * nj) + " (6 per joint, numJoints is " +
-                       std::to_string(nj) + ")");
+    return r.fail_last("numAnimatedComponents " + std::to_string(nc) + " is not in 0.." + std::to_string(6 * nj) +
+                       " (6 per joint, numJoints is " + std::to_string(nj) + ")");
   }
-  const std::int64_t need = std::int64_t{a.num_frames} * (kMinFrameBytes + kMinComponentBytes * nc) +
-                            std::int64_t{nj} * kMinJointBytes;
+  const std::int64_t need =
+      std::int64_t{a.num_frames} * (kMinFrameBytes + kMinComponentBytes * nc) + std::int64_t{nj} * kMinJointBytes;
   if (need > static_cast<std::int64_t>(r.remaining())) {
     return r.fail_last("numAnimatedComponents " + std::to_string(nc) + " with numFrames " +
                        std::to_string(a.num_frames) + " and numJoints " + std::to_string(nj) +
@@ -176,8 +162,7 @@ bool parse_anim_file(Reader& r, AnimFile& a) {
   a.bounds.resize(static_cast<std::size_t>(a.num_frames));
   a.baseframe.resize(static_cast<std::size_t>(nj));
   a.components.resize(static_cast<std::size_t>(a.num_frames) * static_cast<std::size_t>(nc));
-  return parse_hierarchy(r, a) && parse_bounds(r, a) && parse_baseframe(r, a) &&
-         parse_frames(r, a);
+  return parse_hierarchy(r, a) && parse_bounds(r, a) && parse_baseframe(r, a) && parse_frames(r, a);
 }
 
 }  // namespace

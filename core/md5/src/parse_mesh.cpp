@@ -17,20 +17,17 @@ using detail::Where;
 
 // Smallest number of bytes one item can take in a valid file; a count the rest of the text
 // cannot hold at this rate is refused before anything is allocated.
-constexpr std::int64_t kMinJointBytes = 17;    // a 0(0 0 0)(0 0 0)
-constexpr std::int64_t kMinMeshBytes = 40;     // mesh{shader a numverts 0 numtris 0 numweights 0}
-constexpr std::int64_t kMinVertBytes = 13;     // vert 0(0 0)0 1
-constexpr std::int64_t kMinTriBytes = 11;      // tri 0 0 0 0
-constexpr std::int64_t kMinWeightBytes = 18;   // weight 0 0 0(0 0 0)
+constexpr std::int64_t kMinJointBytes = 17;   // a 0(0 0 0)(0 0 0)
+constexpr std::int64_t kMinMeshBytes = 40;    // mesh{shader a numverts 0 numtris 0 numweights 0}
+constexpr std::int64_t kMinVertBytes = 13;    // vert 0(0 0)0 1
+constexpr std::int64_t kMinTriBytes = 11;     // tri 0 0 0 0
+constexpr std::int64_t kMinWeightBytes = 18;  // weight 0 0 0(0 0 0)
 
-std::string plural(int n, const char* one, const char* many) {
-  return std::to_string(n) + ' ' + (n == 1 ? one : many);
-}
+std::string plural(int n, const char* one, const char* many) { return std::to_string(n) + ' ' + (n == 1 ? one : many); }
 
 
 bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
-  if (!r.keyword("joints", "'joints' after numMeshes") ||
-      !r.keyword("{", "'{' after 'joints'")) {
+  if (!r.keyword("joints", "'joints' after numMeshes") || !r.keyword("{", "'{' after 'joints'")) {
     return false;
   }
   joints.resize(static_cast<std::size_t>(num_joints));
@@ -45,22 +42,19 @@ bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
   }
   r.ctx = {};
   if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last joint (numJoints is " + std::to_string(num_joints) +
-                           ")");
+    return r.fail_expected("'}' after the last joint (numJoints is " + std::to_string(num_joints) + ")");
   }
   return r.keyword("}", "'}'");
 }
 
 bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshPart& part) {
   r.ctx = {"mesh", mesh_index, num_meshes, -1};
-  if (!r.keyword("mesh", "'mesh' to start a mesh block") ||
-      !r.keyword("{", "'{' after 'mesh'")) {
+  if (!r.keyword("mesh", "'mesh' to start a mesh block") || !r.keyword("{", "'{' after 'mesh'")) {
     return false;
   }
   r.ctx = {nullptr, 0, 0, mesh_index};
   if (r.optional_keyword("name") && !r.name(part.name, "mesh name after 'name'")) return false;
-  if (!r.keyword("shader", "'shader' in the mesh block") ||
-      !r.name(part.shader, "shader name after 'shader'")) {
+  if (!r.keyword("shader", "'shader' in the mesh block") || !r.name(part.shader, "shader name after 'shader'")) {
     return false;
   }
 
@@ -78,15 +72,13 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
     r.ctx = {"vert", i, nv, mesh_index};
     MeshVertex& v = part.vertices[static_cast<std::size_t>(i)];
     int index = 0;
-    if (!r.keyword("vert", "'vert'") ||
-        !r.integer(index, "integer vertex index after 'vert'")) {
+    if (!r.keyword("vert", "'vert'") || !r.integer(index, "integer vertex index after 'vert'")) {
       return false;
     }
     // Doom ignores this index; Guff requires it to be the line's position (this is what
     // keeps index-trusting loaders and hand-edited files honest).
     if (index != i) {
-      return r.fail_last("vert index " + std::to_string(index) +
-                         " must equal its position " + std::to_string(i));
+      return r.fail_last("vert index " + std::to_string(index) + " must equal its position " + std::to_string(i));
     }
     if (!r.vec(v.uv, "before the texture coordinates", "texture coordinates") ||
         !r.integer(v.weight_start, "integer first weight index after the texture coordinates")) {
@@ -94,23 +86,22 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
     }
     start_at[static_cast<std::size_t>(i)] = r.last();
     if (v.weight_start < 0) {
-      return r.fail_last("vertex " + std::to_string(i) + ": first weight index " +
-                         std::to_string(v.weight_start) + " is negative");
+      return r.fail_last("vertex " + std::to_string(i) + ": first weight index " + std::to_string(v.weight_start) +
+                         " is negative");
     }
     if (!r.integer(v.weight_count, "integer weight count after the first weight index")) {
       return false;
     }
     if (v.weight_count <= 0) {
-      return r.fail_last("vertex " + std::to_string(i) + " has weight count " +
-                         std::to_string(v.weight_count) + " (every vertex needs >= 1 weight)");
+      return r.fail_last("vertex " + std::to_string(i) + " has weight count " + std::to_string(v.weight_count) +
+                         " (every vertex needs >= 1 weight)");
     }
   }
 
   // ---- triangles
   r.ctx = {nullptr, 0, 0, mesh_index};
   int nt = 0;
-  if (!r.keyword("numtris", "'numtris' after the last vert (numverts is " + std::to_string(nv) +
-                                ")") ||
+  if (!r.keyword("numtris", "'numtris' after the last vert (numverts is " + std::to_string(nv) + ")") ||
       !r.count(nt, "numtris", "integer triangle count after 'numtris'", 0, kMinTriBytes)) {
     return false;
   }
@@ -122,16 +113,14 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
       return false;
     }
     if (index != i) {
-      return r.fail_last("tri index " + std::to_string(index) + " must equal its position " +
-                         std::to_string(i));
+      return r.fail_last("tri index " + std::to_string(index) + " must equal its position " + std::to_string(i));
     }
     for (int k = 0; k < 3; ++k) {
       int& corner = part.triangles[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
       if (!r.integer(corner, "integer vertex index of a triangle corner")) return false;
       if (corner < 0 || corner >= nv) {
-        return r.fail_last("triangle " + std::to_string(i) + ": vertex index " +
-                           std::to_string(corner) + " is out of range (mesh has " +
-                           plural(nv, "vertex", "vertices") + ")");
+        return r.fail_last("triangle " + std::to_string(i) + ": vertex index " + std::to_string(corner) +
+                           " is out of range (mesh has " + plural(nv, "vertex", "vertices") + ")");
       }
     }
   }
@@ -139,8 +128,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
   // ---- weights
   r.ctx = {nullptr, 0, 0, mesh_index};
   int nw = 0;
-  if (!r.keyword("numweights",
-                 "'numweights' after the last tri (numtris is " + std::to_string(nt) + ")") ||
+  if (!r.keyword("numweights", "'numweights' after the last tri (numtris is " + std::to_string(nt) + ")") ||
       !r.count(nw, "numweights", "integer weight count after 'numweights'", 0, kMinWeightBytes)) {
     return false;
   }
@@ -150,19 +138,16 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
     r.ctx = {"weight", i, nw, mesh_index};
     MeshWeight& w = part.weights[static_cast<std::size_t>(i)];
     int index = 0;
-    if (!r.keyword("weight", "'weight'") ||
-        !r.integer(index, "integer weight index after 'weight'")) {
+    if (!r.keyword("weight", "'weight'") || !r.integer(index, "integer weight index after 'weight'")) {
       return false;
     }
     if (index != i) {
-      return r.fail_last("weight index " + std::to_string(index) + " must equal its position " +
-                         std::to_string(i));
+      return r.fail_last("weight index " + std::to_string(index) + " must equal its position " + std::to_string(i));
     }
     if (!r.integer(w.joint, "integer joint index after the weight index")) return false;
     if (w.joint < 0 || w.joint >= num_joints) {
-      return r.fail_last("weight " + std::to_string(i) + ": joint index " +
-                         std::to_string(w.joint) + " is out of range (mesh has " +
-                         plural(num_joints, "joint", "joints") + ")");
+      return r.fail_last("weight " + std::to_string(i) + ": joint index " + std::to_string(w.joint) +
+                         " is out of range (mesh has " + plural(num_joints, "joint", "joints") + ")");
     }
     if (!r.number(w.bias, "weight bias after the joint index") ||
         !r.vec(w.position, "after the weight bias", "weight position")) {
@@ -173,19 +158,17 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
   // An extra weight line is reported as such before the ranges are looked at.
   r.ctx = {nullptr, 0, 0, mesh_index};
   if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last weight (numweights is " + std::to_string(nw) +
-                           ")");
+    return r.fail_expected("'}' after the last weight (numweights is " + std::to_string(nw) + ")");
   }
   // ---- vertex weight ranges, now that numweights is known (Doom only warns here)
   for (int i = 0; i < nv; ++i) {
     const MeshVertex& v = part.vertices[static_cast<std::size_t>(i)];
     if (std::int64_t{v.weight_start} + v.weight_count > nw) {
       return r.fail_at(start_at[static_cast<std::size_t>(i)],
-                       "vertex " + std::to_string(i) + ": weights " +
-                           std::to_string(v.weight_start) + ".." +
+                       "vertex " + std::to_string(i) + ": weights " + std::to_string(v.weight_start) + ".." +
                            std::to_string(std::int64_t{v.weight_start} + v.weight_count - 1) +
-                           " are out of range (mesh has " + plural(nw, "weight", "weights") +
-                           ", numweights at line " + std::to_string(nw_at.line) + ")");
+                           " are out of range (mesh has " + plural(nw, "weight", "weights") + ", numweights at line " +
+                           std::to_string(nw_at.line) + ")");
     }
   }
 
@@ -199,11 +182,9 @@ bool parse_mesh_file(Reader& r, MeshFile& out) {
   int num_joints = 0;
   int num_meshes = 0;
   if (!r.keyword("numJoints", "'numJoints' after the commandline") ||
-      !r.count(num_joints, "numJoints", "integer joint count after 'numJoints'", 1,
-               kMinJointBytes) ||
+      !r.count(num_joints, "numJoints", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
       !r.keyword("numMeshes", "'numMeshes' after numJoints") ||
-      !r.count(num_meshes, "numMeshes", "integer mesh count after 'numMeshes'", 0,
-               kMinMeshBytes)) {
+      !r.count(num_meshes, "numMeshes", "integer mesh count after 'numMeshes'", 0, kMinMeshBytes)) {
     return false;
   }
   if (!parse_joints(r, num_joints, out.joints)) return false;

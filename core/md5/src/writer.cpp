@@ -149,8 +149,7 @@ std::string write_mesh(const MeshFile& mesh) {
 std::string write_anim(const AnimFile& anim) {
   const size_t num_joints = anim.hierarchy.size();
   const size_t num_frames = anim.num_frames > 0 ? static_cast<size_t>(anim.num_frames) : 0;
-  const size_t per_frame =
-      anim.num_animated_components > 0 ? static_cast<size_t>(anim.num_animated_components) : 0;
+  const size_t per_frame = anim.num_animated_components > 0 ? static_cast<size_t>(anim.num_animated_components) : 0;
   TextOut out(512 + num_joints * 128 + num_frames * (64 + per_frame * 12));
   header(out, anim.commandline);
   out.raw("numFrames ").integer(anim.num_frames).raw("\n");

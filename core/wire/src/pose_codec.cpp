@@ -160,7 +160,7 @@ uint32_t rotation_word(const Quat& rotation) {
   constexpr float scale = static_cast<float>(kRotationMax) / (2.0f * kInvSqrt2);
   constexpr float step = 2.0f * kInvSqrt2 / static_cast<float>(kRotationMax);
   // Costs are scaled by c^2 (same order, no division): c^2 |d|^2 + (a . d)^2.
-  const auto cost = [big2](const float (&x)[3], const float (&e)[3]) {
+  const auto cost = [big2](const float(&x)[3], const float(&e)[3]) {
     const float along = (x[0] * e[0] + x[1] * e[1]) + x[2] * e[2];
     return big2 * ((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]) + along * along;
   };
@@ -272,8 +272,7 @@ int joints_in_quantized(std::string_view in) {
   return get_u16(in.data());
 }
 
-bool decode_joints_quantized(std::string_view in, std::span<const Transform> bind_local,
-                             std::span<Transform> out) {
+bool decode_joints_quantized(std::string_view in, std::span<const Transform> bind_local, std::span<Transform> out) {
   if (joints_in_quantized(in) != static_cast<int>(out.size())) return false;
   const float range = get_f32(in.data() + 2);
   if (!std::isfinite(range) || range < 0.0f) return false;
@@ -318,9 +317,7 @@ void encode_vertices_f32(std::span<const Vec3> positions, std::string& out) {
   static_assert(sizeof(Vec3) == 12, "packed Vec3");
 }
 
-int vertices_in_f32(std::string_view in) {
-  return in.size() % 12 == 0 ? static_cast<int>(in.size() / 12) : -1;
-}
+int vertices_in_f32(std::string_view in) { return in.size() % 12 == 0 ? static_cast<int>(in.size() / 12) : -1; }
 
 bool decode_vertices_f32(std::string_view in, std::span<Vec3> out) {
   if (vertices_in_f32(in) != static_cast<int>(out.size())) return false;
@@ -369,8 +366,6 @@ bool decode_vertices_q16(std::string_view in, std::span<Vec3> out) {
 
 float heading_of(const Quat& q) { return 2.0f * std::atan2(q.z, q.w); }
 
-Quat rotation_of_heading(float heading) {
-  return Quat(std::cos(0.5f * heading), 0.0f, 0.0f, std::sin(0.5f * heading));
-}
+Quat rotation_of_heading(float heading) { return Quat(std::cos(0.5f * heading), 0.0f, 0.0f, std::sin(0.5f * heading)); }
 
 }  // namespace guff::net

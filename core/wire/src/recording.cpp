@@ -202,8 +202,9 @@ bool Reader::open(const std::string& path) {
     return fail(got, "truncated header: the file ends after " + std::to_string(got) +
                          " bytes, inside the 8-byte magic \"GUFFREC\\0\"");
   if (got < sizeof kMagic || std::memcmp(pre, kMagic, sizeof kMagic) != 0)
-    return fail(0, "not a Guff recording (expected the 8-byte magic \"GUFFREC\\0\"" +
-                       std::string(got < sizeof kMagic ? ", the file has only " + std::to_string(got) + " bytes)" : ")"));
+    return fail(0,
+                "not a Guff recording (expected the 8-byte magic \"GUFFREC\\0\"" +
+                    std::string(got < sizeof kMagic ? ", the file has only " + std::to_string(got) + " bytes)" : ")"));
   if (got < sizeof pre)
     return fail(got, "truncated header: the 16-byte preamble ends after " + std::to_string(got) + " bytes");
   const uint32_t version = get_u32(pre + 8), flags = get_u32(pre + 12);
@@ -224,7 +225,8 @@ bool Reader::open(const std::string& path) {
       return fail(at, std::string("truncated header: expected the ") + kind_name(want) + " record, " +
                           (r == Next::kTruncated ? truncated_ : std::string("found the end of the file")));
     if (kind != want)
-      return fail(at, std::string("expected the ") + kind_name(want) + " record, found a " + kind_name(kind) + " record");
+      return fail(at,
+                  std::string("expected the ") + kind_name(want) + " record, found a " + kind_name(kind) + " record");
     if (kind == Kind::kTypes) types_at = at;
     bool parsed = true;
     switch (kind) {
@@ -246,10 +248,9 @@ bool Reader::open(const std::string& path) {
     const auto& type = header_.types.types(t);
     const auto joints = static_cast<size_t>(type.joint_names_size());
     if (static_cast<size_t>(type.parents_size()) != joints || static_cast<size_t>(type.bind_local_size()) != 7 * joints)
-      return fail(types_at, "type " + std::to_string(t) + " (\"" + type.name() + "\") lists " +
-                                      std::to_string(joints) + " joints but " + std::to_string(type.parents_size()) +
-                                      " parents and " + std::to_string(type.bind_local_size()) +
-                                      " bind floats (expected 7 per joint)");
+      return fail(types_at, "type " + std::to_string(t) + " (\"" + type.name() + "\") lists " + std::to_string(joints) +
+                                " joints but " + std::to_string(type.parents_size()) + " parents and " +
+                                std::to_string(type.bind_local_size()) + " bind floats (expected 7 per joint)");
   }
   return true;
 }
@@ -360,8 +361,8 @@ bool check_joints(const std::vector<Transform>& joints, std::string& why) {
     const Quat& q = joints[j].rotation;
     const float n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
     if (!finite(joints[j].translation) || !std::isfinite(n) || std::fabs(n - 1.0f) > 1e-3f) {
-      why = "joint " + std::to_string(j) + " decodes to a non-finite value or a non-unit rotation (|q| = " +
-            std::to_string(n) + ")";
+      why = "joint " + std::to_string(j) +
+            " decodes to a non-finite value or a non-unit rotation (|q| = " + std::to_string(n) + ")";
       return false;
     }
   }
@@ -389,7 +390,8 @@ bool decode_pose(const guff::v1::CharacterTypeInfo& type, const guff::v1::Charac
     case guff::v1::POSE_MODEL_F32:
       out.joints.resize(joints);
       if (!net::decode_joints_f32(pose, out.joints)) {
-        why = bytes + "float32 joint pose does not hold the type's " + std::to_string(joints) + " joints (28 bytes each)";
+        why =
+            bytes + "float32 joint pose does not hold the type's " + std::to_string(joints) + " joints (28 bytes each)";
         return false;
       }
       return check_joints(out.joints, why);
@@ -400,7 +402,8 @@ bool decode_pose(const guff::v1::CharacterTypeInfo& type, const guff::v1::Charac
       }
       const int sent = net::joints_in_quantized(pose);
       if (sent != static_cast<int>(joints)) {
-        why = bytes + "quantized pose holds " + std::to_string(sent) + " joints, the type has " + std::to_string(joints);
+        why =
+            bytes + "quantized pose holds " + std::to_string(sent) + " joints, the type has " + std::to_string(joints);
         return false;
       }
       std::vector<Transform> bind(joints);
@@ -438,9 +441,7 @@ bool decode_pose(const guff::v1::CharacterTypeInfo& type, const guff::v1::Charac
         }
       return true;
     }
-    default:
-      why = "unknown pose format " + std::to_string(static_cast<int>(ch.format()));
-      return false;
+    default: why = "unknown pose format " + std::to_string(static_cast<int>(ch.format())); return false;
   }
 }
 

@@ -125,8 +125,8 @@ void analyze_character(const v1::Character& c, const CharacterAssets& assets, Ch
     report.model_size = static_cast<double>(std::max({e.x, e.y, e.z}));
   }
   tuning::AnalysisOptions options;
-  options.rubber_threshold =
-      c.analysis().rubber_threshold() > 0.0 ? c.analysis().rubber_threshold() : kDefaultRubberFraction * report.model_size;
+  options.rubber_threshold = c.analysis().rubber_threshold() > 0.0 ? c.analysis().rubber_threshold()
+                                                                   : kDefaultRubberFraction * report.model_size;
   options.max_jump_risk = max_jump_risk_of(c);
   report.rubber_threshold = options.rubber_threshold;
   report.max_jump_risk = options.max_jump_risk;
@@ -194,7 +194,8 @@ std::string check_report_json(const CheckReport& r) {
         .end_object();
   w.end_array();
   w.field("transitions", r.transitions).field("pairs", r.pairs);
-  w.key("thresholds").begin_object()
+  w.key("thresholds")
+      .begin_object()
       .field("model_size", r.model_size)
       .field("rubber", r.rubber_threshold)
       .field("max_jump_risk", r.max_jump_risk)

@@ -109,9 +109,7 @@ class MessageReader {
     const pb::Reflection* r = out.GetReflection();
     using C = pb::FieldDescriptor::CppType;
     switch (f->cpp_type()) {
-      case C::CPPTYPE_MESSAGE:
-        message(v, add ? *r->AddMessage(&out, f) : *r->MutableMessage(&out, f), path);
-        return;
+      case C::CPPTYPE_MESSAGE: message(v, add ? *r->AddMessage(&out, f) : *r->MutableMessage(&out, f), path); return;
       case C::CPPTYPE_STRING:
         if (f->type() == pb::FieldDescriptor::TYPE_BYTES) return fail(path, v, "bytes fields are not supported");
         if (v.type != Type::kString) return fail(path, v, "expected a string, got " + describe_json(v));

@@ -17,10 +17,8 @@ behaviour::FsmSpec fsm_spec(const v1::Character& c) {
   for (const v1::State& s : c.states()) f.states.push_back({s.name(), {s.sequences().begin(), s.sequences().end()}});
   for (const v1::Transition& t : c.transitions()) {
     behaviour::TransitionSpec x;
-    if (t.has_from_state())
-      x.from_state = t.from_state();
-    else
-      x.from_sequence = t.from_sequence();
+    if (t.has_from_state()) x.from_state = t.from_state();
+    else x.from_sequence = t.from_sequence();
     x.to = t.to();
     x.to_state = t.to_state();
     x.event = t.event();

@@ -34,8 +34,9 @@ v1::Sequence plan_sequence(const Clip& clip, const tuning::KeyframeShapes& shape
            : tuning::make_plan(distances, r, clip.frame_rate(), options.fps_ref);
   for (int n : plan) s.add_segments(n);
   v1::PlanSettings* p = s.mutable_plan();
-  p->set_method(doom ? v1::PlanSettings::DOOM_DEFAULT
-                     : r.uniformity ? v1::PlanSettings::UNIFORMITY : v1::PlanSettings::EVOLUTION);
+  p->set_method(doom           ? v1::PlanSettings::DOOM_DEFAULT
+                : r.uniformity ? v1::PlanSettings::UNIFORMITY
+                               : v1::PlanSettings::EVOLUTION);
   p->set_evolution(to_proto(r.evolution));
   if (r.evolution != tuning::Curve::kNone) p->set_evolution_middle(r.middle);
   if (r.uniformity) p->set_exponent(r.exponent);

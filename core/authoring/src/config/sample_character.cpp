@@ -1,8 +1,8 @@
 #include "guff/config/sample_character.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <cstdint>
 #include <map>
 
 #include "guff/config/assets.h"
@@ -31,7 +31,8 @@ Result<bool> choose_start_frames(v1::Character& c, const Model& model, const sam
         if (!clip) return clip.error();
         assets.clips.push_back(*clip);
       }
-  if (auto e = resolve_plans(c, assets); !e.empty()) return Error{"soldier.character.json", 0, 0, e.front().to_string()};
+  if (auto e = resolve_plans(c, assets); !e.empty())
+    return Error{"soldier.character.json", 0, 0, e.front().to_string()};
   tuning::PoseShaper shaper(*model.skeleton, model.mesh.get());
   std::vector<tuning::KeyframeShapes> shapes(assets.clips.size());
   std::vector<tuning::SequenceSpec> seqs(assets.clips.size());

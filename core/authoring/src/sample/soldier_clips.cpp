@@ -341,13 +341,13 @@ struct ClipDef {
 };
 
 constexpr std::array<ClipDef, 8> kClips = {{
-    {"idle", 49, true, idle},          // 2 s breathing loop
-    {"walk", 25, true, walk},          // 1 s gait cycle, 60 units/s
-    {"run", 17, true, run},            // 0.67 s cycle, 180 units/s
-    {"attack", 37, false, attack},     // 1.5 s: raise, three shots, lower
-    {"pain", 15, false, pain},         // 0.58 s flinch
-    {"death", 37, false, death},       // 1.5 s fall, then lie still
-    {"alert", 20, false, alert},       // 0.79 s: look round, rifle to the ready
+    {"idle", 49, true, idle},                 // 2 s breathing loop
+    {"walk", 25, true, walk},                 // 1 s gait cycle, 60 units/s
+    {"run", 17, true, run},                   // 0.67 s cycle, 180 units/s
+    {"attack", 37, false, attack},            // 1.5 s: raise, three shots, lower
+    {"pain", 15, false, pain},                // 0.58 s flinch
+    {"death", 37, false, death},              // 1.5 s fall, then lie still
+    {"alert", 20, false, alert},              // 0.79 s: look round, rifle to the ready
     {"patrol_turn", 25, false, patrol_turn},  // 1 s quarter turn to the left
 }};
 
@@ -358,7 +358,7 @@ md5::AnimFile bake(const Rig& rig, const md5::MeshFile& mesh, const ClipDef& def
   const size_t n = rig.joints.size();
   const int frames = def.frames;
   std::vector<std::vector<std::array<float, 6>>> values(static_cast<size_t>(frames),
-                                                       std::vector<std::array<float, 6>>(n));
+                                                        std::vector<std::array<float, 6>>(n));
   for (int f = 0; f < frames; ++f) {
     const float t = static_cast<float>(f) / static_cast<float>(kFrameRate);
     // Looping clips evaluate their last frame at phase 0, so it equals frame 0 exactly; only the
@@ -372,8 +372,8 @@ md5::AnimFile bake(const Rig& rig, const md5::MeshFile& mesh, const ClipDef& def
     const std::vector<Transform> local = pose.locals();
     for (size_t i = 0; i < n; ++i) {
       const Vec3 q = md5_from_quat(local[i].rotation);
-      values[static_cast<size_t>(f)][i] = {local[i].translation.x, local[i].translation.y, local[i].translation.z,
-                                           q.x, q.y, q.z};
+      values[static_cast<size_t>(f)][i] = {
+          local[i].translation.x, local[i].translation.y, local[i].translation.z, q.x, q.y, q.z};
     }
   }
 
@@ -388,8 +388,8 @@ md5::AnimFile bake(const Rig& rig, const md5::MeshFile& mesh, const ClipDef& def
     aj.parent = rig.joints[i].parent;
     for (int c = 0; c < 6; ++c) {
       for (int f = 1; f < frames; ++f) {
-        if (std::fabs(values[static_cast<size_t>(f)][i][static_cast<size_t>(c)] - values[0][i][static_cast<size_t>(c)]) >
-            kAnimatedEpsilon) {
+        if (std::fabs(values[static_cast<size_t>(f)][i][static_cast<size_t>(c)] -
+                      values[0][i][static_cast<size_t>(c)]) > kAnimatedEpsilon) {
           aj.flags |= 1 << c;
           break;
         }

@@ -31,10 +31,10 @@ float smoothstep(float edge0, float edge1, float x);
 struct RigJoint {
   std::string name;
   int parent = -1;
-  Vec3 tip{0.0f};    // end of the bone in the bind pose (a child joint or a chosen point), model space
+  Vec3 tip{0.0f};                 // end of the bone in the bind pose (a child joint or a chosen point), model space
   Vec3 stored_orientation{0.0f};  // what the md5mesh stores
-  Transform bind;    // bind pose in model space exactly as a reader reconstructs it from the file
-  Transform local;   // bind pose relative to the parent (the anims' rest pose)
+  Transform bind;                 // bind pose in model space exactly as a reader reconstructs it from the file
+  Transform local;                // bind pose relative to the parent (the anims' rest pose)
 };
 
 struct Rig {

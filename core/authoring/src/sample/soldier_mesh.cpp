@@ -85,8 +85,8 @@ struct Tube {
   // Distance of the closing pole beyond the first / last ring along the tube (0 = flat cap).
   float cap_start = 0.0f;
   float cap_end = 0.0f;
-  std::vector<int> bones;    // candidate joints
-  float blend = 2.0f;        // kernel radius
+  std::vector<int> bones;           // candidate joints
+  float blend = 2.0f;               // kernel radius
   Vec4 uv{0.0f, 0.0f, 1.0f, 1.0f};  // u0 v0 u1 v1
   // Optional per-vertex adjustment of the ring's influences (e.g. the jaw in the head).
   std::function<Influences(const Vec3& vertex, Influences ring)> adjust;
@@ -261,7 +261,9 @@ void build_body(SectionBuilder& sb, const Rig& rig) {
   sb.tube(torso);
 
   Tube neck;
-  neck.stations = {{{0.5f, 0.0f, 57.5f}, 2.4f, 2.4f}, {{0.7f, 0.0f, 61.0f}, 2.2f, 2.2f}, {{0.9f, 0.0f, 64.5f}, 2.1f, 2.1f}};
+  neck.stations = {{{0.5f, 0.0f, 57.5f}, 2.4f, 2.4f},
+                   {{0.7f, 0.0f, 61.0f}, 2.2f, 2.2f},
+                   {{0.9f, 0.0f, 64.5f}, 2.1f, 2.1f}};
   neck.rings_per_span = 3;
   neck.segments = 16;
   neck.hint = kX;
@@ -275,8 +277,8 @@ void build_body(SectionBuilder& sb, const Rig& rig) {
     const Vec3 hip = P("thigh" + sfx), knee = P("shin" + sfx), ankle = P("foot" + sfx);
     Tube leg;
     leg.stations = {
-        {hip + Vec3(0.0f, 0.0f, 1.5f), 4.3f, 4.3f}, {glm::mix(hip, knee, 0.45f), 3.6f, 3.5f},
-        {knee, 2.7f, 2.6f}, {glm::mix(knee, ankle, 0.35f), 2.8f, 2.6f}, {ankle + Vec3(0.0f, 0.0f, 0.5f), 1.8f, 1.8f},
+        {hip + Vec3(0.0f, 0.0f, 1.5f), 4.3f, 4.3f}, {glm::mix(hip, knee, 0.45f), 3.6f, 3.5f},     {knee, 2.7f, 2.6f},
+        {glm::mix(knee, ankle, 0.35f), 2.8f, 2.6f}, {ankle + Vec3(0.0f, 0.0f, 0.5f), 1.8f, 1.8f},
     };
     leg.rings_per_span = 4;
     leg.segments = 18;
@@ -290,8 +292,10 @@ void build_body(SectionBuilder& sb, const Rig& rig) {
     const float y = s * 4.5f;
     Tube boot;
     boot.stations = {
-        {{-3.0f, y, 2.4f}, 2.4f, 1.9f}, {{0.0f, y, 2.6f}, 2.5f, 2.0f},
-        {{4.6f, y, 1.8f}, 1.7f, 2.0f}, {{8.4f, y, 1.5f}, 1.4f, 1.7f},
+        {{-3.0f, y, 2.4f}, 2.4f, 1.9f},
+        {{0.0f, y, 2.6f}, 2.5f, 2.0f},
+        {{4.6f, y, 1.8f}, 1.7f, 2.0f},
+        {{8.4f, y, 1.5f}, 1.4f, 1.7f},
     };
     boot.rings_per_span = 3;
     boot.segments = 16;
@@ -307,16 +311,19 @@ void build_body(SectionBuilder& sb, const Rig& rig) {
     const Vec3 shoulder = P("upperarm" + sfx), elbow = P("forearm" + sfx), wrist = P("hand" + sfx);
     Tube arm;
     arm.stations = {
-        {shoulder + side({0.0f, -1.2f, 0.4f}, s), 2.4f, 2.4f}, {shoulder, 2.4f, 2.3f},
-        {glm::mix(shoulder, elbow, 0.5f), 2.1f, 2.0f}, {elbow, 1.8f, 1.75f},
-        {glm::mix(elbow, wrist, 0.3f), 1.9f, 1.8f}, {wrist, 1.35f, 1.1f},
+        {shoulder + side({0.0f, -1.2f, 0.4f}, s), 2.4f, 2.4f},
+        {shoulder, 2.4f, 2.3f},
+        {glm::mix(shoulder, elbow, 0.5f), 2.1f, 2.0f},
+        {elbow, 1.8f, 1.75f},
+        {glm::mix(elbow, wrist, 0.3f), 1.9f, 1.8f},
+        {wrist, 1.35f, 1.1f},
     };
     arm.rings_per_span = 3;
     arm.segments = 16;
     arm.hint = kX;
     arm.cap_end = 0.3f;
-    arm.bones = {J("clavicle" + sfx), J("upperarm" + sfx), J("upperarm_twist" + sfx), J("forearm" + sfx),
-                 J("forearm_twist" + sfx), J("hand" + sfx)};
+    arm.bones = {J("clavicle" + sfx), J("upperarm" + sfx),      J("upperarm_twist" + sfx),
+                 J("forearm" + sfx),  J("forearm_twist" + sfx), J("hand" + sfx)};
     arm.blend = 3.0f;
     arm.uv = s > 0.0f ? cell(2, 2) : cell(3, 2);
     sb.tube(arm);
@@ -333,8 +340,8 @@ void build_body(SectionBuilder& sb, const Rig& rig) {
     palm.squareness = 0.5f;
     palm.cap_start = 0.3f;
     palm.cap_end = 0.2f;
-    palm.bones = {J("hand" + sfx), J("index1" + sfx), J("middle1" + sfx), J("ring1" + sfx), J("pinky1" + sfx),
-                  J("forearm_twist" + sfx)};
+    palm.bones = {J("hand" + sfx),  J("index1" + sfx), J("middle1" + sfx),
+                  J("ring1" + sfx), J("pinky1" + sfx), J("forearm_twist" + sfx)};
     palm.blend = 1.5f;
     palm.uv = cell(0, 3);
     sb.tube(palm);
@@ -429,13 +436,16 @@ void build_gear(SectionBuilder& sb, const Rig& rig) {
   const auto J = [&](std::string_view n) { return rig.at(n); };
   const auto P = [&](std::string_view n) { return rig.joints[static_cast<size_t>(J(n))].bind.translation; };
   Tube pack = box({-7.6f, 0.0f, 45.0f}, {-7.6f, 0.0f, 57.0f}, 2.3f, 5.5f, kX, J("backpack"), cell(0, 0));
-  pack.stations = {{{-7.6f, 0.0f, 45.0f}, 2.3f, 5.3f}, {{-7.8f, 0.0f, 51.0f}, 2.5f, 5.6f}, {{-7.6f, 0.0f, 57.0f}, 2.2f, 5.3f}};
+  pack.stations = {{{-7.6f, 0.0f, 45.0f}, 2.3f, 5.3f},
+                   {{-7.8f, 0.0f, 51.0f}, 2.5f, 5.6f},
+                   {{-7.6f, 0.0f, 57.0f}, 2.2f, 5.3f}};
   pack.rings_per_span = 2;
   pack.segments = 20;
   sb.tube(pack);
 
   Tube antenna;
-  antenna.stations = {{P("antenna") - Vec3(0.0f, 0.0f, 1.0f), 0.18f, 0.18f}, {P("antenna_tip"), 0.12f, 0.12f},
+  antenna.stations = {{P("antenna") - Vec3(0.0f, 0.0f, 1.0f), 0.18f, 0.18f},
+                      {P("antenna_tip"), 0.12f, 0.12f},
                       {rig.joints[static_cast<size_t>(J("antenna_tip"))].tip, 0.1f, 0.1f}};
   antenna.rings_per_span = 3;
   antenna.segments = 6;
@@ -452,7 +462,8 @@ void build_gear(SectionBuilder& sb, const Rig& rig) {
   }
   {
     const Vec3 c = P("canteen");
-    Tube canteen = box(c + Vec3(0.0f, 0.0f, -2.5f), c + Vec3(0.0f, 0.0f, 2.5f), 1.5f, 1.5f, kX, J("canteen"), cell(3, 0));
+    Tube canteen =
+        box(c + Vec3(0.0f, 0.0f, -2.5f), c + Vec3(0.0f, 0.0f, 2.5f), 1.5f, 1.5f, kX, J("canteen"), cell(3, 0));
     canteen.squareness = 1.0f;
     canteen.cap_end = 0.4f;
     sb.tube(canteen);
@@ -464,8 +475,8 @@ void build_gear(SectionBuilder& sb, const Rig& rig) {
   for (const float s : {1.0f, -1.0f}) {
     const std::string sfx = s > 0.0f ? "_l" : "_r";
     const Vec3 k = P("knee_pad" + sfx);
-    sb.tube(box(k + Vec3(0.0f, 0.0f, -2.4f), k + Vec3(0.0f, 0.0f, 2.4f), 0.6f, 2.0f, kX, J("knee_pad" + sfx),
-                cell(1, 1)));
+    sb.tube(
+        box(k + Vec3(0.0f, 0.0f, -2.4f), k + Vec3(0.0f, 0.0f, 2.4f), 0.6f, 2.0f, kX, J("knee_pad" + sfx), cell(1, 1)));
     Tube pad;
     pad.segments = 12;
     pad.hint = kX;
@@ -495,16 +506,14 @@ void build_rifle(SectionBuilder& sb, const Rig& rig) {
   muzzle.rings_per_span = 1;
   muzzle.bones = {J("rifle_muzzle")};
   sb.tube(muzzle);
-  Tube stock = box(g + Vec3(-3.0f, 0.0f, 0.6f), g + Vec3(-11.0f, 0.0f, 0.2f), 0.7f, 1.0f, kY, J("rifle_stock"),
-                   cell(3, 0));
+  Tube stock =
+      box(g + Vec3(-3.0f, 0.0f, 0.6f), g + Vec3(-11.0f, 0.0f, 0.2f), 0.7f, 1.0f, kY, J("rifle_stock"), cell(3, 0));
   stock.stations[2].rb = 1.7f;
   stock.stations[1].rb = 1.35f;
   sb.tube(stock);
-  sb.tube(box(g + Vec3(3.8f, 0.0f, -0.2f), g + Vec3(4.5f, 0.0f, -4.6f), 0.9f, 0.55f, kX, J("rifle_mag"),
-              cell(0, 1)));
+  sb.tube(box(g + Vec3(3.8f, 0.0f, -0.2f), g + Vec3(4.5f, 0.0f, -4.6f), 0.9f, 0.55f, kX, J("rifle_mag"), cell(0, 1)));
   sb.tube(box(g + Vec3(-0.2f, 0.0f, 0.1f), g + Vec3(-0.9f, 0.0f, -3.0f), 0.7f, 0.55f, kX, rifle, cell(1, 1)));
-  sb.tube(box(g + Vec3(1.0f, 0.0f, 2.2f), g + Vec3(4.0f, 0.0f, 2.2f), 0.3f, 0.4f, kZ, J("rifle_sight"),
-              cell(2, 1)));
+  sb.tube(box(g + Vec3(1.0f, 0.0f, 2.2f), g + Vec3(4.0f, 0.0f, 2.2f), 0.3f, 0.4f, kZ, J("rifle_sight"), cell(2, 1)));
 }
 
 }  // namespace
@@ -521,7 +530,10 @@ BuiltMesh build_mesh(const Rig& rig) {
     out.file.joints.push_back(std::move(mj));
   }
   const std::array<std::pair<const char*, void (*)(SectionBuilder&, const Rig&)>, 5> sections = {{
-      {"body", build_body}, {"head", build_head}, {"helmet", build_helmet}, {"gear", build_gear},
+      {"body", build_body},
+      {"head", build_head},
+      {"helmet", build_helmet},
+      {"gear", build_gear},
       {"rifle", build_rifle},
   }};
   for (const auto& [name, build] : sections) {

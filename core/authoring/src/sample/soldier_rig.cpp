@@ -68,8 +68,8 @@ Quat axis_angle(const Vec3& axis, float degrees) {
 Quat nlerp(const Quat& a, const Quat& b, float t) {
   const float d = a.w * b.w + a.x * b.x + a.y * b.y + a.z * b.z;
   const Quat bb = d < 0.0f ? -b : b;
-  return glm::normalize(Quat((1.0f - t) * a.w + t * bb.w, (1.0f - t) * a.x + t * bb.x,
-                             (1.0f - t) * a.y + t * bb.y, (1.0f - t) * a.z + t * bb.z));
+  return glm::normalize(Quat((1.0f - t) * a.w + t * bb.w, (1.0f - t) * a.x + t * bb.x, (1.0f - t) * a.y + t * bb.y,
+                             (1.0f - t) * a.z + t * bb.z));
 }
 
 float smoothstep(float edge0, float edge1, float x) {
@@ -164,8 +164,8 @@ int add_arm(RigBuilder& b, int chest, const std::string& sfx, float s) {
   const int clavicle = b.add("clavicle" + sfx, chest, clav, shoulder, kZ);
   const int upper = b.add("upperarm" + sfx, clavicle, shoulder, elbow, kX);
   b.add("upperarm_twist" + sfx, upper, 0.5f * (shoulder + elbow), elbow, kX);
-  b.add_aimed("shoulder_pad" + sfx, upper, shoulder + Vec3(0.0f, s * 0.6f, 1.6f), side({0.0f, 1.0f, 0.0f}, s),
-              kZ, shoulder + Vec3(0.0f, s * 2.0f, 1.6f));
+  b.add_aimed("shoulder_pad" + sfx, upper, shoulder + Vec3(0.0f, s * 0.6f, 1.6f), side({0.0f, 1.0f, 0.0f}, s), kZ,
+              shoulder + Vec3(0.0f, s * 2.0f, 1.6f));
   const int fore = b.add("forearm" + sfx, upper, elbow, wrist, kX);
   b.add("forearm_twist" + sfx, fore, 0.5f * (elbow + wrist), wrist, kX);
   const int hand = b.add("hand" + sfx, fore, wrist, knuckle, kX);

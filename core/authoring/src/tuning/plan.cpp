@@ -242,8 +242,7 @@ std::vector<double> plan_weights(std::span<const double> distances, const PlanRe
 }
 
 long long plan_total(const PlanRequest& request, size_t segments, int frame_rate, double fps_ref) {
-  return request.total >= 0 ? request.total
-                            : doom_default_total(static_cast<int>(segments), frame_rate, fps_ref);
+  return request.total >= 0 ? request.total : doom_default_total(static_cast<int>(segments), frame_rate, fps_ref);
 }
 
 }  // namespace
@@ -263,8 +262,7 @@ SegmentTable analyze_segments(std::span<const double> distances, const PlanReque
   const auto normalized = normalize_distances(distances);
   const auto doom = doom_default_plan(static_cast<int>(n), frame_rate, fps_ref);
   const auto plan_for = [&](Curve c) {
-    return allocate_counts(plan_weights(distances, request, c), table.total, request.min_frames,
-                           request.max_frames);
+    return allocate_counts(plan_weights(distances, request, c), table.total, request.min_frames, request.max_frames);
   };
   const auto uniform = plan_for(Curve::kNone);
   const auto sine = plan_for(Curve::kSine);

@@ -12,9 +12,8 @@ double default_tolerance(double model_size) { return model_size * 0.0005 / 1.8; 
 namespace {
 
 long long keyframe_bytes(int frames, int joints) {
-  return static_cast<long long>(frames) *
-         (static_cast<long long>(joints) * static_cast<long long>(sizeof(Transform)) +
-          static_cast<long long>(sizeof(Aabb)));
+  return static_cast<long long>(frames) * (static_cast<long long>(joints) * static_cast<long long>(sizeof(Transform)) +
+                                           static_cast<long long>(sizeof(Aabb)));
 }
 
 }  // namespace
@@ -36,8 +35,8 @@ ReductionResult reduce_keyframes(const Clip& clip, PoseShaper& shaper, const Key
   std::vector<Vec3> points(size_t(shaper.num_points()));
   // Largest error of frame i interpolated between a and b.
   const auto error_of = [&](int a, int b, int i) {
-    const double t = static_cast<double>(at[size_t(i)] - at[size_t(a)]) /
-                     static_cast<double>(at[size_t(b)] - at[size_t(a)]);
+    const double t =
+        static_cast<double>(at[size_t(i)] - at[size_t(a)]) / static_cast<double>(at[size_t(b)] - at[size_t(a)]);
     BlendJob{clip.keyframe(a), clip.keyframe(b), static_cast<float>(t), pose}.run();
     shaper.shape(pose, points);
     const auto ref = original.frame(i);

@@ -129,8 +129,8 @@ std::string label(const TransitionSpec& t) { return "transitions[" + std::to_str
 
 void rubber(const Timeline& cur, const Timeline& fol, const TransitionSpec& t, const AnalysisOptions& o,
             std::vector<Warning>& out) {
-  if (o.rubber_threshold <= 0.0 || t.blend_frames < 2 || cur.seq->shapes == nullptr ||
-      fol.seq->shapes == nullptr || cur.seq->shapes->num_frames == 0 || fol.seq->shapes->num_frames == 0 ||
+  if (o.rubber_threshold <= 0.0 || t.blend_frames < 2 || cur.seq->shapes == nullptr || fol.seq->shapes == nullptr ||
+      cur.seq->shapes->num_frames == 0 || fol.seq->shapes->num_frames == 0 ||
       cur.seq->shapes->num_points != fol.seq->shapes->num_points)
     return;
   const std::string lbl = label(t);
@@ -185,8 +185,8 @@ void rubber(const Timeline& cur, const Timeline& fol, const TransitionSpec& t, c
   w.value = worst;
   w.threshold = o.rubber_threshold;
   w.message = lbl + " rubber: when the event comes at " + quoted(cur.seq->name) + " frame " + num(worst_p) +
-              ", its frame " + num(w.current_frame) + " and " + quoted(fol.seq->name) + " frame " +
-              num(worst_j) + " differ by " + num(worst) + " (threshold " + num(o.rubber_threshold) + "; " +
+              ", its frame " + num(w.current_frame) + " and " + quoted(fol.seq->name) + " frame " + num(worst_j) +
+              " differ by " + num(worst) + " (threshold " + num(o.rubber_threshold) + "; " +
               num(100.0 * static_cast<double>(bad) / static_cast<double>(starts.size())) +
               "% of start frames exceed it)";
   w.fix = "play a following sequence whose first " + num(t.blend_frames) + " frames are closer to " +
@@ -208,14 +208,15 @@ void ends_during_blend(const Timeline& cur, const Timeline& fol, const Transitio
       std::string fix = L >= B ? "set start_frame to at most " + num(L - B)
                                : "shorten blend_frames to at most " + num(std::max<long long>(L - t.start_frame, 0)) +
                                      " or make " + a + " longer";
-      Warning w = base(t.current_cycles ? WarningKind::kDisplaceAndBack : WarningKind::kJump, t, *cur.seq,
-                       *fol.seq, "current");
+      Warning w =
+          base(t.current_cycles ? WarningKind::kDisplaceAndBack : WarningKind::kJump, t, *cur.seq, *fol.seq, "current");
       w.current_frame = L;
       w.following_frame = L - t.start_frame;
       w.value = static_cast<double>(over);
       w.threshold = 0.0;
       if (t.current_cycles) {
-        w.message = lbl + " displace-and-back: " + where + " and it may cycle, so it wraps to frame 0 and the "
+        w.message = lbl + " displace-and-back: " + where +
+                    " and it may cycle, so it wraps to frame 0 and the "
                     "positioning jumps and comes back";
         w.fix = "set current_cycles to false and " + fix;
       } else {
@@ -227,16 +228,17 @@ void ends_during_blend(const Timeline& cur, const Timeline& fol, const Transitio
   } else if (B > 0) {
     // The event comes at a frame p0 in 0..L; the current ends inside the blend when p0 > L - B.
     const double risk = static_cast<double>(std::min(B, L + 1)) / static_cast<double>(L + 1);
-    const long long safe_blend =
-        static_cast<long long>(std::floor(o.max_jump_risk * static_cast<double>(L + 1)));
+    const long long safe_blend = static_cast<long long>(std::floor(o.max_jump_risk * static_cast<double>(L + 1)));
     if (t.current_cycles) {
       Warning w = base(WarningKind::kDisplaceAndBack, t, *cur.seq, *fol.seq, "current");
       w.current_frame = L;
       w.following_frame = 1;
       w.value = risk;
       w.threshold = 0.0;
-      w.message = lbl + " displace-and-back: " + a + " may cycle during the blend; when the event comes in its "
-                  "last " + num(std::min(B, L + 1)) + " frames (" + num(100.0 * risk) +
+      w.message = lbl + " displace-and-back: " + a +
+                  " may cycle during the blend; when the event comes in its "
+                  "last " +
+                  num(std::min(B, L + 1)) + " frames (" + num(100.0 * risk) +
                   "% of them) it wraps to frame 0 and the positioning jumps and comes back";
       w.fix = "set current_cycles to false";
       if (risk > o.max_jump_risk)
@@ -259,16 +261,17 @@ void ends_during_blend(const Timeline& cur, const Timeline& fol, const Transitio
   const long long Lf = fol.length;
   if (B > Lf) {
     const std::string f = quoted(fol.seq->name);
-    Warning w = base(t.following_cycles ? WarningKind::kDisplaceAndBack : WarningKind::kJump, t, *cur.seq,
-                     *fol.seq, "following");
+    Warning w = base(t.following_cycles ? WarningKind::kDisplaceAndBack : WarningKind::kJump, t, *cur.seq, *fol.seq,
+                     "following");
     w.current_frame = t.deterministic ? t.start_frame + Lf : Lf;
     w.following_frame = Lf;
     w.value = static_cast<double>(B - Lf);
     w.threshold = 0.0;
-    const std::string where = f + " ends at its frame " + num(Lf) + ", " + num(B - Lf) +
-                              " frames before the " + num(B) + "-frame blend does";
+    const std::string where =
+        f + " ends at its frame " + num(Lf) + ", " + num(B - Lf) + " frames before the " + num(B) + "-frame blend does";
     if (t.following_cycles) {
-      w.message = lbl + " displace-and-back: " + where + " and it may cycle, so it wraps and the positioning "
+      w.message = lbl + " displace-and-back: " + where +
+                  " and it may cycle, so it wraps and the positioning "
                   "jumps and comes back";
       w.fix = "set following_cycles to false and shorten blend_frames to at most " + num(Lf);
     } else {
@@ -282,8 +285,7 @@ void ends_during_blend(const Timeline& cur, const Timeline& fol, const Transitio
 }  // namespace
 
 std::vector<Warning> analyze_transitions(std::span<const SequenceSpec> sequences,
-                                         std::span<const TransitionSpec> transitions,
-                                         const AnalysisOptions& options) {
+                                         std::span<const TransitionSpec> transitions, const AnalysisOptions& options) {
   std::vector<Warning> out;
   const auto valid = [&](const TransitionSpec& t) {
     return t.current >= 0 && t.following >= 0 && size_t(t.current) < sequences.size() &&

@@ -117,10 +117,9 @@ Result<FsmDefinition> FsmDefinition::build(const FsmSpec& c, std::span<const pla
     const StateDef& st = d.states_[s];
     for (size_t i = 0; i < d.transitions_.size(); ++i) {
       const TransitionDef& t = d.transitions_[i];
-      const bool applies =
-          t.from_state == static_cast<int32_t>(s) ||
-          (t.from_state < 0 &&
-           std::find(st.sequences.begin(), st.sequences.end(), t.from_sequence) != st.sequences.end());
+      const bool applies = t.from_state == static_cast<int32_t>(s) ||
+                           (t.from_state < 0 &&
+                            std::find(st.sequences.begin(), st.sequences.end(), t.from_sequence) != st.sequences.end());
       if (applies) list.push_back(static_cast<int32_t>(i));
     }
     std::stable_sort(list.begin(), list.end(), [&](int32_t a, int32_t b) {
@@ -241,8 +240,7 @@ Decision decide(const FsmDefinition& def, FsmState& f, const Perception& seen, c
     }
     double overshoot = 0.0;
     const int64_t length = sequences[size_t(step.active_sequence)].length();
-    if (crossed(step, t.start_frame, length, overshoot) &&
-        guard(def, f, seen, step, t, pending_shot)) {
+    if (crossed(step, t.start_frame, length, overshoot) && guard(def, f, seen, step, t, pending_shot)) {
       d.transition = i;
       d.at = overshoot;
       return d;

@@ -2,10 +2,10 @@
 
 #include <cmath>
 
-#include "jobs/kernels.h"
 #include "guff/rig/clip.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
+#include "jobs/kernels.h"
 
 
 namespace guff {
@@ -82,11 +82,23 @@ void to_matrices(std::span<const Transform> model, std::span<JointMatrix> out) {
     const float xy = q.x * q.y, xz = q.x * q.z, yz = q.y * q.z;
     const float wx = q.w * q.x, wy = q.w * q.y, wz = q.w * q.z;
     float(&c)[4][4] = out[i].cols;
-    c[0][0] = 1.0f - 2.0f * (yy + zz); c[0][1] = 2.0f * (xy + wz);        c[0][2] = 2.0f * (xz - wy);        c[0][3] = 0.0f;
-    c[1][0] = 2.0f * (xy - wz);        c[1][1] = 1.0f - 2.0f * (xx + zz); c[1][2] = 2.0f * (yz + wx);        c[1][3] = 0.0f;
-    c[2][0] = 2.0f * (xz + wy);        c[2][1] = 2.0f * (yz - wx);        c[2][2] = 1.0f - 2.0f * (xx + yy); c[2][3] = 0.0f;
+    c[0][0] = 1.0f - 2.0f * (yy + zz);
+    c[0][1] = 2.0f * (xy + wz);
+    c[0][2] = 2.0f * (xz - wy);
+    c[0][3] = 0.0f;
+    c[1][0] = 2.0f * (xy - wz);
+    c[1][1] = 1.0f - 2.0f * (xx + zz);
+    c[1][2] = 2.0f * (yz + wx);
+    c[1][3] = 0.0f;
+    c[2][0] = 2.0f * (xz + wy);
+    c[2][1] = 2.0f * (yz - wx);
+    c[2][2] = 1.0f - 2.0f * (xx + yy);
+    c[2][3] = 0.0f;
     const Vec3& t = model[i].translation;
-    c[3][0] = t.x; c[3][1] = t.y; c[3][2] = t.z; c[3][3] = 0.0f;
+    c[3][0] = t.x;
+    c[3][1] = t.y;
+    c[3][2] = t.z;
+    c[3][3] = 0.0f;
   }
 }
 

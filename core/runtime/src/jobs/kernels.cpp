@@ -34,8 +34,14 @@ struct SeriesCoefficients {
   float aw[kLanes], ax[kLanes], ay[kLanes], az[kLanes];
   float bw[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
   for (int l = 0; l < kLanes; ++l) {
-    aw[l] = a[l].rotation.w; ax[l] = a[l].rotation.x; ay[l] = a[l].rotation.y; az[l] = a[l].rotation.z;
-    bw[l] = b[l].rotation.w; bx[l] = b[l].rotation.x; by[l] = b[l].rotation.y; bz[l] = b[l].rotation.z;
+    aw[l] = a[l].rotation.w;
+    ax[l] = a[l].rotation.x;
+    ay[l] = a[l].rotation.y;
+    az[l] = a[l].rotation.z;
+    bw[l] = b[l].rotation.w;
+    bx[l] = b[l].rotation.x;
+    by[l] = b[l].rotation.y;
+    bz[l] = b[l].rotation.z;
   }
   float wa[kLanes], wb[kLanes];
   {
@@ -76,8 +82,8 @@ struct SeriesCoefficients {
   }
 }
 
-[[gnu::always_inline]] inline void interpolate_impl(const Transform* a, const Transform* b, float t,
-                                                    Transform* out, size_t n) {
+[[gnu::always_inline]] inline void interpolate_impl(const Transform* a, const Transform* b, float t, Transform* out,
+                                                    size_t n) {
   const SeriesCoefficients c(t);
   size_t i = 0;
   for (; i + kLanes <= n; i += kLanes) interpolate_lanes(a + i, b + i, t, c, out + i);
@@ -171,7 +177,7 @@ static_assert(sizeof(Transform) == 7 * sizeof(float), "Transform must be 7 packe
 }
 
 [[gnu::target("avx2,fma"), gnu::always_inline]] inline void load_block(const Transform* p, __m256i mask7,
-                                                                      __m256 (&r)[8]) {
+                                                                       __m256 (&r)[8]) {
   const float* f = reinterpret_cast<const float*>(p);
   for (int i = 0; i < 7; ++i) r[i] = _mm256_loadu_ps(f + 7 * i);
   r[7] = _mm256_maskload_ps(f + 49, mask7);  // the 8th row must not read past the block
@@ -226,9 +232,9 @@ static_assert(sizeof(Transform) == 7 * sizeof(float), "Transform must be 7 packe
 // the influence's (ox oy) and (oz ow) are spread over matching halves by one permute each; two FMAs
 // per influence, halves summed once per vertex.
 [[gnu::target("avx2,fma"), gnu::always_inline]] inline void skin_add_influence(const JointMatrix* palette,
-                                                                              const SkinInfluence& in,
-                                                                              __m256i spread_xy, __m256i spread_zw,
-                                                                              __m256& a0, __m256& a1) {
+                                                                               const SkinInfluence& in,
+                                                                               __m256i spread_xy, __m256i spread_zw,
+                                                                               __m256& a0, __m256& a1) {
   const float* c = &palette[in.joint].cols[0][0];
   const __m256 o = _mm256_castps128_ps256(_mm_load_ps(&in.weighted_offset.x));
   a0 = _mm256_fmadd_ps(_mm256_load_ps(c), _mm256_permutevar8x32_ps(o, spread_xy), a0);

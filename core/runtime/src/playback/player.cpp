@@ -38,8 +38,7 @@ Advance Player::advance(const Sequence& s, double frames, bool may_cycle) {
   if (s.root_motion()) {
     // Doom's GetDelta: the root displacement between the two clock values, each wrap past the
     // end adding one total delta (the clip's root motion of a whole pass).
-    r.root_delta = s.root_translation(to) - s.root_translation(from) +
-                   static_cast<float>(r.wraps) * s.total_delta();
+    r.root_delta = s.root_translation(to) - s.root_translation(from) + static_cast<float>(r.wraps) * s.total_delta();
   }
   return r;
 }

@@ -58,8 +58,7 @@ void Animator::play(std::span<const Sequence> seqs, int32_t index, double at) {
 }
 
 bool Animator::begin(std::span<const Sequence> seqs, int32_t to, const BlendParams& params, BlendPolicy policy,
-                     std::span<const Transform> last_pose, std::span<Transform> frozen, double at,
-                     int32_t transition) {
+                     std::span<const Transform> last_pose, std::span<Transform> frozen, double at, int32_t transition) {
   if (blend.active && policy == BlendPolicy::kWait) return false;
   bool from_frozen = false;
   Vec3 ca{0.0f};
@@ -137,8 +136,8 @@ AnimatorStep Animator::advance(std::span<const Sequence> seqs, double frames) {
   return step;
 }
 
-bool Animator::evaluate(std::span<const Sequence> seqs, std::span<const Transform> frozen,
-                        std::span<Transform> scratch, std::span<Transform> out, double back) const {
+bool Animator::evaluate(std::span<const Sequence> seqs, std::span<const Transform> frozen, std::span<Transform> scratch,
+                        std::span<Transform> out, double back) const {
   if (current.sequence < 0) return false;
   if (!blend.active) {
     const Sequence& s = seqs[size_t(current.sequence)];
@@ -167,8 +166,8 @@ float Animator::evaluate_sides(std::span<const Sequence> seqs, std::span<const T
     sample_side(cs, earlier(cs, current.frame, back, blend.params.current_cycles && !current.ended), Vec3(0.0f),
                 current_out);
   }
-  sample_side(fs, earlier(fs, following.frame, back, blend.params.following_cycles && !following.ended),
-              blend.offset, following_out);
+  sample_side(fs, earlier(fs, following.frame, back, blend.params.following_cycles && !following.ended), blend.offset,
+              following_out);
   float t = blend.weight();
   if (back > 0.0 && blend.params.blend_frames > 0)
     t = static_cast<float>(std::clamp((blend.elapsed - back) / blend.params.blend_frames, 0.0, 1.0));

@@ -7,15 +7,12 @@
 
 namespace guff {
 
-Result<std::shared_ptr<const Clip>> Clip::build(const md5::AnimFile& anim, const Skeleton& skeleton,
-                                                std::string name, std::string_view file_name) {
-  const auto fail = [&](std::string message) {
-    return Error{std::string(file_name), 0, 0, std::move(message)};
-  };
+Result<std::shared_ptr<const Clip>> Clip::build(const md5::AnimFile& anim, const Skeleton& skeleton, std::string name,
+                                                std::string_view file_name) {
+  const auto fail = [&](std::string message) { return Error{std::string(file_name), 0, 0, std::move(message)}; };
   const int nj = static_cast<int>(anim.hierarchy.size());
   if (nj != skeleton.num_joints())
-    return fail("anim has " + std::to_string(nj) + " joints but the mesh has " +
-                std::to_string(skeleton.num_joints()));
+    return fail("anim has " + std::to_string(nj) + " joints but the mesh has " + std::to_string(skeleton.num_joints()));
   for (int j = 0; j < nj; ++j) {
     const md5::AnimJoint& aj = anim.hierarchy[size_t(j)];
     if (aj.name != skeleton.names()[size_t(j)])
@@ -26,7 +23,8 @@ Result<std::shared_ptr<const Clip>> Clip::build(const md5::AnimFile& anim, const
       return fail("joint " + std::to_string(j) + " (\"" + aj.name + "\"): anim parent " + std::to_string(parent) +
                   " but mesh parent " + std::to_string(skeleton.parents()[size_t(j)]));
     if (aj.flags < 0 || aj.flags > 63 ||
-        (aj.flags != 0 && (aj.start < 0 || aj.start + std::popcount(unsigned(aj.flags)) > anim.num_animated_components)))
+        (aj.flags != 0 &&
+         (aj.start < 0 || aj.start + std::popcount(unsigned(aj.flags)) > anim.num_animated_components)))
       return fail("joint " + std::to_string(j) + ": animated components out of range");
   }
   if (anim.num_frames <= 0 || anim.frame_rate <= 0) return fail("anim needs frames and a frame rate > 0");

@@ -7,9 +7,7 @@ namespace guff {
 
 Result<std::shared_ptr<const Mesh>> Mesh::build(const md5::MeshFile& file, const Skeleton& skeleton,
                                                 std::string_view file_name) {
-  const auto fail = [&](std::string message) {
-    return Error{std::string(file_name), 0, 0, std::move(message)};
-  };
+  const auto fail = [&](std::string message) { return Error{std::string(file_name), 0, 0, std::move(message)}; };
   std::shared_ptr<Mesh> m(new Mesh());
   m->num_joints_ = skeleton.num_joints();
   size_t total_vertices = 0, total_triangles = 0, total_influences = 0;
@@ -18,8 +16,7 @@ Result<std::shared_ptr<const Mesh>> Mesh::build(const md5::MeshFile& file, const
     total_triangles += part.triangles.size();
     for (const md5::MeshVertex& v : part.vertices) total_influences += size_t(v.weight_count);
   }
-  if (total_vertices >= (size_t(1) << 31) || total_influences >= (size_t(1) << 31))
-    return fail("mesh is too large");
+  if (total_vertices >= (size_t(1) << 31) || total_influences >= (size_t(1) << 31)) return fail("mesh is too large");
   m->uvs_.reserve(total_vertices);
   m->triangles_.reserve(total_triangles);
   m->influence_offsets_.reserve(total_vertices + 1);
@@ -44,8 +41,8 @@ Result<std::shared_ptr<const Mesh>> Mesh::build(const md5::MeshFile& file, const
       for (int k = 0; k < v.weight_count; ++k) {
         const md5::MeshWeight& w = part.weights[size_t(v.weight_start + k)];
         if (w.joint < 0 || w.joint >= skeleton.num_joints())
-          return fail(where + " weight " + std::to_string(v.weight_start + k) + ": joint " +
-                      std::to_string(w.joint) + " out of range");
+          return fail(where + " weight " + std::to_string(v.weight_start + k) + ": joint " + std::to_string(w.joint) +
+                      " out of range");
         m->influences_.push_back(SkinInfluence{Vec4(w.position * w.bias, w.bias), w.joint});
       }
       m->max_influences_ = std::max(m->max_influences_, v.weight_count);
@@ -56,8 +53,7 @@ Result<std::shared_ptr<const Mesh>> Mesh::build(const md5::MeshFile& file, const
       for (int c = 0; c < 3; ++c) {
         const int idx = part.triangles[ti][size_t(c)];
         if (idx < 0 || size_t(idx) >= part.vertices.size())
-          return fail(where + " triangle " + std::to_string(ti) + ": vertex " + std::to_string(idx) +
-                      " out of range");
+          return fail(where + " triangle " + std::to_string(ti) + ": vertex " + std::to_string(idx) + " out of range");
         tri[size_t(c)] = static_cast<uint32_t>(section.first_vertex + idx);
       }
       m->triangles_.push_back(tri);

@@ -5,9 +5,7 @@
 namespace guff {
 
 Result<std::shared_ptr<const Skeleton>> Skeleton::build(const md5::MeshFile& mesh, std::string_view file_name) {
-  const auto fail = [&](std::string message) {
-    return Error{std::string(file_name), 0, 0, std::move(message)};
-  };
+  const auto fail = [&](std::string message) { return Error{std::string(file_name), 0, 0, std::move(message)}; };
   const size_t n = mesh.joints.size();
   if (n == 0) return fail("model has no joints");
   if (mesh.joints[0].parent >= 0) return fail("joint 0 (\"" + mesh.joints[0].name + "\") must be the root");
@@ -20,15 +18,14 @@ Result<std::shared_ptr<const Skeleton>> Skeleton::build(const md5::MeshFile& mes
     const md5::MeshJoint& j = mesh.joints[i];
     if (i > 0 && (j.parent < 0 || static_cast<size_t>(j.parent) >= i)) {
       return fail("joint " + std::to_string(i) + " (\"" + j.name + "\"): parent " + std::to_string(j.parent) +
-                  (j.parent < 0 ? " makes a second root; joint 0 must be the only root"
-                                : " does not precede it"));
+                  (j.parent < 0 ? " makes a second root; joint 0 must be the only root" : " does not precede it"));
     }
     s->parents_[i] = i == 0 ? -1 : j.parent;
     s->names_[i] = j.name;
     s->bind_model_[i] = Transform{j.position, quat_from_md5(j.orientation)};
     // Doom's default pose: parent-relative, r = rp^-1 r, t = rp^-1 (t - tp).
-    s->bind_local_[i] = i == 0 ? s->bind_model_[0]
-                               : compose(inverse(s->bind_model_[size_t(j.parent)]), s->bind_model_[i]);
+    s->bind_local_[i] =
+        i == 0 ? s->bind_model_[0] : compose(inverse(s->bind_model_[size_t(j.parent)]), s->bind_model_[i]);
   }
   std::vector<int> depth(n, 0);
   for (size_t i = 1; i < n; ++i) depth[i] = depth[size_t(s->parents_[i])] + 1;

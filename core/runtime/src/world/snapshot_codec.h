@@ -17,8 +17,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "guff/behaviour/fsm.h"
 #include "guff/base/math.h"
+#include "guff/behaviour/fsm.h"
 #include "guff/playback/transition.h"
 #include "guff/world/world.h"
 
@@ -46,8 +46,7 @@ void fields(C& c, T& p) {
 template <class C, class T>
 requires std::is_same_v<std::remove_const_t<T>, playback::BlendParams>
 void fields(C& c, T& p) {
-  static_assert(sizeof(playback::BlendParams) == 8,
-                "playback::BlendParams changed: update its snapshot fields");
+  static_assert(sizeof(playback::BlendParams) == 8, "playback::BlendParams changed: update its snapshot fields");
   c(p.blend_frames), c(p.current_cycles), c(p.following_cycles), c(p.positioning), c(p.vertices);
 }
 template <class C, class T>
@@ -66,8 +65,8 @@ template <class C, class T>
 requires std::is_same_v<std::remove_const_t<T>, behaviour::FsmState>
 void fields(C& c, T& f) {
   static_assert(sizeof(behaviour::FsmState) == 40, "behaviour::FsmState changed: update its snapshot fields");
-  c(f.state), c(f.life), c(f.custom_events), c(f.pending_hits), c(f.forced_state), c(f.dead),
-      c(f.last_threat), c(f.state_tick);
+  c(f.state), c(f.life), c(f.custom_events), c(f.pending_hits), c(f.forced_state), c(f.dead), c(f.last_threat),
+      c(f.state_tick);
 }
 template <class C, class T>
 requires std::is_same_v<std::remove_const_t<T>, Entity>

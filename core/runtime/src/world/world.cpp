@@ -33,11 +33,11 @@ void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transfo
 namespace {
 
 using detail::CharacterState;
+using detail::finish_pose;
+using detail::heading_rotation;
 using detail::Pool;
 using detail::Scratch;
 using detail::world_of;
-using detail::heading_rotation;
-using detail::finish_pose;
 
 // Characters per task: small enough to balance two threads on a few hundred characters, large
 // enough that the atomic hand-out costs nothing next to ~2 us of work per character.
@@ -56,8 +56,7 @@ void update_character(const World::Impl& w, Pool& pool, size_t i, Scratch& s) {
   c.clock += frames;
   // Root motion and positioning offsets are model-space; the heading turns them into the world.
   const Vec3 move = step.root_delta + step.folded_offset;
-  if (move.x != 0.0f || move.y != 0.0f || move.z != 0.0f)
-    c.position += rotate(heading_rotation(c.heading), move);
+  if (move.x != 0.0f || move.y != 0.0f || move.z != 0.0f) c.position += rotate(heading_rotation(c.heading), move);
 
   behaviour::Perception seen;
   seen.clock = c.clock;
@@ -151,8 +150,7 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
   int32_t state = def.params().initial_state;
   if (!params.state.empty()) {
     state = def.find_state(params.state);
-    if (state < 0)
-      return Error{std::string(type_name), 0, 0, "no state \"" + std::string(params.state) + "\""};
+    if (state < 0) return Error{std::string(type_name), 0, 0, "no state \"" + std::string(params.state) + "\""};
   }
   Pool& pool = impl_->pools[ti];
   const size_t i = pool.chars.size();
@@ -175,8 +173,7 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
     const auto bind = type.skeleton().bind_local();
     std::copy(bind.begin(), bind.end(), pool.block(i, b).begin());
   }
-  finish_pose(type, pool.chars[i], pool.block(i, 0), pool.block(i, 1), pool.block(i, 2),
-              impl_->scratch[0].pose);
+  finish_pose(type, pool.chars[i], pool.block(i, 0), pool.block(i, 1), pool.block(i, 2), impl_->scratch[0].pose);
   return c.id;
 }
 
@@ -285,8 +282,7 @@ bool World::sample_observed(CharacterId id, double fps, ObserveScratch& scratch,
     std::copy(local.begin(), local.end(), local_out.begin());
   } else {
     if (scratch.pose.size() < pool.joints) scratch.pose.resize(pool.joints);
-    c.anim.evaluate(type.sequences(), pool.block(size_t(l->index), 2), scratch.pose, local_out,
-                    back);
+    c.anim.evaluate(type.sequences(), pool.block(size_t(l->index), 2), scratch.pose, local_out, back);
   }
   if (!model_out.empty()) LocalToModelJob{&type.skeleton(), local_out, model_out}.run();
   if (info != nullptr) *info = ObservedInfo{q, m, observer.factor()};
@@ -319,9 +315,8 @@ bool World::skin(CharacterId id, double fps, std::span<Vec3> out, SkinScratch& s
     if (t < 0.0f) return false;
     LocalToModelJob{&type.skeleton(), std::span(s.local_a).first(joints), std::span(s.model_a).first(joints)}.run();
     LocalToModelJob{&type.skeleton(), std::span(s.local_b).first(joints), std::span(s.model_b).first(joints)}.run();
-    return playback::crossfade_vertices(*mesh, std::span(s.model_a).first(joints),
-                                        std::span(s.model_b).first(joints), t, s.palette, s.vertices,
-                                        out.first(nv));
+    return playback::crossfade_vertices(*mesh, std::span(s.model_a).first(joints), std::span(s.model_b).first(joints),
+                                        t, s.palette, s.vertices, out.first(nv));
   }
   std::span<const Transform> model = pool.block(size_t(l->index), 1);
   if (back > 0.0) {

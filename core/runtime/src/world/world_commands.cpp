@@ -132,8 +132,7 @@ void apply_commands(World::Impl& w, std::vector<Entity>& entities, std::vector<S
         for (Pool& p : w.pools)
           for (CharacterState& c : p.chars) {
             float s = 0.0f;
-            if (!behaviour::intersects_ray(behaviour::make_obb(c.bounds, world_of(c)), cmd.v, cmd.dir, cmd.f,
-                                           &s))
+            if (!behaviour::intersects_ray(behaviour::make_obb(c.bounds, world_of(c)), cmd.v, cmd.dir, cmd.f, &s))
               continue;
             if (best == nullptr || s < r.distance || (s == r.distance && c.id < best->id)) {
               best = &c;

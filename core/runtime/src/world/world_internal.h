@@ -34,9 +34,7 @@ inline Quat heading_rotation(float heading) {
   return Quat(std::cos(0.5f * heading), 0.0f, 0.0f, std::sin(0.5f * heading));
 }
 
-inline Transform world_of(const CharacterState& c) {
-  return Transform{c.position, heading_rotation(c.heading)};
-}
+inline Transform world_of(const CharacterState& c) { return Transform{c.position, heading_rotation(c.heading)}; }
 
 struct Command {
   enum class Kind : uint8_t { kMove, kFire, kDamage, kEvent, kForce, kTeleport };
@@ -75,8 +73,8 @@ struct alignas(64) Scratch {
 };
 
 // Poses, bounds of a character from its animator (after spawn, a tick or a restore).
-void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local,
-                 std::span<Transform> model, std::span<const Transform> frozen, std::span<Transform> scratch);
+void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local, std::span<Transform> model,
+                 std::span<const Transform> frozen, std::span<Transform> scratch);
 
 }  // namespace guff::world::detail
 

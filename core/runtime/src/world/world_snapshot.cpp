@@ -58,15 +58,13 @@ const char* check_record(const CharacterState& c, const CharacterType& type) {
   const playback::Blend& b = c.anim.blend;
   if (!player_ok(c.anim.current)) return "current sequence or frame out of range";
   if (b.active && !player_ok(c.anim.following)) return "following sequence or frame out of range";
-  if (!finite(b.elapsed) || b.elapsed < 0.0 || b.params.blend_frames < 0 || !finite(b.offset) ||
-      b.transition < -1 || b.transition >= int32_t(fsm.transitions().size()))
+  if (!finite(b.elapsed) || b.elapsed < 0.0 || b.params.blend_frames < 0 || !finite(b.offset) || b.transition < -1 ||
+      b.transition >= int32_t(fsm.transitions().size()))
     return "blend out of range";
   if (c.fsm.state < 0 || size_t(c.fsm.state) >= fsm.states().size() || c.fsm.forced_state < -1 ||
-      c.fsm.forced_state >= int32_t(fsm.states().size()) || c.fsm.pending_hits < 0 ||
-      !finite(c.fsm.last_threat))
+      c.fsm.forced_state >= int32_t(fsm.states().size()) || c.fsm.pending_hits < 0 || !finite(c.fsm.last_threat))
     return "FSM state out of range";
-  if (!finite(c.position) || !std::isfinite(c.heading) || !finite(c.clock))
-    return "transform or clock not finite";
+  if (!finite(c.position) || !std::isfinite(c.heading) || !finite(c.clock)) return "transform or clock not finite";
   return nullptr;
 }
 
@@ -75,8 +73,7 @@ const char* check_record(const CharacterState& c, const CharacterType& type) {
 std::vector<uint8_t> World::save_snapshot_bytes() const {
   const SlotTable& t = impl_->slots;
   std::vector<uint16_t> generations(t.size() - 1);
-  for (size_t s = 1; s < t.size(); ++s)
-    generations[s - 1] = static_cast<uint16_t>(t.slot(uint32_t(s)).generation);
+  for (size_t s = 1; s < t.size(); ++s) generations[s - 1] = static_cast<uint16_t>(t.slot(uint32_t(s)).generation);
   std::vector<uint32_t> free_slots;
   free_slots.reserve(t.free_count());
   t.for_each_free([&free_slots](uint32_t s) { free_slots.push_back(s); });
@@ -152,14 +149,12 @@ Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
   std::vector<EntityId> entity_ids;
   entity_ids.reserve(entities.size());
   for (const Entity& e : entities) {
-    if (e.id == kNoId || (version == kVersion2 && e.id >= next_entity) || uint8_t(e.kind) > 1 ||
-        !finite(e.position))
+    if (e.id == kNoId || (version == kVersion2 && e.id >= next_entity) || uint8_t(e.kind) > 1 || !finite(e.position))
       return bad("invalid entity record");
     entity_ids.push_back(e.id);
   }
   std::sort(entity_ids.begin(), entity_ids.end());
-  if (std::adjacent_find(entity_ids.begin(), entity_ids.end()) != entity_ids.end())
-    return bad("repeated entity id");
+  if (std::adjacent_find(entity_ids.begin(), entity_ids.end()) != entity_ids.end()) return bad("repeated entity id");
   for (const Command& c : commands)
     if (uint8_t(c.kind) > uint8_t(Command::Kind::kTeleport)) return bad("invalid queued command");
   std::vector<Pool> pools(impl_->pools.size());
@@ -183,16 +178,13 @@ Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
     Pool& p = pools[ti];
     if (joints != p.joints) return bad("character type \"" + name + "\" has a different joint count");
     if (!r.array(p.chars, nslots) || !r.array(p.poses)) return bad("truncated snapshot");
-    if (p.poses.size() != p.chars.size() * 3 * p.joints)
-      return bad("pose data does not match the characters");
+    if (p.poses.size() != p.chars.size() * 3 * p.joints) return bad("pose data does not match the characters");
     for (size_t i = 0; i < p.chars.size(); ++i) {
       const CharacterState& c = p.chars[i];
       const uint32_t s = character_slot(c.id), g = character_generation(c.id);
       const uint32_t expected_g = version == kVersion && s >= 1 && s <= nslots ? generations[s - 1] : 0;
-      if (s == 0 || s > nslots || g != expected_g || used[s] != 0)
-        return bad("invalid or repeated character id");
-      if (const char* why = check_record(c, *p.type))
-        return bad("character " + std::to_string(c.id) + ": " + why);
+      if (s == 0 || s > nslots || g != expected_g || used[s] != 0) return bad("invalid or repeated character id");
+      if (const char* why = check_record(c, *p.type)) return bad("character " + std::to_string(c.id) + ": " + why);
       used[s] = 1;
     }
   }
@@ -217,8 +209,7 @@ Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
   table.reset(generations);
   for (size_t ti = 0; ti < pools.size(); ++ti)
     for (size_t i = 0; i < pools[ti].chars.size(); ++i)
-      table.set_live(character_slot(pools[ti].chars[i].id), static_cast<int32_t>(ti),
-                     static_cast<int32_t>(i));
+      table.set_live(character_slot(pools[ti].chars[i].id), static_cast<int32_t>(ti), static_cast<int32_t>(i));
   for (const uint32_t s : free_slots) table.push_free(s);
   tick_ = tick;
   time_ = time;

@@ -17,8 +17,8 @@ namespace guff::config {
 struct CharacterAssets {
   Model model;
   std::vector<std::shared_ptr<const Clip>> clips;  // per sequence
-  std::vector<std::vector<int>> plans;              // per sequence: counts before timing
-  std::vector<std::vector<int>> timed;              // per sequence: counts with timing applied
+  std::vector<std::vector<int>> plans;             // per sequence: counts before timing
+  std::vector<std::vector<int>> timed;             // per sequence: counts with timing applied
 };
 
 // Loads the mesh and the anims and checks what needs them: each anim fits the mesh, each

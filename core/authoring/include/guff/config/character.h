@@ -24,8 +24,8 @@
 #include <string_view>
 #include <vector>
 
-#include "guff/config/v1/character.pb.h"
 #include "guff/base/result.h"
+#include "guff/config/v1/character.pb.h"
 
 namespace guff::config {
 

@@ -6,8 +6,8 @@
 
 #include <string>
 
-#include "guff/config/v1/character.pb.h"
 #include "guff/base/result.h"
+#include "guff/config/v1/character.pb.h"
 #include "guff/sample/soldier.h"
 
 namespace guff::config {

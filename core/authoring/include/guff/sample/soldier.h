@@ -23,7 +23,7 @@
 namespace guff::sample {
 
 struct SampleClip {
-  std::string name;     // also the file stem: <name>.md5anim
+  std::string name;  // also the file stem: <name>.md5anim
   md5::AnimFile anim;
   bool cycles = false;  // true for looping clips (idle, walk, run)
 };

@@ -57,8 +57,7 @@ std::vector<double> relation_weights(std::span<const double> normalized, double 
 // integers from largest remainder (ties: segments nearer the ends first, then lower index, which
 // keeps symmetric inputs symmetric when the remainder allows). Non-positive or non-finite weights
 // count as 0; when every free weight is 0 the share is equal. min < 0 is taken as 0; max < min as min.
-std::vector<int> allocate_counts(std::span<const double> weights, long long total, int min = 0,
-                                 int max = INT_MAX);
+std::vector<int> allocate_counts(std::span<const double> weights, long long total, int min = 0, int max = INT_MAX);
 
 // ---- timing (paper 3.3) and Doom's default --------------------------------------------------
 
@@ -87,12 +86,12 @@ double keyframe_position(std::span<const int> counts, double playback_frame);
 // ---- plans ------------------------------------------------------------------------------------
 
 struct PlanRequest {
-  bool uniformity = true;     // weight segments by keyframe distance (else equal weights)
-  double exponent = 1.0;      // relation function exponent (> 0)
+  bool uniformity = true;  // weight segments by keyframe distance (else equal weights)
+  double exponent = 1.0;   // relation function exponent (> 0)
   Curve evolution = Curve::kNone;
-  double middle = 0.25;       // evolution weight of the middle relative to the ends, (0, 1]
-  long long total = -1;       // requested sum of counts before timing; < 0: Doom's default total
-  int min_frames = 0;         // per-segment bounds before timing
+  double middle = 0.25;  // evolution weight of the middle relative to the ends, (0, 1]
+  long long total = -1;  // requested sum of counts before timing; < 0: Doom's default total
+  int min_frames = 0;    // per-segment bounds before timing
   int max_frames = INT_MAX;
 };
 
@@ -105,10 +104,10 @@ std::vector<int> make_plan(std::span<const double> distances, const PlanRequest&
 struct SegmentRow {
   int from = 0, to = 1;
   double distance = 0.0, normalized = 0.0;
-  int doom = 0;        // Doom's default
-  int uniformity = 0;  // uniformity alone
+  int doom = 0;                           // Doom's default
+  int uniformity = 0;                     // uniformity alone
   int sine = 0, parabola = 0, cubic = 0;  // uniformity combined with each evolution curve
-  int combined = 0;    // uniformity + the requested evolution curve, timing applied
+  int combined = 0;                       // uniformity + the requested evolution curve, timing applied
 };
 
 struct SegmentTable {

@@ -27,8 +27,8 @@ struct ReductionResult {
   std::vector<int> kept;      // kept keyframes of the input, ascending; first and last always kept
   std::vector<int> segments;  // the folded plan: kept.size() - 1 counts
   double tolerance = 0.0;
-  double max_error = 0.0;     // largest error over the dropped frames (0 when none dropped)
-  int worst_frame = -1;       // the dropped frame with that error, -1 when none
+  double max_error = 0.0;  // largest error over the dropped frames (0 when none dropped)
+  int worst_frame = -1;    // the dropped frame with that error, -1 when none
   // Runtime memory of the keyframes (num_frames * (joints * sizeof(Transform) + sizeof(Aabb)))
   // plus 4 bytes per segment count, before and after.
   long long bytes_before = 0, bytes_after = 0;

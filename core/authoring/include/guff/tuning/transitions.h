@@ -17,7 +17,7 @@ namespace guff::tuning {
 
 struct SequenceSpec {
   std::string name;
-  std::vector<int> segments;               // effective counts (timing applied), keyframes - 1 values
+  std::vector<int> segments;  // effective counts (timing applied), keyframes - 1 values
   bool cycles = false;
   const KeyframeShapes* shapes = nullptr;  // keyframe shapes for the rubber test; null: not measured
 };
@@ -25,11 +25,11 @@ struct SequenceSpec {
 // One (current sequence, following sequence) pair of a configured transition; a transition from a
 // state gives one pair per sequence of the state.
 struct TransitionSpec {
-  int index = 0;       // the transition's position in the configuration (transitions[index])
-  int current = 0;     // index into the sequences
+  int index = 0;    // the transition's position in the configuration (transitions[index])
+  int current = 0;  // index into the sequences
   int following = 0;
   bool deterministic = false;
-  long long start_frame = 0;   // deterministic only
+  long long start_frame = 0;  // deterministic only
   long long blend_frames = 0;
   bool current_cycles = false;
   bool following_cycles = false;
@@ -47,17 +47,17 @@ std::string_view warning_name(WarningKind k);  // "rubber", "jump", "displace_an
 
 struct Warning {
   WarningKind kind = WarningKind::kRubber;
-  int transition = 0;        // transitions[transition] of the configuration
-  int other_transition = -1; // hit_and_back: the transition into the current sequence it collides with
+  int transition = 0;              // transitions[transition] of the configuration
+  int other_transition = -1;       // hit_and_back: the transition into the current sequence it collides with
   std::string current, following;  // sequence names
-  std::string side;          // "current" or "following": whose frames the effect is about
+  std::string side;                // "current" or "following": whose frames the effect is about
   long long current_frame = 0;     // playback frame of the current sequence where it shows
   long long following_frame = 0;   // playback frame of the following sequence where it shows
-  double value = 0.0;        // what was measured (rubber: distance; jump/displace: frames over or
-                             // risk; hit_and_back: start frame)
-  double threshold = 0.0;    // the limit it broke
-  std::string message;       // one line for people, naming sequences and frames
-  std::string fix;           // a suggested change to the configuration
+  double value = 0.0;              // what was measured (rubber: distance; jump/displace: frames over or
+                                   // risk; hit_and_back: start frame)
+  double threshold = 0.0;          // the limit it broke
+  std::string message;             // one line for people, naming sequences and frames
+  std::string fix;                 // a suggested change to the configuration
 };
 
 // All warnings, in transition order (then by kind). Specs whose sequence indices are out of range

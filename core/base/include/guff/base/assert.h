@@ -50,12 +50,10 @@ inline std::string assert_message(const char* condition, const char* file, int l
 }
 // The failure paths (cold, never return). Both always exist and neither depends on the policy, so
 // translation units compiled with different policies share them without breaking the ODR.
-[[noreturn, gnu::cold, gnu::noinline]] inline void assert_throw(const char* condition, const char* file,
-                                                                int line) {
+[[noreturn, gnu::cold, gnu::noinline]] inline void assert_throw(const char* condition, const char* file, int line) {
   throw AssertionError(assert_message(condition, file, line));
 }
-[[noreturn, gnu::cold, gnu::noinline]] inline void assert_abort(const char* condition, const char* file,
-                                                                int line) {
+[[noreturn, gnu::cold, gnu::noinline]] inline void assert_abort(const char* condition, const char* file, int line) {
   std::fprintf(stderr, "%s\n", assert_message(condition, file, line).c_str());
   std::fflush(stderr);
   std::abort();

@@ -38,7 +38,10 @@ class JsonWriter {
   JsonWriter& value(const Quat& q);  // [x, y, z, w]
 
   template <typename T>
-  JsonWriter& field(std::string_view k, const T& v) { key(k); return value(v); }
+  JsonWriter& field(std::string_view k, const T& v) {
+    key(k);
+    return value(v);
+  }
 
  private:
   void separate();

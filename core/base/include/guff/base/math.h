@@ -54,8 +54,7 @@ inline Vec3 rotate(const Quat& q, const Vec3& v) {
 }
 
 inline Transform compose(const Transform& parent, const Transform& child) {
-  return Transform{parent.translation + rotate(parent.rotation, child.translation),
-                   parent.rotation * child.rotation};
+  return Transform{parent.translation + rotate(parent.rotation, child.translation), parent.rotation * child.rotation};
 }
 
 inline Transform inverse(const Transform& x) {
@@ -63,9 +62,7 @@ inline Transform inverse(const Transform& x) {
   return Transform{-rotate(ri, x.translation), ri};
 }
 
-inline Vec3 transform_point(const Transform& x, const Vec3& p) {
-  return x.translation + rotate(x.rotation, p);
-}
+inline Vec3 transform_point(const Transform& x, const Vec3& p) { return x.translation + rotate(x.rotation, p); }
 
 // Shortest-path slerp without trigonometry: sin(t a)/sin(a) as a polynomial in cos(a) - 1
 // (after D. Eberly, "A Fast and Accurate Algorithm for Computing SLERP", 2011). Writing
@@ -125,8 +122,14 @@ struct Aabb {
   Vec3 max{-INFINITY};
 
   bool empty() const { return min.x > max.x || min.y > max.y || min.z > max.z; }
-  void add(const Vec3& p) { min = glm::min(min, p); max = glm::max(max, p); }
-  void add(const Aabb& b) { min = glm::min(min, b.min); max = glm::max(max, b.max); }
+  void add(const Vec3& p) {
+    min = glm::min(min, p);
+    max = glm::max(max, p);
+  }
+  void add(const Aabb& b) {
+    min = glm::min(min, b.min);
+    max = glm::max(max, b.max);
+  }
   Vec3 centre() const { return 0.5f * (min + max); }
   Vec3 size() const { return max - min; }
 };

@@ -20,25 +20,25 @@ namespace guff::md5 {
 
 struct MeshJoint {
   std::string name;
-  int parent = -1;        // < 0: no parent. The parser guarantees parent < own index.
-  Vec3 position{0.0f};    // bind pose, MODEL space
-  Vec3 orientation{0.0f}; // x y z as stored; the rotation is quat_from_md5(orientation)
+  int parent = -1;         // < 0: no parent. The parser guarantees parent < own index.
+  Vec3 position{0.0f};     // bind pose, MODEL space
+  Vec3 orientation{0.0f};  // x y z as stored; the rotation is quat_from_md5(orientation)
 };
 
 struct MeshVertex {
-  Vec2 uv{0.0f};          // (s, t), t grows downwards as in the file
-  int weight_start = 0;   // first weight of this vertex in MeshPart::weights
-  int weight_count = 0;   // >= 1; weight_start + weight_count <= weights.size()
+  Vec2 uv{0.0f};         // (s, t), t grows downwards as in the file
+  int weight_start = 0;  // first weight of this vertex in MeshPart::weights
+  int weight_count = 0;  // >= 1; weight_start + weight_count <= weights.size()
 };
 
 struct MeshWeight {
-  int joint = 0;          // 0 <= joint < joints.size()
-  float bias = 0.0f;      // raw, not normalised (Doom does not normalise)
-  Vec3 position{0.0f};    // offset in the joint's bind-pose frame
+  int joint = 0;        // 0 <= joint < joints.size()
+  float bias = 0.0f;    // raw, not normalised (Doom does not normalise)
+  Vec3 position{0.0f};  // offset in the joint's bind-pose frame
 };
 
 struct MeshPart {
-  std::string name;       // the optional "name" line; empty when absent
+  std::string name;  // the optional "name" line; empty when absent
   std::string shader;
   std::vector<MeshVertex> vertices;
   std::vector<std::array<int, 3>> triangles;  // vertex indices, as in the file (clockwise front)
@@ -58,25 +58,25 @@ enum ComponentBit : int { kTx = 1, kTy = 2, kTz = 4, kQx = 8, kQy = 16, kQz = 32
 
 struct AnimJoint {
   std::string name;
-  int parent = -1;        // joint 0: < 0; others: 0 <= parent < own index
-  int flags = 0;          // 0..63, ComponentBit
-  int start = 0;          // first component in each frame; start + popcount(flags) <= components
+  int parent = -1;  // joint 0: < 0; others: 0 <= parent < own index
+  int flags = 0;    // 0..63, ComponentBit
+  int start = 0;    // first component in each frame; start + popcount(flags) <= components
 };
 
 struct BaseJoint {
-  Vec3 position{0.0f};    // parent-relative
-  Vec3 orientation{0.0f}; // x y z as stored
+  Vec3 position{0.0f};     // parent-relative
+  Vec3 orientation{0.0f};  // x y z as stored
 };
 
 struct AnimFile {
   std::string commandline;
-  int frame_rate = 24;                    // > 0
-  int num_frames = 0;                     // > 0
-  int num_animated_components = 0;        // 0 <= n <= 6 * joints
+  int frame_rate = 24;              // > 0
+  int num_frames = 0;               // > 0
+  int num_animated_components = 0;  // 0 <= n <= 6 * joints
   std::vector<AnimJoint> hierarchy;
-  std::vector<Aabb> bounds;               // one per frame, model space
-  std::vector<BaseJoint> baseframe;       // one per joint
-  std::vector<float> components;          // num_frames * num_animated_components, frame-major
+  std::vector<Aabb> bounds;          // one per frame, model space
+  std::vector<BaseJoint> baseframe;  // one per joint
+  std::vector<float> components;     // num_frames * num_animated_components, frame-major
 
   const float* frame(int f) const { return components.data() + size_t(f) * num_animated_components; }
 };

@@ -42,14 +42,14 @@ enum class EventKind : uint8_t { kDone, kLost, kNear, kSafe, kDetect, kShot, kDe
 EventKind event_kind(std::string_view name);
 
 struct TransitionDef {
-  int32_t from_state = -1;      // the transition applies in this state...
-  int32_t from_sequence = -1;   // ...or whenever this sequence is the one playing (-1: any of the state's)
+  int32_t from_state = -1;     // the transition applies in this state...
+  int32_t from_sequence = -1;  // ...or whenever this sequence is the one playing (-1: any of the state's)
   int32_t to_sequence = 0;
-  int32_t to_state = -1;        // -1: the state does not change
-  int32_t event = 0;            // index into FsmDefinition::events()
+  int32_t to_state = -1;  // -1: the state does not change
+  int32_t event = 0;      // index into FsmDefinition::events()
   EventKind kind = EventKind::kDone;
   bool deterministic = false;
-  int64_t start_frame = 0;      // deterministic only
+  int64_t start_frame = 0;  // deterministic only
   playback::BlendParams blend;
 };
 
@@ -59,14 +59,14 @@ struct StateDef {
 };
 
 struct FsmParams {
-  int32_t life = 0;               // 0: immortal
+  int32_t life = 0;  // 0: immortal
   int32_t damage_per_shot = 1;
   float detection_radius = 0.0f;
   float attack_radius = 0.0f;
   double safe_seconds = 0.0;
   double fps_ref = 60.0;
   int32_t initial_state = 0;
-  int32_t default_blend = 6;      // playback frames of a forced state change
+  int32_t default_blend = 6;  // playback frames of a forced state change
 };
 
 // The FSM as plain data, by name: what a character configuration says (guff::authoring turns
@@ -83,7 +83,7 @@ struct TransitionSpec {
   std::string to_state;       // empty: the state does not change
   std::string event;          // empty: "done"
   bool deterministic = false;
-  int64_t start_frame = 0;    // deterministic only
+  int64_t start_frame = 0;  // deterministic only
   playback::BlendParams blend;
 };
 
@@ -137,26 +137,26 @@ class FsmDefinition {
 struct FsmState {
   int32_t state = 0;
   int32_t life = 0;
-  uint32_t custom_events = 0;   // pending sent events (bit i: event i; the first 32 events)
-  int32_t pending_hits = 0;     // hits to apply this tick
-  int32_t forced_state = -1;    // a forced state change to make this tick
-  bool dead = false;            // life reached 0 (the death transition has been taken or awaits)
-  double last_threat = 0.0;     // clock (frames) of the last detection or hit
-  uint64_t state_tick = 0;      // tick when `state` was entered
+  uint32_t custom_events = 0;  // pending sent events (bit i: event i; the first 32 events)
+  int32_t pending_hits = 0;    // hits to apply this tick
+  int32_t forced_state = -1;   // a forced state change to make this tick
+  bool dead = false;           // life reached 0 (the death transition has been taken or awaits)
+  double last_threat = 0.0;    // clock (frames) of the last detection or hit
+  uint64_t state_tick = 0;     // tick when `state` was entered
 };
 
 // What the character perceives this tick (computed by the world from the previous tick's pose).
 struct Perception {
-  bool detected = false;           // an enemy sphere touches the OBB
-  bool near = false;               // an enemy within attack_radius of the OBB
-  double clock = 0.0;              // the character's clock (frames) after this tick's advance
+  bool detected = false;  // an enemy sphere touches the OBB
+  bool near = false;      // an enemy within attack_radius of the OBB
+  double clock = 0.0;     // the character's clock (frames) after this tick's advance
 };
 
 // The decision of one tick.
 struct Decision {
-  int32_t transition = -1;   // the transition to start (-1: none)
-  int32_t forced_state = -1; // or a forced state to enter (its default sequence)
-  double at = 0.0;           // frames into the new blend (a deterministic overshoot)
+  int32_t transition = -1;    // the transition to start (-1: none)
+  int32_t forced_state = -1;  // or a forced state to enter (its default sequence)
+  double at = 0.0;            // frames into the new blend (a deterministic overshoot)
 };
 
 // Applies pending hits and events to `fsm`, then picks what to start. `step` is the animator's

@@ -64,10 +64,10 @@ struct alignas(64) JointMatrix {
 // per joint.
 struct SkinJob {
   const Mesh* mesh = nullptr;
-  std::span<const Transform> model;   // model-space pose, size >= joints
-  std::span<JointMatrix> palette;     // scratch, size >= joints
-  std::span<Vec3> positions;          // size >= mesh->num_vertices()
-  std::span<Vec3> normals;            // empty: not computed; else size >= num_vertices()
+  std::span<const Transform> model;  // model-space pose, size >= joints
+  std::span<JointMatrix> palette;    // scratch, size >= joints
+  std::span<Vec3> positions;         // size >= mesh->num_vertices()
+  std::span<Vec3> normals;           // empty: not computed; else size >= num_vertices()
 
   bool validate() const;
   bool run() const;

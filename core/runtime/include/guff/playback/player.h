@@ -15,17 +15,17 @@ namespace guff::playback {
 
 // What one advance() did.
 struct Advance {
-  int wraps = 0;            // times the clock wrapped past L (cycling only)
-  bool ended_now = false;   // reached L this call and holds (not cycling)
-  Vec3 root_delta{0.0f};    // root translation change over the interval, wraps included (Doom's
-                            // GetDelta: each wrap adds one total delta); zero without root motion
+  int wraps = 0;           // times the clock wrapped past L (cycling only)
+  bool ended_now = false;  // reached L this call and holds (not cycling)
+  Vec3 root_delta{0.0f};   // root translation change over the interval, wraps included (Doom's
+                           // GetDelta: each wrap adds one total delta); zero without root motion
 };
 
 struct Player {
-  int32_t sequence = -1;   // index into the character type's sequences; -1: none
-  int32_t cycles = 0;      // completed wraps since start
-  double frame = 0.0;      // playback frame in [0, L]
-  bool ended = false;      // held at L (a sequence that may not cycle)
+  int32_t sequence = -1;  // index into the character type's sequences; -1: none
+  int32_t cycles = 0;     // completed wraps since start
+  double frame = 0.0;     // playback frame in [0, L]
+  bool ended = false;     // held at L (a sequence that may not cycle)
 
   // Starts sequence `index` at playback frame `frame` (clamped to [0, L]).
   void start(int32_t index, const Sequence& s, double at = 0.0);

@@ -33,9 +33,7 @@ class ObserverClock {
   double factor() const { return factor_; }
   // The observer frame the clock falls in: floor(clock * a) (a tiny tolerance absorbs the
   // rounding of clocks that are sums of dt * fps_ref).
-  int64_t frame_index(double clock) const {
-    return static_cast<int64_t>(std::floor(clock * factor_ + 1e-6));
-  }
+  int64_t frame_index(double clock) const { return static_cast<int64_t>(std::floor(clock * factor_ + 1e-6)); }
   // The reference clock at which observer frame m is shown.
   double reference_clock(int64_t m) const { return static_cast<double>(m) / factor_; }
   // The clock quantised down to the observer's grid.

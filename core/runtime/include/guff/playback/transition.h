@@ -55,11 +55,11 @@ struct BlendParams {
 // A blend in progress. Plain value.
 struct Blend {
   bool active = false;
-  bool frozen = false;       // the current side is a frozen pose (an interrupted blend)
+  bool frozen = false;  // the current side is a frozen pose (an interrupted blend)
   BlendParams params;
-  double elapsed = 0.0;      // playback frames since the blend started, [0, B]
-  Vec3 offset{0.0f};         // positioning offset added to the following's root (model space)
-  int32_t transition = -1;   // the FSM transition that started it (-1: none / forced)
+  double elapsed = 0.0;     // playback frames since the blend started, [0, B]
+  Vec3 offset{0.0f};        // positioning offset added to the following's root (model space)
+  int32_t transition = -1;  // the FSM transition that started it (-1: none / forced)
 
   float weight() const {
     if (!active) return 0.0f;
@@ -74,7 +74,7 @@ struct AnimatorStep {
   Vec3 root_delta{0.0f};     // model-space root motion to apply to the character (blended)
   Vec3 folded_offset{0.0f};  // positioning offset to move into the world position (blend ended)
   bool blend_finished = false;
-  bool blend_cut = false;    // the current ended without cycling before the blend did ("jump")
+  bool blend_cut = false;       // the current ended without cycling before the blend did ("jump")
   bool active_wrapped = false;  // the active sequence wrapped or reached its end in this step
   bool active_held = false;     // the active sequence sits at its end (played once, holding)
   // The active sequence's clock over this step as a linear frame count (wraps unrolled):
@@ -122,8 +122,7 @@ struct Animator {
   // the blend weight t at that time, or -1 (nothing written) when no blend runs. `back` as in
   // evaluate(). evaluate() is BlendJob(current_out, following_out, t).
   float evaluate_sides(std::span<const Sequence> seqs, std::span<const Transform> frozen,
-                       std::span<Transform> current_out, std::span<Transform> following_out,
-                       double back = 0.0) const;
+                       std::span<Transform> current_out, std::span<Transform> following_out, double back = 0.0) const;
 
   // The model-space bounds of the current pose (union of both sides while blending, the
   // following's offset applied).

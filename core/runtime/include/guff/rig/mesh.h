@@ -18,7 +18,7 @@ namespace guff {
 
 class Skeleton;
 
-struct MeshSection {       // one "mesh { }" block of the md5mesh
+struct MeshSection {  // one "mesh { }" block of the md5mesh
   std::string shader;
   int first_vertex = 0;
   int num_vertices = 0;

@@ -17,8 +17,7 @@ class Skeleton {
  public:
   // Builds the skeleton from a parsed md5mesh. Fails if there is no joint, if a parent does not
   // precede its child, or if joint 0 is not the single root.
-  static Result<std::shared_ptr<const Skeleton>> build(const md5::MeshFile& mesh,
-                                                       std::string_view file_name = {});
+  static Result<std::shared_ptr<const Skeleton>> build(const md5::MeshFile& mesh, std::string_view file_name = {});
 
   int num_joints() const { return static_cast<int>(parents_.size()); }
   // parents()[i] < i for i > 0; parents()[0] == -1.

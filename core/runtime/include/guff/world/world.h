@@ -84,8 +84,8 @@ struct WorldOptions {
 
 // Where and how a character starts.
 struct SpawnParams {
-  Vec3 position{0.0f};  // world position of the model origin (Z up)
-  float heading = 0.0f; // radians about +Z; 0 faces +X (the model's forward)
+  Vec3 position{0.0f};   // world position of the model origin (Z up)
+  float heading = 0.0f;  // radians about +Z; 0 faces +X (the model's forward)
   // Initial FSM state by name; empty: the configuration's fsm.initial_state (else its first state).
   std::string_view state;
 };
@@ -120,29 +120,29 @@ struct ShotResult {
 struct CharacterView {
   CharacterId id = kNoId;
   const CharacterType* type = nullptr;
-  std::string_view state;         // FSM state name
-  std::string_view sequence;      // current sequence name
-  std::string_view following;     // following sequence while a blend runs, else empty
-  double frame = 0.0;             // playback frame of the current sequence, [0, L]
-  float keyframe = 0.0f;          // the keyframe position that frame maps to (SampleJob's position)
-  double following_frame = 0.0;   // playback frame of the following sequence (blending only)
-  float blend_weight = 0.0f;      // t of eq. 3 (0: current only); 0 when not blending
-  bool vertex_blend = false;      // the running blend cross-fades skinned vertices (skin() does it)
-  bool ended = false;             // the current sequence played once and holds its last frame
-  int life = 0;                   // hit points left (type's fsm.life at spawn; 0 with life 0 = immortal)
-  double clock = 0.0;             // authoritative clock: playback frames at fps_ref since spawn
-  uint64_t state_tick = 0;        // tick at which the FSM entered `state`
-  Transform world;                // model space -> world space (translation + heading about Z)
-  Aabb bounds;                    // model-space bounds of the pose (animated bounds, conservative)
+  std::string_view state;            // FSM state name
+  std::string_view sequence;         // current sequence name
+  std::string_view following;        // following sequence while a blend runs, else empty
+  double frame = 0.0;                // playback frame of the current sequence, [0, L]
+  float keyframe = 0.0f;             // the keyframe position that frame maps to (SampleJob's position)
+  double following_frame = 0.0;      // playback frame of the following sequence (blending only)
+  float blend_weight = 0.0f;         // t of eq. 3 (0: current only); 0 when not blending
+  bool vertex_blend = false;         // the running blend cross-fades skinned vertices (skin() does it)
+  bool ended = false;                // the current sequence played once and holds its last frame
+  int life = 0;                      // hit points left (type's fsm.life at spawn; 0 with life 0 = immortal)
+  double clock = 0.0;                // authoritative clock: playback frames at fps_ref since spawn
+  uint64_t state_tick = 0;           // tick at which the FSM entered `state`
+  Transform world;                   // model space -> world space (translation + heading about Z)
+  Aabb bounds;                       // model-space bounds of the pose (animated bounds, conservative)
   std::span<const Transform> local;  // parent-relative pose, one per joint (root motion removed)
   std::span<const Transform> model;  // model-space pose (not including `world`)
 };
 
 // What an observer at `fps` sees of a character (sample_observed).
 struct ObservedInfo {
-  double clock = 0.0;        // the observer's quantised clock (<= the character's clock)
+  double clock = 0.0;          // the observer's quantised clock (<= the character's clock)
   int64_t observer_frame = 0;  // index of that frame on the observer's grid
-  double factor = 1.0;       // adaptive factor a = min(1, fps / fps_ref)
+  double factor = 1.0;         // adaptive factor a = min(1, fps / fps_ref)
 };
 
 // Caller-owned buffers for World::sample_observed (sized on first use; reused, so later calls

@@ -1,8 +1,8 @@
 #pragma once
 // Pose wire formats of guff.v1.CharacterFrame.pose. docs/wire-format.md is the byte- and bit-exact
-// specification (with the error bounds' derivations); tests/data/wire/ holds its golden vectors. Encoders append to `out`; decoders return false, leaving `out` unspecified, when
-// the bytes do not match the expected layout or count (a truncated or hostile payload never
-// reads out of bounds). Byte order is little-endian; floats are IEEE-754 binary32.
+// specification (with the error bounds' derivations); tests/data/wire/ holds its golden vectors. Encoders append to
+// `out`; decoders return false, leaving `out` unspecified, when the bytes do not match the expected layout or count (a
+// truncated or hostile payload never reads out of bounds). Byte order is little-endian; floats are IEEE-754 binary32.
 
 #include <algorithm>
 #include <cmath>
@@ -43,10 +43,8 @@ inline constexpr float kMaxRotationError = 0.0056f;  // 0.321 degrees
 inline constexpr float kTranslationErrorOfRange = 1.0f / 65535.0f + 5.0f * 0x1p-24f;
 // Unsent translations decode to bind_local's, so their error is below kStaticTolerance.
 
-void encode_joints_quantized(std::span<const Transform> local, std::span<const Transform> bind_local,
-                             std::string& out);
-bool decode_joints_quantized(std::string_view in, std::span<const Transform> bind_local,
-                             std::span<Transform> out);
+void encode_joints_quantized(std::span<const Transform> local, std::span<const Transform> bind_local, std::string& out);
+bool decode_joints_quantized(std::string_view in, std::span<const Transform> bind_local, std::span<Transform> out);
 
 // ---- skinned vertices ----------------------------------------------------------------------------
 // float32: x y z per vertex (12 bytes).

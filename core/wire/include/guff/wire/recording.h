@@ -33,11 +33,11 @@ enum class Kind : uint32_t { kServer = 1, kServerInfo = 2, kTypes = 3, kRequest 
 
 // Everything before the first frame: enough to decode the poses without a server.
 struct Header {
-  std::string server;                 // HOST:PORT the recording was made from
-  int64_t started_unix_ns = 0;        // wall clock of the client when the header was written
+  std::string server;           // HOST:PORT the recording was made from
+  int64_t started_unix_ns = 0;  // wall clock of the client when the header was written
   guff::v1::ServerInfo info;
   guff::v1::ListTypesReply types;
-  guff::v1::ClientReport request;     // the report sent to open the stream (fps, interest, format)
+  guff::v1::ClientReport request;  // the report sent to open the stream (fps, interest, format)
 };
 
 // CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320) of `n` bytes, continuing from `crc`.
