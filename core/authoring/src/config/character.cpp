@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "guff/base/suggest.h"
+#include "guff/behaviour/fsm.h"
 
 namespace guff::config {
 namespace {
@@ -148,6 +149,7 @@ class Validator {
           add(p + ".to", in_quotes(t.to()) + " is not one of state " + in_quotes(t.to_state()) + "'s sequences");
       }
     }
+    custom_event(p, t.event());
     if (t.blend_frames() < 0) add(p + ".blend_frames", "must be >= 0");
     else if (t.blend_frames() > kMaxBlendFrames)
       add(p + ".blend_frames", "must be <= " + std::to_string(kMaxBlendFrames));
@@ -164,6 +166,19 @@ class Validator {
         break;
       default: add(p + ".kind", "must be DETERMINISTIC or NON_DETERMINISTIC"); break;
     }
+  }
+
+  // Pending custom events are bits of a 32-bit mask (behaviour::kMaxFsmEvents, built-in ones
+  // included): the transition that names one event too many is the error.
+  void custom_event(const std::string& p, const std::string& event) {
+    static constexpr const char* kBuiltin[] = {"", "done", "lost", "near", "safe", "detect", "shot", "death"};
+    if (std::find(std::begin(kBuiltin), std::end(kBuiltin), event) != std::end(kBuiltin)) return;
+    if (std::find(custom_events_.begin(), custom_events_.end(), event) != custom_events_.end()) return;
+    custom_events_.push_back(event);
+    constexpr size_t kMaxCustom = behaviour::kMaxFsmEvents - 7;
+    if (custom_events_.size() == kMaxCustom + 1)
+      add(p + ".event", in_quotes(event) + " is custom event " + std::to_string(kMaxCustom + 1) + "; at most " +
+                            std::to_string(kMaxCustom) + " custom events (besides the 7 built-in ones) are supported");
   }
 
   void fsm() {
@@ -185,7 +200,7 @@ class Validator {
   }
 
   const v1::Character& c_;
-  std::vector<std::string> sequence_names_, state_names_;
+  std::vector<std::string> sequence_names_, state_names_, custom_events_;
   std::vector<FieldError> errors_;
 };
 
