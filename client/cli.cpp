@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <memory>
 
@@ -198,39 +199,38 @@ std::string check_number(const std::string& flag, const std::string& text, const
   return {};
 }
 
-CLI::Option* add_number(CLI::App& app, const std::string& name, double& out, const NumberSpec& spec,
-                        const std::string& help, const std::string& type_name) {
+namespace {
+
+// The option behind add_number and add_integer: checks the text against `spec` as it is read and
+// hands the accepted value to `store`.
+CLI::Option* add_checked(CLI::App& app, const std::string& name, const NumberSpec& spec, const std::string& help,
+                         const std::string& type_name, std::function<void(double)> store) {
   const std::string flag = positional_name(name) ? name : "--" + name;
   return app
       .add_option_function<std::string>(
           flag,
-          [flag, spec, &out](const std::string& text) {
+          [flag, spec, store = std::move(store)](const std::string& text) {
             double v = 0.0;
             const std::string error = check_number(flag, text, spec, v);
             if (!error.empty()) throw CLI::ValidationError(error);
-            out = v;
+            store(v);
           },
           help + ", " + range_text(spec))
       ->type_name(type_name)
       ->take_last();
 }
 
+}  // namespace
+
+CLI::Option* add_number(CLI::App& app, const std::string& name, double& out, const NumberSpec& spec,
+                        const std::string& help, const std::string& type_name) {
+  return add_checked(app, name, spec, help, type_name, [&out](double v) { out = v; });
+}
+
 CLI::Option* add_integer(CLI::App& app, const std::string& name, long long& out, NumberSpec spec,
                          const std::string& help, const std::string& type_name) {
   spec.integer = true;
-  const std::string flag = positional_name(name) ? name : "--" + name;
-  return app
-      .add_option_function<std::string>(
-          flag,
-          [flag, spec, &out](const std::string& text) {
-            double v = 0.0;
-            const std::string error = check_number(flag, text, spec, v);
-            if (!error.empty()) throw CLI::ValidationError(error);
-            out = static_cast<long long>(v);
-          },
-          help + ", " + range_text(spec))
-      ->type_name(type_name)
-      ->take_last();
+  return add_checked(app, name, spec, help, type_name, [&out](double v) { out = static_cast<long long>(v); });
 }
 
 CLI::Option* add_text(CLI::App& app, const std::string& name, std::string& out, const std::string& help,
@@ -280,6 +280,13 @@ CLI::App* add_command(CLI::App& parent, const std::string& name, const std::stri
   return sub;
 }
 
+CLI::App* add_command(CLI::App& parent, const std::string& name, const std::string& description,
+                      const std::string& group, Command& chosen, Command run) {
+  CLI::App* sub = add_command(parent, name, description, group);
+  sub->callback([&chosen, run = std::move(run)] { chosen = run; });
+  return sub;
+}
+
 std::string synopsis(const CLI::App& app) {
   std::string s = app.get_name();
   const auto subs = subcommands_of(app);
@@ -321,6 +328,17 @@ void setup_root(CLI::App& app) {
 int fail(const std::string& command, const std::string& message) {
   std::fprintf(stderr, "%s: %s\n", command.c_str(), message.c_str());
   return 1;
+}
+
+bool write_file(const std::string& command, const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));
+  if (f) f.close();
+  if (!f) {
+    std::fprintf(stderr, "%s: cannot write %s\n", command.c_str(), path.c_str());
+    return false;
+  }
+  return true;
 }
 
 int run(CLI::App& app, int argc, char** argv, Command& chosen) {
