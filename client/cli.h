@@ -57,6 +57,10 @@ CLI::Option* when_missing(CLI::Option* opt, std::string message);
 // `group` heads the list it appears under in the parent's help.
 CLI::App* add_command(CLI::App& parent, const std::string& name, const std::string& description,
                       const std::string& group);
+// The same, and `run` becomes the chosen command once the whole command line has parsed with this
+// subcommand in it (`run` usually holds the shared flags object the options write into).
+CLI::App* add_command(CLI::App& parent, const std::string& name, const std::string& description,
+                      const std::string& group, Command& chosen, Command run);
 
 // One line: the command with its positionals and options, e.g.
 // "record [--fps N] [--format F] ... -o FILE" (options of group "Connection" are left out).
@@ -67,6 +71,10 @@ void setup_root(CLI::App& app);
 
 // Prints "COMMAND: message" on stderr (COMMAND as "guff record"); returns 1.
 int fail(const std::string& command, const std::string& message);
+
+// Writes `text` to `path` (replacing the file); on failure prints "COMMAND: cannot write PATH" on
+// stderr and returns false.
+bool write_file(const std::string& command, const std::string& path, const std::string& text);
 
 // Parses argv into `app` (whose commands set `chosen` from their callbacks) and runs the chosen
 // command. "help", "-h" and "--help" print help (exit 0); a command with subcommands given none

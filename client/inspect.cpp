@@ -197,25 +197,16 @@ struct InspectFlags {
 int inspect(const InspectFlags& o) {
   const std::string& mesh_path = o.mesh;
   auto file = md5::load_mesh(mesh_path);
-  if (!file) {
-    std::fprintf(stderr, "guff inspect: %s\n", file.error().to_string().c_str());
-    return 1;
-  }
+  if (!file) return fail("guff inspect", file.error().to_string());
   auto model = build_model(*file, mesh_path);
-  if (!model) {
-    std::fprintf(stderr, "guff inspect: %s\n", model.error().to_string().c_str());
-    return 1;
-  }
+  if (!model) return fail("guff inspect", model.error().to_string());
   const std::string& anim_path = o.anim;
   std::optional<md5::AnimFile> anim_file;
   std::shared_ptr<const Clip> clip;
   std::vector<int> frames;
   if (!anim_path.empty()) {
     auto a = md5::load_anim(anim_path);
-    if (!a) {
-      std::fprintf(stderr, "guff inspect: %s\n", a.error().to_string().c_str());
-      return 1;
-    }
+    if (!a) return fail("guff inspect", a.error().to_string());
     anim_file = std::move(*a);
     auto c = Clip::build(*anim_file, *model->skeleton, "", anim_path);
     if (!c) {
@@ -226,10 +217,7 @@ int inspect(const InspectFlags& o) {
     clip = *c;
     if (o.frames_given) {
       std::string error;
-      if (!parse_frames(o.frames, clip->num_frames(), frames, error)) {
-        std::fprintf(stderr, "guff inspect: %s\n", error.c_str());
-        return 1;
-      }
+      if (!parse_frames(o.frames, clip->num_frames(), frames, error)) return fail("guff inspect", error);
     } else if (o.json) {
       for (int f = 0; f < clip->num_frames(); ++f) frames.push_back(f);
     } else {
@@ -255,13 +243,12 @@ void add_inspect(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<InspectFlags>();
   CLI::App* cmd =
       add_command(app, "inspect", "summary of a model (and an animation); --json: the guff.inspect.v1 document",
-                  "offline commands (no server needed)");
+                  "offline commands (no server needed)", chosen, [o] { return inspect(*o); });
   when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected one md5mesh file");
   add_text(*cmd, "--anim", o->anim, "an .md5anim of the mesh", "ANIM");
   add_text(*cmd, "--frames", o->frames, "frames to show (default: first and last; with --json every frame)", "0,1,139")
       ->each([o](const std::string&) { o->frames_given = true; });
   add_json(*cmd, o->json, "the guff.inspect.v1 document");
-  cmd->callback([&chosen, o] { chosen = [o] { return inspect(*o); }; });
 }
 
 }  // namespace guff::cli

@@ -18,16 +18,10 @@ struct SampleFlags {
 int sample_run(const SampleFlags& o) {
   const std::string& dir = o.dir;
   auto written = sample::write_soldier(dir);
-  if (!written) {
-    std::fprintf(stderr, "guff sample: %s\n", written.error().to_string().c_str());
-    return 1;
-  }
+  if (!written) return fail("guff sample", written.error().to_string());
   // The configuration made by the tuning code (guff tune check passes on it).
   auto config = config::write_sample_character(sample::make_soldier(), dir);
-  if (!config) {
-    std::fprintf(stderr, "guff sample: %s\n", config.error().to_string().c_str());
-    return 1;
-  }
+  if (!config) return fail("guff sample", config.error().to_string());
   written->push_back(*config);
   if (!o.quiet)
     for (const auto& path : *written) std::printf("%s\n", path.c_str());
@@ -42,10 +36,9 @@ void add_sample(CLI::App& app, Command& chosen) {
       add_command(app, "sample",
                   "writes the built-in sample soldier (md5mesh + md5anims) into DIR (default: ./guff-sample)\n"
                   "and its configuration soldier.character.json",
-                  "offline commands (no server needed)");
+                  "offline commands (no server needed)", chosen, [o] { return sample_run(*o); });
   cmd->add_option("DIR", o->dir, "where to write (default ./guff-sample)");
   cmd->add_flag("--quiet", o->quiet, "do not list the files written");
-  cmd->callback([&chosen, o] { chosen = [o] { return sample_run(*o); }; });
 }
 
 }  // namespace guff::cli

@@ -5,10 +5,10 @@
 //   check    validates a configuration and prints the transition warnings (exit 0 / 2 / 1)
 //   plot     the paper's figures 9 and 10 as SVG
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,17 +36,6 @@ constexpr const char* kPlanFlagsHelp =
   default 0.25) --exponent E (uniformity relation exponent, default 1) --fps-ref F (60)
   --uniformity | --no-uniformity)";
 
-bool write_file(const std::string& cmd, const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (f) f.close();
-  if (!f) {
-    std::fprintf(stderr, "guff tune %s: cannot write %s\n", cmd.c_str(), path.c_str());
-    return false;
-  }
-  return true;
-}
-
 // `path` relative to `dir` when both resolve (so a configuration moves with its files).
 std::string relative_to(const std::string& path, const std::string& dir) {
   std::error_code ec;
@@ -70,6 +59,17 @@ struct AnalyzeFlags {
   bool json = false;
 };
 
+// The frame-count columns of a segment row, in table order: their JSON keys and their values.
+constexpr std::array<const char*, 6> kCountColumns = {"doom", "uniformity", "sine", "parabola", "cubic", "combined"};
+std::array<int, kCountColumns.size()> counts_of(const tuning::SegmentRow& r) {
+  return {r.doom, r.uniformity, r.sine, r.parabola, r.cubic, r.combined};
+}
+// Writes one field per count column.
+template <class T>
+void count_fields(JsonWriter& w, const std::array<T, kCountColumns.size()>& values) {
+  for (size_t i = 0; i < values.size(); ++i) w.field(kCountColumns[i], values[i]);
+}
+
 int analyze(const AnalyzeFlags& o) {
   PlanFlags flags;
   if (!read_plan_flags("analyze", o.plan, true, tuning::Curve::kCubic, flags)) return 1;
@@ -79,15 +79,11 @@ int analyze(const AnalyzeFlags& o) {
   const tuning::PlanRequest request = request_for(flags, segments);
   const tuning::SegmentTable table =
       tuning::analyze_segments(a.distances, request, flags.timing, a.clip->frame_rate(), flags.fps_ref);
-  long long sums[6] = {0, 0, 0, 0, 0, 0};
+  std::array<long long, kCountColumns.size()> sums{};
   double distance_sum = 0.0;
   for (const auto& r : table.rows) {
-    sums[0] += r.doom;
-    sums[1] += r.uniformity;
-    sums[2] += r.sine;
-    sums[3] += r.parabola;
-    sums[4] += r.cubic;
-    sums[5] += r.combined;
+    const auto counts = counts_of(r);
+    for (size_t i = 0; i < counts.size(); ++i) sums[i] += counts[i];
     distance_sum += r.distance;
   }
   const double size = tuning::shape_size(a.shapes);
@@ -109,30 +105,16 @@ int analyze(const AnalyzeFlags& o) {
     w.field("total", static_cast<long long>(table.total))
         .field("combined_total", static_cast<long long>(table.combined_total));
     w.key("segments").begin_array();
-    for (const auto& r : table.rows)
-      w.begin_object()
-          .field("from", r.from)
-          .field("to", r.to)
-          .field("distance", r.distance)
-          .field("normalized", r.normalized)
-          .field("doom", r.doom)
-          .field("uniformity", r.uniformity)
-          .field("sine", r.sine)
-          .field("parabola", r.parabola)
-          .field("cubic", r.cubic)
-          .field("combined", r.combined)
-          .end_object();
+    for (const auto& r : table.rows) {
+      w.begin_object().field("from", r.from).field("to", r.to);
+      w.field("distance", r.distance).field("normalized", r.normalized);
+      count_fields(w, counts_of(r));
+      w.end_object();
+    }
     w.end_array();
-    w.key("totals")
-        .begin_object()
-        .field("distance", distance_sum)
-        .field("doom", sums[0])
-        .field("uniformity", sums[1])
-        .field("sine", sums[2])
-        .field("parabola", sums[3])
-        .field("cubic", sums[4])
-        .field("combined", sums[5])
-        .end_object();
+    w.key("totals").begin_object().field("distance", distance_sum);
+    count_fields(w, sums);
+    w.end_object();
     w.key("playback_frames")
         .begin_object()
         .field("doom", static_cast<long long>(sums[0] + segments))
@@ -186,10 +168,7 @@ int plan(const PlanCommandFlags& o) {
   const std::string out_dir = folder_of(output);
   const std::string& mesh_path = o.mesh;
   auto model = load_model(mesh_path);
-  if (!model) {
-    std::fprintf(stderr, "guff tune plan: %s\n", model.error().to_string().c_str());
-    return 1;
-  }
+  if (!model) return fail("guff tune plan", model.error().to_string());
   std::optional<std::vector<std::string>> cycles;
   if (o.cycles_given) cycles = o.cycles == "none" ? std::vector<std::string>{} : split_list(o.cycles);
 
@@ -222,11 +201,8 @@ int plan(const PlanCommandFlags& o) {
         return 1;
       }
   const auto errors = config::validate_character(character);
-  if (!errors.empty()) {
-    std::fprintf(stderr, "guff tune plan: %s\n", errors.front().to_string().c_str());
-    return 1;
-  }
-  if (!write_file("plan", output, config::character_to_json(character))) return 1;
+  if (!errors.empty()) return fail("guff tune plan", errors.front().to_string());
+  if (!write_file("guff tune plan", output, config::character_to_json(character))) return 1;
   std::printf("%s\n", output.c_str());
   return 0;
 }
@@ -257,18 +233,12 @@ int reduce(const ReduceFlags& o) {
   const double fps_ref = o.fps_ref;
   double tolerance = o.tolerance;
   auto anim = md5::load_anim(anim_path);
-  if (!anim) {
-    std::fprintf(stderr, "guff tune reduce: %s\n", anim.error().to_string().c_str());
-    return 1;
-  }
+  if (!anim) return fail("guff tune reduce", anim.error().to_string());
   const std::string mesh_path = !o.mesh.empty() ? o.mesh : find_mesh_for(anim_path, *anim);
   Model model;
   if (!mesh_path.empty()) {
     auto m = load_model(mesh_path);
-    if (!m) {
-      std::fprintf(stderr, "guff tune reduce: %s\n", m.error().to_string().c_str());
-      return 1;
-    }
+    if (!m) return fail("guff tune reduce", m.error().to_string());
     model = std::move(*m);
   } else {
     // No mesh: a skeleton from the anim's baseframe, measured on joint origins.
@@ -283,10 +253,7 @@ int reduce(const ReduceFlags& o) {
       bones.joints.push_back({aj.name, aj.parent, m.translation, md5_from_quat(m.rotation)});
     }
     auto m = build_model(bones, anim_path);
-    if (!m) {
-      std::fprintf(stderr, "guff tune reduce: %s\n", m.error().to_string().c_str());
-      return 1;
-    }
+    if (!m) return fail("guff tune reduce", m.error().to_string());
     model = std::move(*m);
   }
   auto clip = Clip::build(*anim, *model.skeleton, std::filesystem::path(anim_path).stem().string(), anim_path);
@@ -304,7 +271,7 @@ int reduce(const ReduceFlags& o) {
   const tuning::ReductionResult r = tuning::reduce_keyframes(**clip, shaper, shapes, input, tolerance,
                                                              progress_for("reducing keyframes", "keyframes", o.json));
   const md5::AnimFile reduced = tuning::reduced_anim(*anim, r.kept);
-  if (!write_file("reduce", output, md5::write_anim(reduced))) return 1;
+  if (!write_file("guff tune reduce", output, md5::write_anim(reduced))) return 1;
   // The plan: a guff.config.v1.Sequence naming the written file.
   config::v1::Sequence seq;
   const std::filesystem::path out_path(output);
@@ -321,7 +288,7 @@ int reduce(const ReduceFlags& o) {
   seq.mutable_plan()->set_total(static_cast<int>(total));
   const std::string plan_json = config::sequence_to_json(seq);
   std::string plan_path = (out_path.parent_path() / (out_path.stem().string() + ".plan.json")).string();
-  if (!write_file("reduce", plan_path, plan_json)) return 1;
+  if (!write_file("guff tune reduce", plan_path, plan_json)) return 1;
   const long long before_frames = tuning::playback_length(input), after_frames = tuning::playback_length(r.segments);
   if (o.json) {
     std::string out;
@@ -390,19 +357,17 @@ void add_commands(CLI::App& tune, Command& chosen) {
         add_command(tune, "analyze",
                     "the segment table: keyframe pair, distance, normalised distance, intermediate frames under\n"
                     "Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)",
-                    kTuneGroup);
-    when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
-    when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected MESH and ANIM");
+                    kTuneGroup, chosen, [o] { return analyze(*o); });
+    add_mesh_and_anim(*cmd, o->mesh, o->anim);
     add_json(*cmd, o->json, "the guff.tune.analyze.v1 document");
     add_plan_flags(*cmd, o->plan);
-    cmd->callback([&chosen, o] { chosen = [o] { return analyze(*o); }; });
   }
   {
     auto o = std::make_shared<PlanCommandFlags>();
     CLI::App* cmd =
         add_command(tune, "plan",
                     "writes a character configuration; without --uniformity and --evolution: Doom's default plan",
-                    kTuneGroup);
+                    kTuneGroup, chosen, [o] { return plan(*o); });
     when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and at least one ANIM");
     when_missing(cmd->add_option("ANIM", o->anims, "the .md5anims")->required(), "expected MESH and at least one ANIM");
     add_text(*cmd, "--name", o->name, "the character's name (default: the mesh's file name)", "N");
@@ -410,7 +375,6 @@ void add_commands(CLI::App& tune, Command& chosen) {
         ->each([o](const std::string&) { o->cycles_given = true; });
     add_output(*cmd, o->output, "the character configuration to write");
     add_plan_flags(*cmd, o->plan);
-    cmd->callback([&chosen, o] { chosen = [o] { return plan(*o); }; });
   }
   {
     auto o = std::make_shared<ReduceFlags>();
@@ -418,7 +382,7 @@ void add_commands(CLI::App& tune, Command& chosen) {
         add_command(tune, "reduce",
                     "drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the\n"
                     "model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)",
-                    kTuneGroup);
+                    kTuneGroup, chosen, [o] { return reduce(*o); });
     when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected one ANIM");
     add_text(*cmd, "--mesh", o->mesh, "measure on this mesh's vertices (default: the one mesh beside ANIM that fits)",
              "MESH");
@@ -427,17 +391,15 @@ void add_commands(CLI::App& tune, Command& chosen) {
                "the reference frame rate (default 60)", "F");
     add_json(*cmd, o->json, "the guff.tune.reduce.v1 document");
     add_output(*cmd, o->output, "the reduced animation to write", "OUT.md5anim");
-    cmd->callback([&chosen, o] { chosen = [o] { return reduce(*o); }; });
   }
   {
     auto o = std::make_shared<CheckFlags>();
     CLI::App* cmd =
         add_command(tune, "check", "validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors",
-                    kTuneGroup);
+                    kTuneGroup, chosen, [o] { return check(*o); });
     when_missing(cmd->add_option("CHARACTER.json", o->file, "the character configuration")->required(),
                  "expected one CHARACTER.json");
     add_json(*cmd, o->json, "the guff.tune.check.v1 document");
-    cmd->callback([&chosen, o] { chosen = [o] { return check(*o); }; });
   }
   add_plot(tune, chosen);
 }

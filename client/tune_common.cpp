@@ -52,6 +52,11 @@ bool load_analysed(const std::string& cmd, const std::string& mesh_path, const s
   return true;
 }
 
+void add_mesh_and_anim(CLI::App& cmd, std::string& mesh, std::string& anim) {
+  when_missing(cmd.add_option("MESH", mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
+  when_missing(cmd.add_option("ANIM", anim, "the .md5anim")->required(), "expected MESH and ANIM");
+}
+
 void add_plan_flags(CLI::App& cmd, PlanArgs& a) {
   const std::string g = "Plan flags";
   add_text(cmd, "--evolution", a.evolution, "none|sine|parabola|cubic (analyze/plot default cubic)", "CURVE",

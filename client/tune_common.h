@@ -47,6 +47,8 @@ struct PlanArgs {
   double middle = tuning::PlanRequest{}.middle, exponent = tuning::PlanRequest{}.exponent;
 };
 void add_plan_flags(CLI::App& cmd, PlanArgs& args);
+// The positionals MESH and ANIM of the one-clip commands (analyze, plot), both required.
+void add_mesh_and_anim(CLI::App& cmd, std::string& mesh, std::string& anim);
 struct PlanFlags {
   tuning::PlanRequest request;
   double timing = 1.0;

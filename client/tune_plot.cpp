@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <string>
 #include <vector>
@@ -165,13 +164,7 @@ int plot(const PlotFlags& o) {
             {unif, sine, parab, cubic}, false, true);
   svg += "</svg>\n";
   const std::string& output = o.output;
-  std::ofstream f(output, std::ios::binary | std::ios::trunc);
-  if (f) f << svg;
-  if (f) f.close();
-  if (!f) {
-    std::fprintf(stderr, "guff tune plot: cannot write %s\n", output.c_str());
-    return 1;
-  }
+  if (!write_file("guff tune plot", output, svg)) return 1;
   std::printf("%s\n", output.c_str());
   return 0;
 }
@@ -183,12 +176,10 @@ void add_plot(CLI::App& tune, Command& chosen) {
   CLI::App* cmd =
       add_command(tune, "plot",
                   "figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)",
-                  kTuneGroup);
-  when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and ANIM");
-  when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected MESH and ANIM");
+                  kTuneGroup, chosen, [o] { return plot(*o); });
+  add_mesh_and_anim(*cmd, o->mesh, o->anim);
   add_output(*cmd, o->output, "the SVG to write", "PLOT.svg");
   add_plan_flags(*cmd, o->plan);
-  cmd->callback([&chosen, o] { chosen = [o] { return plot(*o); }; });
 }
 
 }  // namespace guff::cli::tune
