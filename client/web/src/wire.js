@@ -39,15 +39,22 @@ function gridValue(q, lo, hi, steps) {
   return f(lo + f(f(f(hi - lo) * q) / steps));
 }
 
-// POSE_LOCAL_F32 / POSE_MODEL_F32: 7 float32 per joint, tx ty tz qx qy qz qw.
-export function decodeJointsF32(bytes, joints) {
-  if (bytes.length !== joints * 28) {
-    throw new WireError(`float32 joint pose of ${bytes.length} bytes for ${joints} joints (28 bytes each)`);
+// `items` little-endian runs of `perItem` float32, the whole payload; the error names the pose's
+// items ("float32 joint pose of 30 bytes for 1 joints (28 bytes each)").
+function decodeFloat32s(bytes, items, perItem, item, itemPlural) {
+  if (bytes.length !== items * perItem * 4) {
+    const each = `(${perItem * 4} bytes each)`;
+    throw new WireError(`float32 ${item} pose of ${bytes.length} bytes for ${items} ${itemPlural} ${each}`);
   }
   const v = view(bytes);
-  const out = new Float32Array(joints * 7);
+  const out = new Float32Array(items * perItem);
   for (let i = 0; i < out.length; ++i) out[i] = v.getFloat32(4 * i, true);
   return out;
+}
+
+// POSE_LOCAL_F32 / POSE_MODEL_F32: 7 float32 per joint, tx ty tz qx qy qz qw.
+export function decodeJointsF32(bytes, joints) {
+  return decodeFloat32s(bytes, joints, 7, 'joint', 'joints');
 }
 
 // POSE_JOINTS_QUANTIZED. bindLocal: 7 floats per joint (ListTypes bind_local), used for the
@@ -104,13 +111,7 @@ export function decodeJointsQuantized(bytes, joints, bindLocal) {
 
 // POSE_VERTICES_F32: 3 float32 per vertex.
 export function decodeVerticesF32(bytes, vertices) {
-  if (bytes.length !== vertices * 12) {
-    throw new WireError(`float32 vertex pose of ${bytes.length} bytes for ${vertices} vertices (12 bytes each)`);
-  }
-  const v = view(bytes);
-  const out = new Float32Array(vertices * 3);
-  for (let i = 0; i < out.length; ++i) out[i] = v.getFloat32(4 * i, true);
-  return out;
+  return decodeFloat32s(bytes, vertices, 3, 'vertex', 'vertices');
 }
 
 // POSE_VERTICES_Q16: float32 min xyz, max xyz, then 3 uint16 per vertex.
