@@ -34,47 +34,40 @@ struct Setting {
   std::vector<std::string> GuffdConfig::*list = nullptr;  // kPaths
 };
 
+// One row of the table per kind: the key in the file, the flag, where the value goes.
+Setting text_setting(const char* key, const char* flag, Kind kind, std::string GuffdConfig::*text) {
+  return {.key = key, .flag = flag, .kind = kind, .text = text};
+}
+Setting number_setting(const char* key, const char* flag, limits::Range range, double GuffdConfig::*number) {
+  return {.key = key, .flag = flag, .kind = Kind::kNumber, .min = range.min, .max = range.max, .number = number};
+}
+Setting integer_setting(const char* key, const char* flag, limits::Range range, int GuffdConfig::*integer) {
+  return {.key = key, .flag = flag, .kind = Kind::kInteger, .min = range.min, .max = range.max, .integer = integer};
+}
+Setting bool_setting(const char* key, const char* flag, bool GuffdConfig::*boolean) {
+  return {.key = key, .flag = flag, .kind = Kind::kBool, .boolean = boolean};
+}
+Setting paths_setting(const char* key, const char* flag, std::vector<std::string> GuffdConfig::*list) {
+  return {.key = key, .flag = flag, .kind = Kind::kPaths, .list = list};
+}
+
 const std::vector<Setting>& settings() {
+  using C = GuffdConfig;
   static const std::vector<Setting> table = {
-      {.key = "listen", .flag = "listen", .kind = Kind::kListen, .text = &GuffdConfig::listen},
-      {.key = "tick_rate",
-       .flag = "tick-rate",
-       .kind = Kind::kNumber,
-       .min = limits::kTickRate.min,
-       .max = limits::kTickRate.max,
-       .number = &GuffdConfig::tick_rate},
-      {.key = "max_fps",
-       .flag = "max-fps",
-       .kind = Kind::kNumber,
-       .min = limits::kMaxFps.min,
-       .max = limits::kMaxFps.max,
-       .number = &GuffdConfig::max_fps},
-      {.key = "max_streams",
-       .flag = "max-streams",
-       .kind = Kind::kInteger,
-       .min = limits::kMaxStreams.min,
-       .max = limits::kMaxStreams.max,
-       .integer = &GuffdConfig::max_streams},
-      {.key = "threads",
-       .flag = "threads",
-       .kind = Kind::kInteger,
-       .min = limits::kThreads.min,
-       .max = limits::kThreads.max,
-       .integer = &GuffdConfig::threads},
-      {.key = "log_level", .flag = "log-level", .kind = Kind::kLogLevel, .text = &GuffdConfig::log_level},
-      {.key = "demo", .flag = "demo", .kind = Kind::kBool, .boolean = &GuffdConfig::demo},
-      {.key = "demo_soldiers",
-       .flag = "demo-soldiers",
-       .kind = Kind::kInteger,
-       .min = limits::kDemoSoldiers.min,
-       .max = limits::kDemoSoldiers.max,
-       .integer = &GuffdConfig::demo_soldiers},
-      {.key = "token_file", .flag = "token-file", .kind = Kind::kPath, .text = &GuffdConfig::token_file},
-      {.key = "tls_cert", .flag = "tls-cert", .kind = Kind::kPath, .text = &GuffdConfig::tls_cert},
-      {.key = "tls_key", .flag = "tls-key", .kind = Kind::kPath, .text = &GuffdConfig::tls_key},
-      {.key = "snapshot_in", .flag = "snapshot-in", .kind = Kind::kPath, .text = &GuffdConfig::snapshot_in},
-      {.key = "snapshot_out", .flag = "snapshot-out", .kind = Kind::kPath, .text = &GuffdConfig::snapshot_out},
-      {.key = "types", .flag = "types", .kind = Kind::kPaths, .list = &GuffdConfig::types},
+      text_setting("listen", "listen", Kind::kListen, &C::listen),
+      number_setting("tick_rate", "tick-rate", limits::kTickRate, &C::tick_rate),
+      number_setting("max_fps", "max-fps", limits::kMaxFps, &C::max_fps),
+      integer_setting("max_streams", "max-streams", limits::kMaxStreams, &C::max_streams),
+      integer_setting("threads", "threads", limits::kThreads, &C::threads),
+      text_setting("log_level", "log-level", Kind::kLogLevel, &C::log_level),
+      bool_setting("demo", "demo", &C::demo),
+      integer_setting("demo_soldiers", "demo-soldiers", limits::kDemoSoldiers, &C::demo_soldiers),
+      text_setting("token_file", "token-file", Kind::kPath, &C::token_file),
+      text_setting("tls_cert", "tls-cert", Kind::kPath, &C::tls_cert),
+      text_setting("tls_key", "tls-key", Kind::kPath, &C::tls_key),
+      text_setting("snapshot_in", "snapshot-in", Kind::kPath, &C::snapshot_in),
+      text_setting("snapshot_out", "snapshot-out", Kind::kPath, &C::snapshot_out),
+      paths_setting("types", "types", &C::types),
   };
   return table;
 }
