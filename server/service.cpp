@@ -2,6 +2,7 @@
 
 #include <boost/asio/post.hpp>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "rpc_validation.h"
@@ -14,6 +15,21 @@
 namespace guff::server {
 
 namespace asio = boost::asio;
+
+namespace {
+
+// The character an event, a forced state or damage acts on (the caller must control it first);
+// nullopt for the commands that act on entities or the world.
+std::optional<world::CharacterId> controlled_character(const guff::v1::CommandRequest& req) {
+  switch (req.command_case()) {
+    case guff::v1::CommandRequest::kEvent: return req.event().id();
+    case guff::v1::CommandRequest::kForceState: return req.force_state().id();
+    case guff::v1::CommandRequest::kDamage: return req.damage().id();
+    default: return std::nullopt;
+  }
+}
+
+}  // namespace
 
 void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
                      const grpc::Status& status) {
@@ -122,24 +138,23 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
                               guff::v1::CommandReply& reply) {
   if (grpc::Status s = check_command(req); !s.ok()) return s;
   world::World& world = p_.world;
+  if (const auto id = controlled_character(req))
+    if (grpc::Status s = p_.owners.check_control(world, caller.token, *id); !s.ok()) return s;
   switch (req.command_case()) {
     case guff::v1::CommandRequest::kEvent: {
       const auto& c = req.event();
-      if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
       if (!world.send_event(c.id(), c.event()))
         return grpc::Status(grpc::StatusCode::NOT_FOUND, "no event '" + c.event() + "' for this character's type");
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::kForceState: {
       const auto& c = req.force_state();
-      if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
       if (!world.force_state(c.id(), c.state()))
         return grpc::Status(grpc::StatusCode::NOT_FOUND, "no state '" + c.state() + "' in this character's type");
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::kDamage: {
       const auto& c = req.damage();
-      if (grpc::Status s = p_.owners.check_control(world, caller.token, c.id()); !s.ok()) return s;
       world.damage(c.id(), static_cast<int>(c.hits()));
       return grpc::Status::OK;
     }
