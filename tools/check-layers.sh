@@ -27,15 +27,11 @@ declare -A allowed=(
   [client]="base md5 runtime wire proto grpc client"
 )
 # System headers each layer must not include (extended regex on the path inside <...>).
+# base, md5 and runtime include neither Protobuf nor gRPC (nor Abseil, which both bring).
 grpc_re='^(grpcpp|grpc\+\+|grpc)/'
-declare -A forbidden_system=(
-  [base]='^(google/protobuf|grpcpp|grpc\+\+|grpc|absl)/'
-  [md5]='^(google/protobuf|grpcpp|grpc\+\+|grpc|absl)/'
-  [runtime]='^(google/protobuf|grpcpp|grpc\+\+|grpc|absl)/'
-  [authoring]="$grpc_re"
-  [wire]="$grpc_re"
-  [client]=''
-)
+rpc_re='^(google/protobuf|grpcpp|grpc\+\+|grpc|absl)/'
+declare -A forbidden_system=([base]="$rpc_re" [md5]="$rpc_re" [runtime]="$rpc_re" [authoring]="$grpc_re"
+                             [wire]="$grpc_re" [client]='')
 
 violations=0
 files=0
