@@ -30,12 +30,13 @@ behaviour::FsmSpec fsm_spec(const v1::Character& c) {
     x.blend.vertices = t.cross_fade() == v1::Transition::CROSS_FADE_VERTICES;
     f.transitions.push_back(std::move(x));
   }
-  f.life = c.fsm().life();
-  f.damage_per_shot = c.fsm().has_damage_per_shot() ? c.fsm().damage_per_shot() : 1;
-  f.detection_radius = static_cast<float>(c.fsm().detection_radius());
-  f.attack_radius = static_cast<float>(c.fsm().attack_radius());
-  f.safe_seconds = c.fsm().safe_seconds();
-  f.fps_ref = fps_ref_of(c);
+  behaviour::FsmSettings& n = f.settings;
+  n.life = c.fsm().life();
+  n.damage_per_shot = c.fsm().has_damage_per_shot() ? c.fsm().damage_per_shot() : 1;
+  n.detection_radius = static_cast<float>(c.fsm().detection_radius());
+  n.attack_radius = static_cast<float>(c.fsm().attack_radius());
+  n.safe_seconds = c.fsm().safe_seconds();
+  n.fps_ref = fps_ref_of(c);
   f.initial_state = c.fsm().initial_state();
   return f;
 }

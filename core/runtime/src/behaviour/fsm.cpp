@@ -127,12 +127,7 @@ Result<FsmDefinition> FsmDefinition::build(const FsmSpec& c, std::span<const pla
     });
   }
   FsmParams& p = d.params_;
-  p.life = c.life;
-  p.damage_per_shot = c.damage_per_shot;
-  p.detection_radius = c.detection_radius;
-  p.attack_radius = c.attack_radius;
-  p.safe_seconds = c.safe_seconds;
-  p.fps_ref = c.fps_ref;
+  static_cast<FsmSettings&>(p) = c.settings;
   p.initial_state = 0;
   if (!c.initial_state.empty()) {
     p.initial_state = d.find_state(c.initial_state);

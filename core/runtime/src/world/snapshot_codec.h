@@ -6,8 +6,8 @@
 // the reader checks every byte it consumes against the end of the input.
 //
 // Each record type lists its fields once, in `fields(codec, record)`, used by both directions.
-// The static_asserts on sizeof() stop the build when a record gains a field, so the list cannot
-// silently fall behind the struct.
+// The static_asserts on sizeof() above the lists stop the build when a record gains a field, so a
+// list cannot silently fall behind its struct.
 
 #include <bit>
 #include <cstdint>
@@ -25,60 +25,40 @@
 namespace guff::world::snapshot {
 
 // ---- the field lists ---------------------------------------------------------------------------
+// The records that have a field list below, at the size their list was written for: a record that
+// gains a field changes its size and stops the build here.
+static_assert(sizeof(playback::Player) == 24, "playback::Player changed: update its snapshot fields");
+static_assert(sizeof(playback::BlendParams) == 8, "playback::BlendParams changed: update its snapshot fields");
+static_assert(sizeof(playback::Blend) == 40, "playback::Blend changed: update its snapshot fields");
+static_assert(sizeof(playback::Animator) == 128, "playback::Animator changed: update its snapshot fields");
+static_assert(sizeof(behaviour::FsmState) == 40, "behaviour::FsmState changed: update its snapshot fields");
+static_assert(sizeof(Entity) == 20, "world::Entity changed: update its snapshot fields");
+static_assert(sizeof(ShotResult) == 12, "world::ShotResult changed: update its snapshot fields");
+
+template <class>
+inline constexpr bool kNoFieldList = false;
+
+// The one field list of each record type, in encoding order; T may be const (Writer) or not (Reader).
 template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, Vec3>
-void fields(C& c, T& v) { c(v.x), c(v.y), c(v.z); }
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, Quat>
-void fields(C& c, T& q) { c(q.x), c(q.y), c(q.z), c(q.w); }
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, Aabb>
-void fields(C& c, T& b) { c(b.min), c(b.max); }
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, Transform>
-void fields(C& c, T& t) { c(t.translation), c(t.rotation); }
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, playback::Player>
-void fields(C& c, T& p) {
-  static_assert(sizeof(playback::Player) == 24, "playback::Player changed: update its snapshot fields");
-  c(p.sequence), c(p.cycles), c(p.frame), c(p.ended);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, playback::BlendParams>
-void fields(C& c, T& p) {
-  static_assert(sizeof(playback::BlendParams) == 8, "playback::BlendParams changed: update its snapshot fields");
-  c(p.blend_frames), c(p.current_cycles), c(p.following_cycles), c(p.positioning), c(p.vertices);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, playback::Blend>
-void fields(C& c, T& b) {
-  static_assert(sizeof(playback::Blend) == 40, "playback::Blend changed: update its snapshot fields");
-  c(b.active), c(b.frozen), c(b.params), c(b.elapsed), c(b.offset), c(b.transition);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, playback::Animator>
-void fields(C& c, T& a) {
-  static_assert(sizeof(playback::Animator) == 128, "playback::Animator changed: update its snapshot fields");
-  c(a.current), c(a.following), c(a.blend), c(a.frozen_bounds), c(a.frozen_centre);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, behaviour::FsmState>
-void fields(C& c, T& f) {
-  static_assert(sizeof(behaviour::FsmState) == 40, "behaviour::FsmState changed: update its snapshot fields");
-  c(f.state), c(f.life), c(f.custom_events), c(f.pending_hits), c(f.forced_state), c(f.dead), c(f.last_threat),
-      c(f.state_tick);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, Entity>
-void fields(C& c, T& e) {
-  static_assert(sizeof(Entity) == 20, "world::Entity changed: update its snapshot fields");
-  c(e.id), c(e.kind), c(e.position);
-}
-template <class C, class T>
-requires std::is_same_v<std::remove_const_t<T>, ShotResult>
-void fields(C& c, T& s) {
-  static_assert(sizeof(ShotResult) == 12, "world::ShotResult changed: update its snapshot fields");
-  c(s.shooter), c(s.hit), c(s.distance);
+void fields(C& c, T& r) {
+  using R = std::remove_const_t<T>;
+  if constexpr (std::is_same_v<R, Vec3>) c(r.x), c(r.y), c(r.z);
+  else if constexpr (std::is_same_v<R, Quat>) c(r.x), c(r.y), c(r.z), c(r.w);
+  else if constexpr (std::is_same_v<R, Aabb>) c(r.min), c(r.max);
+  else if constexpr (std::is_same_v<R, Transform>) c(r.translation), c(r.rotation);
+  else if constexpr (std::is_same_v<R, playback::Player>) c(r.sequence), c(r.cycles), c(r.frame), c(r.ended);
+  else if constexpr (std::is_same_v<R, playback::BlendParams>)
+    c(r.blend_frames), c(r.current_cycles), c(r.following_cycles), c(r.positioning), c(r.vertices);
+  else if constexpr (std::is_same_v<R, playback::Blend>)
+    c(r.active), c(r.frozen), c(r.params), c(r.elapsed), c(r.offset), c(r.transition);
+  else if constexpr (std::is_same_v<R, playback::Animator>)
+    c(r.current), c(r.following), c(r.blend), c(r.frozen_bounds), c(r.frozen_centre);
+  else if constexpr (std::is_same_v<R, behaviour::FsmState>)
+    c(r.state), c(r.life), c(r.custom_events), c(r.pending_hits), c(r.forced_state), c(r.dead), c(r.last_threat),
+        c(r.state_tick);
+  else if constexpr (std::is_same_v<R, Entity>) c(r.id), c(r.kind), c(r.position);
+  else if constexpr (std::is_same_v<R, ShotResult>) c(r.shooter), c(r.hit), c(r.distance);
+  else static_assert(kNoFieldList<R>, "this type has no snapshot field list");
 }
 
 // ---- the two directions ------------------------------------------------------------------------

@@ -21,6 +21,14 @@ bool entity_in_use(const std::vector<Entity>& entities, EntityId id) {
   return std::any_of(entities.begin(), entities.end(), [id](const Entity& e) { return e.id == id; });
 }
 
+// The index of a state or event name (find: FsmDefinition::find_state or find_event) in the FSM of
+// id's type; -1 when the name is unknown or id names no live character.
+int32_t fsm_index(const World::Impl& w, CharacterId id,
+                  int32_t (behaviour::FsmDefinition::*find)(std::string_view) const, std::string_view name) {
+  const SlotTable::Slot* l = w.find(id);
+  return l == nullptr ? -1 : (w.pools[size_t(l->pool)].type->fsm().*find)(name);
+}
+
 }  // namespace
 
 EntityId World::add_entity(EntityKind kind, Vec3 position) {
@@ -45,73 +53,40 @@ bool World::remove_entity(EntityId id) {
 }
 
 bool World::move_entity(EntityId id, Vec3 position) {
-  for (const Entity& e : entities_)
-    if (e.id == id) {
-      Command c;
-      c.kind = Command::Kind::kMove;
-      c.id = id;
-      c.v = position;
-      impl_->commands.push_back(c);
-      return true;
-    }
-  return false;
+  if (!entity_in_use(entities_, id)) return false;
+  impl_->commands.push_back({.kind = Command::Kind::kMove, .id = id, .v = position});
+  return true;
 }
 
 bool World::fire(const Shot& shot) {
-  Command c;
-  c.kind = Command::Kind::kFire;
-  c.id = shot.shooter;
-  c.v = shot.origin;
-  c.dir = shot.direction;
-  c.f = shot.range;
-  impl_->commands.push_back(c);
+  impl_->commands.push_back(
+      {.kind = Command::Kind::kFire, .id = shot.shooter, .f = shot.range, .v = shot.origin, .dir = shot.direction});
   return true;
 }
 
 bool World::damage(CharacterId id, int hits) {
   if (!contains(id) || hits <= 0) return false;
-  Command c;
-  c.kind = Command::Kind::kDamage;
-  c.id = id;
-  c.value = hits;
-  impl_->commands.push_back(c);
+  impl_->commands.push_back({.kind = Command::Kind::kDamage, .id = id, .value = hits});
   return true;
 }
 
 bool World::send_event(CharacterId id, std::string_view event) {
-  const SlotTable::Slot* l = impl_->find(id);
-  if (l == nullptr) return false;
-  const int32_t e = impl_->pools[size_t(l->pool)].type->fsm().find_event(event);
+  const int32_t e = fsm_index(*impl_, id, &behaviour::FsmDefinition::find_event, event);
   if (e < 0 || e >= 32) return false;
-  Command c;
-  c.kind = Command::Kind::kEvent;
-  c.id = id;
-  c.value = e;
-  impl_->commands.push_back(c);
+  impl_->commands.push_back({.kind = Command::Kind::kEvent, .id = id, .value = e});
   return true;
 }
 
 bool World::force_state(CharacterId id, std::string_view state) {
-  const SlotTable::Slot* l = impl_->find(id);
-  if (l == nullptr) return false;
-  const int32_t s = impl_->pools[size_t(l->pool)].type->fsm().find_state(state);
+  const int32_t s = fsm_index(*impl_, id, &behaviour::FsmDefinition::find_state, state);
   if (s < 0) return false;
-  Command c;
-  c.kind = Command::Kind::kForce;
-  c.id = id;
-  c.value = s;
-  impl_->commands.push_back(c);
+  impl_->commands.push_back({.kind = Command::Kind::kForce, .id = id, .value = s});
   return true;
 }
 
 bool World::set_transform(CharacterId id, Vec3 position, float heading) {
   if (!contains(id)) return false;
-  Command c;
-  c.kind = Command::Kind::kTeleport;
-  c.id = id;
-  c.v = position;
-  c.f = heading;
-  impl_->commands.push_back(c);
+  impl_->commands.push_back({.kind = Command::Kind::kTeleport, .id = id, .f = heading, .v = position});
   return true;
 }
 

@@ -58,14 +58,19 @@ struct StateDef {
   std::vector<int32_t> sequences;  // indices into the type's sequences; [0] is the default
 };
 
-struct FsmParams {
+// The FSM's numbers as a specification gives them (FsmSpec::settings); FsmDefinition keeps them
+// in its FsmParams.
+struct FsmSettings {
   int32_t life = 0;  // 0: immortal
   int32_t damage_per_shot = 1;
   float detection_radius = 0.0f;
   float attack_radius = 0.0f;
   double safe_seconds = 0.0;
   double fps_ref = 60.0;
-  int32_t initial_state = 0;
+};
+
+struct FsmParams : FsmSettings {
+  int32_t initial_state = 0;  // resolved from FsmSpec::initial_state
   int32_t default_blend = 6;  // playback frames of a forced state change
 };
 
@@ -95,12 +100,7 @@ struct FsmSpec {
   std::string name;  // names the specification in errors (the character type's name)
   std::vector<StateSpec> states;
   std::vector<TransitionSpec> transitions;
-  int32_t life = 0;
-  int32_t damage_per_shot = 1;
-  float detection_radius = 0.0f;
-  float attack_radius = 0.0f;
-  double safe_seconds = 0.0;
-  double fps_ref = 60.0;
+  FsmSettings settings;
   std::string initial_state;  // empty: the first state
 };
 
