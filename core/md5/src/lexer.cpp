@@ -427,22 +427,51 @@ bool Reader::optional_keyword(std::string_view kw) {
   return false;
 }
 
+bool Reader::open_block(std::string_view kw, std::string_view what) {
+  return keyword(kw, what) && keyword("{", "'{' after '" + std::string(kw) + "'");
+}
+
+bool Reader::close_block(std::string_view item, std::string_view count_name, int n) {
+  if (!at_punct('}')) {
+    return fail_expected("'}' after the last " + std::string(item) + " (" + std::string(count_name) + " is " +
+                         std::to_string(n) + ")");
+  }
+  return keyword("}", "'}'");
+}
+
+bool Reader::item_index(std::string_view kw, std::string_view what, std::string_view label, int position) {
+  int index = 0;
+  if (!keyword(kw, "'" + std::string(kw) + "'") || !integer(index, what)) return false;
+  if (index != position) {
+    return fail_last(std::string(label) + " " + std::to_string(index) + " must equal its position " +
+                     std::to_string(position));
+  }
+  return true;
+}
+
 bool Reader::at_punct(char c) {
   if (failed_) return false;
   const Token& t = peek();
   return t.kind == TokenKind::kPunct && t.value[0] == c;
 }
 
-bool Reader::integer(int& out, std::string_view what) {
-  if (failed_) return false;
+const Token& Reader::signed_token(Where& first, bool& negative) {
   const Token* t = &peek();
-  const Where first{t->line, t->column};
-  bool negative = false;
+  first = Where{t->line, t->column};
+  negative = false;
   if (t->kind == TokenKind::kPunct && t->value[0] == '-') {
     negative = true;
     consume();
     t = &peek();
   }
+  return *t;
+}
+
+bool Reader::integer(int& out, std::string_view what) {
+  if (failed_) return false;
+  Where first;
+  bool negative = false;
+  const Token* t = &signed_token(first, negative);
   if (t->kind != TokenKind::kNumber || t->is_float) return fail_expected(what);
   if (to_int(*t, negative, out) != NumberStatus::kOk) {
     return fail_at(first, "integer " + std::string(negative ? "-" : "") + printable(t->text) +
@@ -457,14 +486,9 @@ bool Reader::number(float& out, std::string_view what) { return read_number(out,
 
 bool Reader::read_number(float& out, std::string_view prefix, std::string_view what) {
   if (failed_) return false;
-  const Token* t = &peek();
-  const Where first{t->line, t->column};
+  Where first;
   bool negative = false;
-  if (t->kind == TokenKind::kPunct && t->value[0] == '-') {
-    negative = true;
-    consume();
-    t = &peek();
-  }
+  const Token* t = &signed_token(first, negative);
   if (t->kind != TokenKind::kNumber) {
     return prefix.empty() ? fail_expected(what) : fail_expected(std::string(prefix) += what);
   }
@@ -522,6 +546,12 @@ bool Reader::count(int& out, std::string_view keyword_name, std::string_view wha
     return fail_last(head + " is more than Guff's limit of " + std::to_string(kMaxCount));
   }
   return true;
+}
+
+bool Reader::keyed_count(int& out, std::string_view kw, std::string_view after, std::string_view what, int min_value,
+                         std::int64_t min_bytes_per_item) {
+  return keyword(kw, "'" + std::string(kw) + "' " + std::string(after)) &&
+         count(out, kw, what, min_value, min_bytes_per_item);
 }
 
 bool read_header(Reader& r, std::string& commandline) {

@@ -125,10 +125,21 @@ class Reader {
     return true;
   }
 
+  // "KW {": `what` completes "expected ..." when KW is missing.
+  bool open_block(std::string_view kw, std::string_view what);
+  // The '}' closing a block of n items: "expected '}' after the last ITEM (COUNT_NAME is n)".
+  bool close_block(std::string_view item, std::string_view count_name, int n);
+  // "KW INT" where INT must equal `position`; `what` completes "expected ..." for INT and
+  // `label` names it when it differs ("vert index 3 must equal its position 2").
+  bool item_index(std::string_view kw, std::string_view what, std::string_view label, int position);
+
   // Reads "INT" as a count of items that each take at least `min_bytes_per_item` bytes of text,
   // checking `min_value <= n`, n <= kMaxCount and that the rest of the text could hold n items.
   // `keyword` names the count in messages ("numverts").
   bool count(int& out, std::string_view keyword, std::string_view what, int min_value, std::int64_t min_bytes_per_item);
+  // "KW INT": the keyword (`after` completes "expected 'KW' ...") then count(out, KW, ...).
+  bool keyed_count(int& out, std::string_view kw, std::string_view after, std::string_view what, int min_value,
+                   std::int64_t min_bytes_per_item);
 
   // Fails at the first token of the last value read, or at `where`.
   bool fail_last(std::string message);
@@ -149,6 +160,9 @@ class Reader {
   void consume() { have_token_ = false; }
   // number() with "expected " + prefix + what as the message.
   bool read_number(float& out, std::string_view prefix, std::string_view what);
+  // A number's token: consumes a leading '-' (negative) and returns the token after it; first is
+  // where the number starts (the '-' when there is one).
+  const Token& signed_token(Where& first, bool& negative);
   std::string with_context(std::string message) const;
 
   Lexer lexer_;

@@ -24,9 +24,7 @@ constexpr std::int64_t kMinComponentBytes = 2;   // a digit and a separator
 bool parse_hierarchy(Reader& r, AnimFile& a) {
   const int nj = static_cast<int>(a.hierarchy.size());
   const int nc = a.num_animated_components;
-  if (!r.keyword("hierarchy", "'hierarchy' after numAnimatedComponents") || !r.keyword("{", "'{' after 'hierarchy'")) {
-    return false;
-  }
+  if (!r.open_block("hierarchy", "'hierarchy' after numAnimatedComponents")) return false;
   for (int i = 0; i < nj; ++i) {
     r.ctx = {"joint", i, nj, -1};
     AnimJoint& j = a.hierarchy[static_cast<std::size_t>(i)];
@@ -51,16 +49,11 @@ bool parse_hierarchy(Reader& r, AnimFile& a) {
     }
   }
   r.ctx = {};
-  if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last joint of the hierarchy (numJoints is " + std::to_string(nj) + ")");
-  }
-  return r.keyword("}", "'}'");
+  return r.close_block("joint of the hierarchy", "numJoints", nj);
 }
 
 bool parse_bounds(Reader& r, AnimFile& a) {
-  if (!r.keyword("bounds", "'bounds' after the hierarchy") || !r.keyword("{", "'{' after 'bounds'")) {
-    return false;
-  }
+  if (!r.open_block("bounds", "'bounds' after the hierarchy")) return false;
   for (int f = 0; f < a.num_frames; ++f) {
     r.ctx = {"bounds", f, a.num_frames, -1};
     Aabb& b = a.bounds[static_cast<std::size_t>(f)];
@@ -70,17 +63,12 @@ bool parse_bounds(Reader& r, AnimFile& a) {
     }
   }
   r.ctx = {};
-  if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last bounds (numFrames is " + std::to_string(a.num_frames) + ")");
-  }
-  return r.keyword("}", "'}'");
+  return r.close_block("bounds", "numFrames", a.num_frames);
 }
 
 bool parse_baseframe(Reader& r, AnimFile& a) {
   const int nj = static_cast<int>(a.baseframe.size());
-  if (!r.keyword("baseframe", "'baseframe' after the bounds") || !r.keyword("{", "'{' after 'baseframe'")) {
-    return false;
-  }
+  if (!r.open_block("baseframe", "'baseframe' after the bounds")) return false;
   for (int i = 0; i < nj; ++i) {
     r.ctx = {"baseframe joint", i, nj, -1};
     BaseJoint& b = a.baseframe[static_cast<std::size_t>(i)];
@@ -90,23 +78,14 @@ bool parse_baseframe(Reader& r, AnimFile& a) {
     }
   }
   r.ctx = {};
-  if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last baseframe joint (numJoints is " + std::to_string(nj) + ")");
-  }
-  return r.keyword("}", "'}'");
+  return r.close_block("baseframe joint", "numJoints", nj);
 }
 
 bool parse_frames(Reader& r, AnimFile& a) {
   const int nc = a.num_animated_components;
   for (int f = 0; f < a.num_frames; ++f) {
     r.ctx = {"frame", f, a.num_frames, -1};
-    int number = 0;
-    if (!r.keyword("frame", "'frame'") || !r.integer(number, "integer frame number after 'frame'")) {
-      return false;
-    }
-    if (number != f) {
-      return r.fail_last("frame number " + std::to_string(number) + " must equal its position " + std::to_string(f));
-    }
+    if (!r.item_index("frame", "integer frame number after 'frame'", "frame number", f)) return false;
     if (!r.keyword("{", "'{' after the frame number")) return false;
     float* dst = a.components.data() + static_cast<std::size_t>(f) * static_cast<std::size_t>(nc);
     for (int c = 0; c < nc; ++c) {
@@ -130,10 +109,9 @@ bool parse_frames(Reader& r, AnimFile& a) {
 bool parse_anim_file(Reader& r, AnimFile& a) {
   if (!detail::read_header(r, a.commandline)) return false;
   int nj = 0;
-  if (!r.keyword("numFrames", "'numFrames' after the commandline") ||
-      !r.count(a.num_frames, "numFrames", "integer frame count after 'numFrames'", 1, kMinFrameBytes) ||
-      !r.keyword("numJoints", "'numJoints' after numFrames") ||
-      !r.count(nj, "numJoints", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
+  if (!r.keyed_count(a.num_frames, "numFrames", "after the commandline", "integer frame count after 'numFrames'", 1,
+                     kMinFrameBytes) ||
+      !r.keyed_count(nj, "numJoints", "after numFrames", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
       !r.keyword("frameRate", "'frameRate' after numJoints") ||
       !r.integer(a.frame_rate, "integer frame rate after 'frameRate'")) {
     return false;

@@ -27,9 +27,7 @@ std::string plural(int n, const char* one, const char* many) { return std::to_st
 
 
 bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
-  if (!r.keyword("joints", "'joints' after numMeshes") || !r.keyword("{", "'{' after 'joints'")) {
-    return false;
-  }
+  if (!r.open_block("joints", "'joints' after numMeshes")) return false;
   joints.resize(static_cast<std::size_t>(num_joints));
   for (int i = 0; i < num_joints; ++i) {
     r.ctx = {"joint", i, num_joints, -1};
@@ -41,17 +39,12 @@ bool parse_joints(Reader& r, int num_joints, std::vector<MeshJoint>& joints) {
     }
   }
   r.ctx = {};
-  if (!r.at_punct('}')) {
-    return r.fail_expected("'}' after the last joint (numJoints is " + std::to_string(num_joints) + ")");
-  }
-  return r.keyword("}", "'}'");
+  return r.close_block("joint", "numJoints", num_joints);
 }
 
 bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshPart& part) {
   r.ctx = {"mesh", mesh_index, num_meshes, -1};
-  if (!r.keyword("mesh", "'mesh' to start a mesh block") || !r.keyword("{", "'{' after 'mesh'")) {
-    return false;
-  }
+  if (!r.open_block("mesh", "'mesh' to start a mesh block")) return false;
   r.ctx = {nullptr, 0, 0, mesh_index};
   if (r.optional_keyword("name") && !r.name(part.name, "mesh name after 'name'")) return false;
   if (!r.keyword("shader", "'shader' in the mesh block") || !r.name(part.shader, "shader name after 'shader'")) {
@@ -60,8 +53,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
 
   // ---- vertices
   int nv = 0;
-  if (!r.keyword("numverts", "'numverts' after the shader") ||
-      !r.count(nv, "numverts", "integer vertex count after 'numverts'", 0, kMinVertBytes)) {
+  if (!r.keyed_count(nv, "numverts", "after the shader", "integer vertex count after 'numverts'", 0, kMinVertBytes)) {
     return false;
   }
   part.vertices.resize(static_cast<std::size_t>(nv));
@@ -71,15 +63,9 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
   for (int i = 0; i < nv; ++i) {
     r.ctx = {"vert", i, nv, mesh_index};
     MeshVertex& v = part.vertices[static_cast<std::size_t>(i)];
-    int index = 0;
-    if (!r.keyword("vert", "'vert'") || !r.integer(index, "integer vertex index after 'vert'")) {
-      return false;
-    }
     // Doom ignores this index; Guff requires it to be the line's position (this is what
     // keeps index-trusting loaders and hand-edited files honest).
-    if (index != i) {
-      return r.fail_last("vert index " + std::to_string(index) + " must equal its position " + std::to_string(i));
-    }
+    if (!r.item_index("vert", "integer vertex index after 'vert'", "vert index", i)) return false;
     if (!r.vec(v.uv, "before the texture coordinates", "texture coordinates") ||
         !r.integer(v.weight_start, "integer first weight index after the texture coordinates")) {
       return false;
@@ -101,20 +87,14 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
   // ---- triangles
   r.ctx = {nullptr, 0, 0, mesh_index};
   int nt = 0;
-  if (!r.keyword("numtris", "'numtris' after the last vert (numverts is " + std::to_string(nv) + ")") ||
-      !r.count(nt, "numtris", "integer triangle count after 'numtris'", 0, kMinTriBytes)) {
+  if (!r.keyed_count(nt, "numtris", "after the last vert (numverts is " + std::to_string(nv) + ")",
+                     "integer triangle count after 'numtris'", 0, kMinTriBytes)) {
     return false;
   }
   part.triangles.resize(static_cast<std::size_t>(nt));
   for (int i = 0; i < nt; ++i) {
     r.ctx = {"tri", i, nt, mesh_index};
-    int index = 0;
-    if (!r.keyword("tri", "'tri'") || !r.integer(index, "integer triangle index after 'tri'")) {
-      return false;
-    }
-    if (index != i) {
-      return r.fail_last("tri index " + std::to_string(index) + " must equal its position " + std::to_string(i));
-    }
+    if (!r.item_index("tri", "integer triangle index after 'tri'", "tri index", i)) return false;
     for (int k = 0; k < 3; ++k) {
       int& corner = part.triangles[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
       if (!r.integer(corner, "integer vertex index of a triangle corner")) return false;
@@ -128,8 +108,8 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
   // ---- weights
   r.ctx = {nullptr, 0, 0, mesh_index};
   int nw = 0;
-  if (!r.keyword("numweights", "'numweights' after the last tri (numtris is " + std::to_string(nt) + ")") ||
-      !r.count(nw, "numweights", "integer weight count after 'numweights'", 0, kMinWeightBytes)) {
+  if (!r.keyed_count(nw, "numweights", "after the last tri (numtris is " + std::to_string(nt) + ")",
+                     "integer weight count after 'numweights'", 0, kMinWeightBytes)) {
     return false;
   }
   const Where nw_at = r.last();
@@ -137,13 +117,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
   for (int i = 0; i < nw; ++i) {
     r.ctx = {"weight", i, nw, mesh_index};
     MeshWeight& w = part.weights[static_cast<std::size_t>(i)];
-    int index = 0;
-    if (!r.keyword("weight", "'weight'") || !r.integer(index, "integer weight index after 'weight'")) {
-      return false;
-    }
-    if (index != i) {
-      return r.fail_last("weight index " + std::to_string(index) + " must equal its position " + std::to_string(i));
-    }
+    if (!r.item_index("weight", "integer weight index after 'weight'", "weight index", i)) return false;
     if (!r.integer(w.joint, "integer joint index after the weight index")) return false;
     if (w.joint < 0 || w.joint >= num_joints) {
       return r.fail_last("weight " + std::to_string(i) + ": joint index " + std::to_string(w.joint) +
@@ -181,10 +155,10 @@ bool parse_mesh_file(Reader& r, MeshFile& out) {
   if (!detail::read_header(r, out.commandline)) return false;
   int num_joints = 0;
   int num_meshes = 0;
-  if (!r.keyword("numJoints", "'numJoints' after the commandline") ||
-      !r.count(num_joints, "numJoints", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
-      !r.keyword("numMeshes", "'numMeshes' after numJoints") ||
-      !r.count(num_meshes, "numMeshes", "integer mesh count after 'numMeshes'", 0, kMinMeshBytes)) {
+  if (!r.keyed_count(num_joints, "numJoints", "after the commandline", "integer joint count after 'numJoints'", 1,
+                     kMinJointBytes) ||
+      !r.keyed_count(num_meshes, "numMeshes", "after numJoints", "integer mesh count after 'numMeshes'", 0,
+                     kMinMeshBytes)) {
     return false;
   }
   if (!parse_joints(r, num_joints, out.joints)) return false;
