@@ -2,7 +2,6 @@
 #include "guffd_config.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -79,15 +78,6 @@ const std::vector<Setting>& settings() {
   return table;
 }
 
-std::string format_number(double d) {
-  char buf[64];
-  // Whole numbers in full ("100000", not "1e+05"); others in the shortest form that reads back.
-  const bool whole = d == std::floor(d) && std::fabs(d) < 1e15;
-  const auto r = whole ? std::to_chars(buf, buf + sizeof buf, d, std::chars_format::fixed)
-                       : std::to_chars(buf, buf + sizeof buf, d);
-  return std::string(buf, r.ptr);
-}
-
 // " (did you mean \"tick_rate\"?)" for a near miss (a dash for an underscore, a typo or two).
 std::string suggestion(std::string_view key) {
   std::vector<std::string_view> keys;
@@ -160,10 +150,11 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
       const bool integer = s.kind == Kind::kInteger;
       if (v.type != T::kNumber)
         return std::string(integer ? "expected an integer" : "expected a number") + ", got " + describe_json(v);
-      if (integer && v.number != std::floor(v.number)) return "expected an integer, got " + format_number(v.number);
+      if (integer && v.number != std::floor(v.number))
+        return "expected an integer, got " + format_json_number(v.number);
       if (v.number < s.min || v.number > s.max)
-        return "must be in [" + format_number(s.min) + ", " + format_number(s.max) + "], got " +
-               format_number(v.number);
+        return "must be in [" + format_json_number(s.min) + ", " + format_json_number(s.max) + "], got " +
+               format_json_number(v.number);
       if (integer) config.*s.integer = static_cast<int>(v.number);
       else config.*s.number = v.number;
       return {};
@@ -246,7 +237,7 @@ std::string guffd_config_json(const GuffdConfig& config) {
         break;
       }
       case Kind::kBool: out += config.*s.boolean ? "true" : "false"; break;
-      case Kind::kNumber: out += format_number(config.*s.number); break;
+      case Kind::kNumber: out += format_json_number(config.*s.number); break;
       case Kind::kInteger: out += std::to_string(config.*s.integer); break;
     }
   }

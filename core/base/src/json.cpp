@@ -5,6 +5,22 @@
 #include <cstdio>
 
 namespace guff {
+namespace {
+
+// The shortest text that reads back to the same float or double; null for NaN and infinities
+// (JSON has no literal for them).
+template <class F>
+void append_floating(std::string& out, F f) {
+  if (!std::isfinite(f)) {
+    out += "null";
+    return;
+  }
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, f);
+  out.append(buf, r.ptr);
+}
+
+}  // namespace
 
 void append_json_string(std::string& out, std::string_view s) {
   out += '"';
@@ -40,28 +56,28 @@ void JsonWriter::separate() {
   }
 }
 
-JsonWriter& JsonWriter::begin_object() {
+JsonWriter& JsonWriter::scalar(std::string_view text) {
   separate();
-  out_ += '{';
+  out_ += text;
+  return *this;
+}
+
+JsonWriter& JsonWriter::open(char bracket) {
+  separate();
+  out_ += bracket;
   first_.push_back(true);
   return *this;
 }
-JsonWriter& JsonWriter::end_object() {
-  out_ += '}';
+JsonWriter& JsonWriter::close(char bracket) {
+  out_ += bracket;
   first_.pop_back();
   return *this;
 }
-JsonWriter& JsonWriter::begin_array() {
-  separate();
-  out_ += '[';
-  first_.push_back(true);
-  return *this;
-}
-JsonWriter& JsonWriter::end_array() {
-  out_ += ']';
-  first_.pop_back();
-  return *this;
-}
+
+JsonWriter& JsonWriter::begin_object() { return open('{'); }
+JsonWriter& JsonWriter::end_object() { return close('}'); }
+JsonWriter& JsonWriter::begin_array() { return open('['); }
+JsonWriter& JsonWriter::end_array() { return close(']'); }
 
 JsonWriter& JsonWriter::key(std::string_view k) {
   separate();
@@ -79,70 +95,26 @@ JsonWriter& JsonWriter::value(std::string_view s) {
 
 JsonWriter& JsonWriter::value(double d) {
   separate();
-  if (!std::isfinite(d)) {
-    out_ += "null";
-    return *this;
-  }
-  char buf[32];
-  auto r = std::to_chars(buf, buf + sizeof buf, d);
-  out_.append(buf, r.ptr);
+  append_floating(out_, d);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(float f) {
   separate();
-  if (!std::isfinite(f)) {
-    out_ += "null";
-    return *this;
-  }
-  char buf[32];
-  auto r = std::to_chars(buf, buf + sizeof buf, f);
-  out_.append(buf, r.ptr);
+  append_floating(out_, f);
   return *this;
 }
 
 JsonWriter& JsonWriter::value(int i) { return value(static_cast<long long>(i)); }
-JsonWriter& JsonWriter::value(long long i) {
-  separate();
-  out_ += std::to_string(i);
-  return *this;
-}
-JsonWriter& JsonWriter::value(unsigned long long i) {
-  separate();
-  out_ += std::to_string(i);
-  return *this;
-}
-JsonWriter& JsonWriter::value(bool b) {
-  separate();
-  out_ += b ? "true" : "false";
-  return *this;
-}
-JsonWriter& JsonWriter::null() {
-  separate();
-  out_ += "null";
-  return *this;
-}
+JsonWriter& JsonWriter::value(long long i) { return scalar(std::to_string(i)); }
+JsonWriter& JsonWriter::value(unsigned long long i) { return scalar(std::to_string(i)); }
+JsonWriter& JsonWriter::value(bool b) { return scalar(b ? "true" : "false"); }
+JsonWriter& JsonWriter::null() { return scalar("null"); }
 
-JsonWriter& JsonWriter::value(const Vec2& v) {
-  begin_array();
-  value(v.x);
-  value(v.y);
-  return end_array();
-}
-JsonWriter& JsonWriter::value(const Vec3& v) {
-  begin_array();
-  value(v.x);
-  value(v.y);
-  value(v.z);
-  return end_array();
-}
+JsonWriter& JsonWriter::value(const Vec2& v) { return begin_array().value(v.x).value(v.y).end_array(); }
+JsonWriter& JsonWriter::value(const Vec3& v) { return begin_array().value(v.x).value(v.y).value(v.z).end_array(); }
 JsonWriter& JsonWriter::value(const Quat& q) {
-  begin_array();
-  value(q.x);
-  value(q.y);
-  value(q.z);
-  value(q.w);
-  return end_array();
+  return begin_array().value(q.x).value(q.y).value(q.z).value(q.w).end_array();
 }
 
 }  // namespace guff

@@ -166,14 +166,7 @@ class Reader {
   }
 
   bool object(JsonValue& out, int depth) {
-    if (depth >= max_depth_) return too_deep();
-    out.type = JsonValue::Type::kObject;
-    ++i_;  // '{'
-    skip_space();
-    if (!at_end() && peek() == '}') {
-      ++i_;
-      return true;
-    }
+    if (const Next n = enter(out, JsonValue::Type::kObject, '}', depth); n != Next::kMore) return n == Next::kEnd;
     while (true) {
       skip_space();
       JsonMember m;
@@ -199,29 +192,12 @@ class Reader {
         return false;
       }
       out.members.push_back(std::move(m));
-      skip_space();
-      if (at_end()) return fail("expected ',' or '}', got the end of the file");
-      if (peek() == ',') {
-        ++i_;
-        continue;
-      }
-      if (peek() == '}') {
-        ++i_;
-        return true;
-      }
-      return unexpected("expected ',' or '}'");
+      if (const Next n = after_item('}'); n != Next::kMore) return n == Next::kEnd;
     }
   }
 
   bool array(JsonValue& out, int depth) {
-    if (depth >= max_depth_) return too_deep();
-    out.type = JsonValue::Type::kArray;
-    ++i_;  // '['
-    skip_space();
-    if (!at_end() && peek() == ']') {
-      ++i_;
-      return true;
-    }
+    if (const Next n = enter(out, JsonValue::Type::kArray, ']', depth); n != Next::kMore) return n == Next::kEnd;
     while (true) {
       skip_space();
       JsonValue item;
@@ -230,19 +206,43 @@ class Reader {
         return false;
       }
       out.items.push_back(std::move(item));
-      skip_space();
-      if (at_end()) return fail("expected ',' or ']', got the end of the file");
-      if (peek() == ',') {
-        ++i_;
-        continue;
-      }
-      if (peek() == ']') {
-        ++i_;
-        return true;
-      }
-      return unexpected("expected ',' or ']'");
+      if (const Next n = after_item(']'); n != Next::kMore) return n == Next::kEnd;
     }
   }
+
+  // Enters the object or array whose bracket is at i_: kEnd when `close` follows at once (an empty
+  // one; consumed), kMore when members or items follow, kFailed when it is nested too deep.
+  enum class Next { kMore, kEnd, kFailed };
+  Next enter(JsonValue& out, JsonValue::Type type, char close, int depth) {
+    if (depth >= max_depth_) {
+      too_deep();
+      return Next::kFailed;
+    }
+    out.type = type;
+    ++i_;
+    skip_space();
+    if (!at_end() && peek() == close) {
+      ++i_;
+      return Next::kEnd;
+    }
+    return Next::kMore;
+  }
+
+  // After an object member or an array item: ',' (kMore), the closing `close` (kEnd), both
+  // consumed; anything else fails (kFailed).
+  Next after_item(char close) {
+    skip_space();
+    if (!at_end() && (peek() == ',' || peek() == close)) {
+      const bool more = peek() == ',';
+      ++i_;
+      return more ? Next::kMore : Next::kEnd;
+    }
+    const std::string expected = std::string("expected ',' or '") + close + "'";
+    if (at_end()) fail(expected + ", got the end of the file");
+    else unexpected(expected);
+    return Next::kFailed;
+  }
+
 
   static int hex_digit(char c) {
     if (c >= '0' && c <= '9') return c - '0';
@@ -393,14 +393,6 @@ class Reader {
   std::string path_;
 };
 
-std::string format_number(double d) {
-  char buf[64];
-  const bool whole = d == std::floor(d) && std::fabs(d) < 1e15;
-  const auto r = whole ? std::to_chars(buf, buf + sizeof buf, d, std::chars_format::fixed)
-                       : std::to_chars(buf, buf + sizeof buf, d);
-  return std::string(buf, r.ptr);
-}
-
 // Whether the number's text has a fraction or an exponent (then it is not an integer, even "1.0").
 bool integer_text(const JsonValue& v) { return v.text.find_first_of(".eE") == std::string::npos; }
 
@@ -456,11 +448,19 @@ JsonInteger json_unsigned(const JsonValue& v, uint64_t max, uint64_t& out) {
   return JsonInteger::kOk;
 }
 
+std::string format_json_number(double d) {
+  char buf[64];
+  const bool whole = d == std::floor(d) && std::fabs(d) < 1e15;
+  const auto r = whole ? std::to_chars(buf, buf + sizeof buf, d, std::chars_format::fixed)
+                       : std::to_chars(buf, buf + sizeof buf, d);
+  return std::string(buf, r.ptr);
+}
+
 std::string describe_json(const JsonValue& v) {
   switch (v.type) {
     case JsonValue::Type::kNull: return "null";
     case JsonValue::Type::kBool: return v.boolean ? "true" : "false";
-    case JsonValue::Type::kNumber: return "the number " + (v.text.empty() ? format_number(v.number) : v.text);
+    case JsonValue::Type::kNumber: return "the number " + (v.text.empty() ? format_json_number(v.number) : v.text);
     case JsonValue::Type::kString: {
       std::string s = "the string ";
       append_json_string(s, v.text);

@@ -45,6 +45,9 @@ class JsonWriter {
 
  private:
   void separate();
+  JsonWriter& scalar(std::string_view text);  // separate(), then the value's text as is
+  JsonWriter& open(char bracket);             // '{' or '['
+  JsonWriter& close(char bracket);            // '}' or ']'
   std::string& out_;
   std::vector<bool> first_;  // per open container: no element written yet
   bool after_key_ = false;

@@ -75,6 +75,10 @@ JsonInteger json_unsigned(const JsonValue& v, uint64_t max, uint64_t& out);
 // (or, for values built in code, in the shortest form that reads back).
 std::string describe_json(const JsonValue& v);
 
+// A number for messages: whole numbers in full ("100000", not "1e+05"), others in the shortest
+// form that reads back.
+std::string format_json_number(double d);
+
 // Length of the well-formed UTF-8 sequence starting at s[i] (1 for ASCII), 0 when the bytes there
 // are not well-formed UTF-8.
 size_t utf8_sequence_length(std::string_view s, size_t i);
