@@ -84,19 +84,8 @@ bool Writer::open(const std::string& path, const Header& header) {
   std::string pre(kMagic, sizeof kMagic);
   put_u32(pre, kVersion);
   put_u32(pre, 0);
-  const char* p = pre.data();
-  size_t left = pre.size();
-  while (left > 0) {
-    const ssize_t n = ::write(fd_, p, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      error_ = path_ + ": write failed at offset 0: " + errno_text();
-      return false;
-    }
-    p += n;
-    left -= static_cast<size_t>(n);
-  }
-  bytes_ = pre.size();
+  bytes_ = 0;
+  if (!write_all(pre)) return false;
   std::string payload;
   if (header.server.size() > kMaxAddressBytes) {
     error_ = path_ + ": server address longer than " + std::to_string(kMaxAddressBytes) + " bytes";
@@ -140,20 +129,24 @@ bool Writer::write_record(Kind kind, int64_t unix_ns, const std::string& payload
   const uint32_t crc = crc32(payload.data(), payload.size(), crc32(buffer_.data(), buffer_.size()));
   put_u32(buffer_, crc);
   buffer_ += payload;
-  const char* p = buffer_.data();
-  size_t left = buffer_.size();
+  return write_all(buffer_);
+}
+
+bool Writer::write_all(const std::string& bytes) {
+  const char* p = bytes.data();
+  size_t left = bytes.size();
   while (left > 0) {
     const ssize_t n = ::write(fd_, p, left);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
-      error_ = path_ + ": write failed at offset " + std::to_string(bytes_ + (buffer_.size() - left)) + ": " +
+      error_ = path_ + ": write failed at offset " + std::to_string(bytes_ + (bytes.size() - left)) + ": " +
                (n < 0 ? errno_text() : std::string("no progress"));
       return false;
     }
     p += n;
     left -= static_cast<size_t>(n);
   }
-  bytes_ += buffer_.size();
+  bytes_ += bytes.size();
   return true;
 }
 

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
+#include <utility>
 
 #include "guff/base/json.h"
 #include "guff/base/json_reader.h"
@@ -16,6 +18,10 @@ namespace guff::config {
 namespace {
 
 namespace pb = google::protobuf;
+
+// Reflection::SetT and AddT share this signature for each field type T.
+template <class T>
+using Setter = void (pb::Reflection::*)(pb::Message*, const pb::FieldDescriptor*, T) const;
 using Type = JsonValue::Type;
 
 std::string quoted(std::string_view s) {
@@ -108,18 +114,20 @@ class MessageReader {
   void singular(const JsonValue& v, pb::Message& out, const pb::FieldDescriptor* f, const std::string& path, bool add) {
     const pb::Reflection* r = out.GetReflection();
     using C = pb::FieldDescriptor::CppType;
+    // Stores x in f: appended to the repeated field when `add`, else set.
+    const auto store = [&]<class T>(Setter<T> set, Setter<T> append, std::type_identity_t<T> x) {
+      (r->*(add ? append : set))(&out, f, std::move(x));
+    };
     switch (f->cpp_type()) {
       case C::CPPTYPE_MESSAGE: message(v, add ? *r->AddMessage(&out, f) : *r->MutableMessage(&out, f), path); return;
       case C::CPPTYPE_STRING:
         if (f->type() == pb::FieldDescriptor::TYPE_BYTES) return fail(path, v, "bytes fields are not supported");
         if (v.type != Type::kString) return fail(path, v, "expected a string, got " + describe_json(v));
-        if (add) r->AddString(&out, f, v.text);
-        else r->SetString(&out, f, v.text);
+        store(&pb::Reflection::SetString, &pb::Reflection::AddString, v.text);
         return;
       case C::CPPTYPE_BOOL:
         if (v.type != Type::kBool) return fail(path, v, "expected true or false, got " + describe_json(v));
-        if (add) r->AddBool(&out, f, v.boolean);
-        else r->SetBool(&out, f, v.boolean);
+        store(&pb::Reflection::SetBool, &pb::Reflection::AddBool, v.boolean);
         return;
       case C::CPPTYPE_ENUM: {
         const pb::EnumDescriptor* e = f->enum_type();
@@ -137,23 +145,20 @@ class MessageReader {
           return fail(path, v,
                       "unknown " + e->name() + " " + quoted(v.text) + (hint.empty() ? " (one of " + list + ")" : hint));
         }
-        if (add) r->AddEnumValue(&out, f, value->number());
-        else r->SetEnumValue(&out, f, value->number());
+        store(&pb::Reflection::SetEnumValue, &pb::Reflection::AddEnumValue, value->number());
         return;
       }
       case C::CPPTYPE_DOUBLE:
       case C::CPPTYPE_FLOAT: {
         if (v.type != Type::kNumber) return fail(path, v, "expected a number, got " + describe_json(v));
         if (f->cpp_type() == C::CPPTYPE_DOUBLE) {
-          if (add) r->AddDouble(&out, f, v.number);
-          else r->SetDouble(&out, f, v.number);
+          store(&pb::Reflection::SetDouble, &pb::Reflection::AddDouble, v.number);
           return;
         }
         if (std::fabs(v.number) > static_cast<double>(std::numeric_limits<float>::max()))
           return fail(path, v, "out of range for a float, got " + v.text);
         const auto x = static_cast<float>(v.number);
-        if (add) r->AddFloat(&out, f, x);
-        else r->SetFloat(&out, f, x);
+        store(&pb::Reflection::SetFloat, &pb::Reflection::AddFloat, x);
         return;
       }
       case C::CPPTYPE_INT32:
@@ -163,11 +168,8 @@ class MessageReader {
         const int64_t hi = wide ? std::numeric_limits<int64_t>::max() : std::numeric_limits<int32_t>::max();
         int64_t n = 0;
         if (!integer_ok(json_integer(v, lo, hi, n), v, path, std::to_string(lo), std::to_string(hi))) return;
-        const auto n32 = static_cast<int32_t>(n);  // in range when !wide
-        if (wide && add) r->AddInt64(&out, f, n);
-        else if (wide) r->SetInt64(&out, f, n);
-        else if (add) r->AddInt32(&out, f, n32);
-        else r->SetInt32(&out, f, n32);
+        if (wide) store(&pb::Reflection::SetInt64, &pb::Reflection::AddInt64, n);
+        else store(&pb::Reflection::SetInt32, &pb::Reflection::AddInt32, static_cast<int32_t>(n));  // in range
         return;
       }
       case C::CPPTYPE_UINT32:
@@ -176,11 +178,8 @@ class MessageReader {
         const uint64_t hi = wide ? std::numeric_limits<uint64_t>::max() : std::numeric_limits<uint32_t>::max();
         uint64_t n = 0;
         if (!integer_ok(json_unsigned(v, hi, n), v, path, "0", std::to_string(hi))) return;
-        const auto n32 = static_cast<uint32_t>(n);  // in range when !wide
-        if (wide && add) r->AddUInt64(&out, f, n);
-        else if (wide) r->SetUInt64(&out, f, n);
-        else if (add) r->AddUInt32(&out, f, n32);
-        else r->SetUInt32(&out, f, n32);
+        if (wide) store(&pb::Reflection::SetUInt64, &pb::Reflection::AddUInt64, n);
+        else store(&pb::Reflection::SetUInt32, &pb::Reflection::AddUInt32, static_cast<uint32_t>(n));  // in range
         return;
       }
     }

@@ -63,6 +63,8 @@ class Writer {
 
  private:
   bool write_record(Kind kind, int64_t unix_ns, const std::string& payload);
+  // Writes all of `bytes` at offset bytes_ (retrying short writes and EINTR), then advances bytes_.
+  bool write_all(const std::string& bytes);
 
   int fd_ = -1;
   std::string path_;
