@@ -28,6 +28,13 @@ struct Buffers {
   }
 };
 
+// Keeps a job's output observable, so the optimizer cannot drop the work that wrote it.
+template <class T>
+void keep(const std::vector<T>& out) {
+  benchmark::DoNotOptimize(out.data());
+  benchmark::ClobberMemory();
+}
+
 // Advances like a 60 Hz tick: 1/60 s of clip time per call, looping.
 struct Clock {
   float position = 0.0f, step, last;
@@ -44,8 +51,7 @@ void sample_sequential(benchmark::State& state, const Workload* w) {
   Clock clock(*w->a);
   for (auto _ : state) {
     SampleJob{w->a.get(), clock.next(), buf.a}.run();
-    benchmark::DoNotOptimize(buf.a.data());
-    benchmark::ClobberMemory();
+    keep(buf.a);
   }
   state.counters["joints"] = static_cast<double>(w->a->num_joints());
 }
@@ -61,8 +67,7 @@ void sample_random(benchmark::State& state, const Workload* w) {
   size_t i = 0;
   for (auto _ : state) {
     SampleJob{w->a.get(), positions[i++ & 4095], buf.a}.run();
-    benchmark::DoNotOptimize(buf.a.data());
-    benchmark::ClobberMemory();
+    keep(buf.a);
   }
 }
 
@@ -74,32 +79,24 @@ void blend2(benchmark::State& state, const Workload* w) {
   for (auto _ : state) {
     weight = weight >= 1.0f ? 0.0f : weight + 0.01f;
     BlendJob{buf.a, buf.b, weight, buf.blended}.run();
-    benchmark::DoNotOptimize(buf.blended.data());
-    benchmark::ClobberMemory();
+    keep(buf.blended);
   }
 }
 
 void local_to_model(benchmark::State& state, const Workload* w) {
   Buffers buf(*w);
   SampleJob{w->a.get(), 3.3f, buf.a}.run();
-  LocalToModelJob job;
-  job.skeleton = w->model.skeleton.get();
-  job.local = buf.a;
-  job.model = buf.model;
+  LocalToModelJob job{.skeleton = w->model.skeleton.get(), .local = buf.a, .model = buf.model};
   for (auto _ : state) {
     job.run();
-    benchmark::DoNotOptimize(buf.model.data());
-    benchmark::ClobberMemory();
+    keep(buf.model);
   }
 }
 
 void skin(benchmark::State& state, const Workload* w, bool normals) {
   Buffers buf(*w);
   SampleJob{w->a.get(), 3.3f, buf.a}.run();
-  LocalToModelJob l2m;
-  l2m.skeleton = w->model.skeleton.get();
-  l2m.local = buf.a;
-  l2m.model = buf.model;
+  LocalToModelJob l2m{.skeleton = w->model.skeleton.get(), .local = buf.a, .model = buf.model};
   l2m.run();
   SkinJob job;
   job.mesh = w->model.mesh.get();
@@ -109,8 +106,7 @@ void skin(benchmark::State& state, const Workload* w, bool normals) {
   if (normals) job.normals = buf.normals;
   for (auto _ : state) {
     job.run();
-    benchmark::DoNotOptimize(buf.positions.data());
-    benchmark::ClobberMemory();
+    keep(buf.positions);
   }
   state.SetItemsProcessed(state.iterations() * w->model.mesh->num_vertices());
 }
@@ -119,10 +115,7 @@ void character_frame(benchmark::State& state, const Workload* w) {
   Buffers buf(*w);
   Clock ca(*w->a), cb(*w->b);
   cb.position = 0.37f * w->b->last_position();
-  LocalToModelJob l2m;
-  l2m.skeleton = w->model.skeleton.get();
-  l2m.local = buf.blended;
-  l2m.model = buf.model;
+  LocalToModelJob l2m{.skeleton = w->model.skeleton.get(), .local = buf.blended, .model = buf.model};
   float weight = 0.0f;
   for (auto _ : state) {
     weight = weight >= 1.0f ? 0.0f : weight + 0.01f;
@@ -130,8 +123,7 @@ void character_frame(benchmark::State& state, const Workload* w) {
     SampleJob{w->b.get(), cb.next(), buf.b}.run();
     BlendJob{buf.a, buf.b, weight, buf.blended}.run();
     l2m.run();
-    benchmark::DoNotOptimize(buf.model.data());
-    benchmark::ClobberMemory();
+    keep(buf.model);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <string_view>
 
 #include "guff/md5/md5.h"
 #include "guff/sample/soldier.h"
@@ -19,22 +20,22 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-void parse_mesh_text(benchmark::State& state, std::string text) {
+// Parses `text` with parse (md5::parse_mesh or md5::parse_anim) once per iteration.
+template <auto parse>
+void parse_text(benchmark::State& state, const std::string& text, std::string_view file_name) {
   for (auto _ : state) {
-    auto r = md5::parse_mesh(text, "bench.md5mesh");
+    auto r = parse(text, file_name);
     if (!r) state.SkipWithError(r.error().to_string().c_str());
     benchmark::DoNotOptimize(r);
   }
   state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(text.size()));
 }
 
+void parse_mesh_text(benchmark::State& state, std::string text) {
+  parse_text<&md5::parse_mesh>(state, text, "bench.md5mesh");
+}
 void parse_anim_text(benchmark::State& state, std::string text) {
-  for (auto _ : state) {
-    auto r = md5::parse_anim(text, "bench.md5anim");
-    if (!r) state.SkipWithError(r.error().to_string().c_str());
-    benchmark::DoNotOptimize(r);
-  }
-  state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(text.size()));
+  parse_text<&md5::parse_anim>(state, text, "bench.md5anim");
 }
 
 }  // namespace
