@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -61,6 +62,20 @@ CLI::App* add_command(CLI::App& parent, const std::string& name, const std::stri
 // subcommand in it (`run` usually holds the shared flags object the options write into).
 CLI::App* add_command(CLI::App& parent, const std::string& name, const std::string& description,
                       const std::string& group, Command& chosen, Command run);
+
+// What a subcommand is: its name, its help paragraph and the group of the parent's help it is
+// listed under.
+struct CommandInfo {
+  const char* name;
+  const char* description;
+  const char* group;
+};
+// The same for a command whose options write into `flags`: once chosen, it runs run(*flags).
+template <class Flags>
+CLI::App* add_command(CLI::App& parent, const CommandInfo& info, Command& chosen, std::shared_ptr<Flags> flags,
+                      int (*run)(const Flags&)) {
+  return add_command(parent, info.name, info.description, info.group, chosen, [flags, run] { return run(*flags); });
+}
 
 // One line: the command with its positionals and options, e.g.
 // "record [--fps N] [--format F] ... -o FILE" (options of group "Connection" are left out).

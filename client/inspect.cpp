@@ -241,9 +241,10 @@ int inspect(const InspectFlags& o) {
 
 void add_inspect(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<InspectFlags>();
-  CLI::App* cmd =
-      add_command(app, "inspect", "summary of a model (and an animation); --json: the guff.inspect.v1 document",
-                  "offline commands (no server needed)", chosen, [o] { return inspect(*o); });
+  CLI::App* cmd = add_command(app,
+                              {"inspect", "summary of a model (and an animation); --json: the guff.inspect.v1 document",
+                               "offline commands (no server needed)"},
+                              chosen, o, inspect);
   when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected one md5mesh file");
   add_text(*cmd, "--anim", o->anim, "an .md5anim of the mesh", "ANIM");
   add_text(*cmd, "--frames", o->frames, "frames to show (default: first and last; with --json every frame)", "0,1,139")

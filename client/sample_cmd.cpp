@@ -28,15 +28,17 @@ int sample_run(const SampleFlags& o) {
   return 0;
 }
 
+constexpr CommandInfo kSample{
+    "sample",
+    "writes the built-in sample soldier (md5mesh + md5anims) into DIR (default: ./guff-sample)\n"
+    "and its configuration soldier.character.json",
+    "offline commands (no server needed)"};
+
 }  // namespace
 
 void add_sample(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<SampleFlags>();
-  CLI::App* cmd =
-      add_command(app, "sample",
-                  "writes the built-in sample soldier (md5mesh + md5anims) into DIR (default: ./guff-sample)\n"
-                  "and its configuration soldier.character.json",
-                  "offline commands (no server needed)", chosen, [o] { return sample_run(*o); });
+  CLI::App* cmd = add_command(app, kSample, chosen, o, sample_run);
   cmd->add_option("DIR", o->dir, "where to write (default ./guff-sample)");
   cmd->add_flag("--quiet", o->quiet, "do not list the files written");
 }

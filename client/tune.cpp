@@ -348,26 +348,35 @@ int check(const CheckFlags& o) {
   return report.exit_code();
 }
 
+constexpr CommandInfo kAnalyze{
+    "analyze",
+    "the segment table: keyframe pair, distance, normalised distance, intermediate frames under\n"
+    "Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)",
+    kTuneGroup};
+constexpr CommandInfo kPlan{
+    "plan", "writes a character configuration; without --uniformity and --evolution: Doom's default plan", kTuneGroup};
+constexpr CommandInfo kReduce{
+    "reduce",
+    "drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the\n"
+    "model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)",
+    kTuneGroup};
+constexpr CommandInfo kCheck{"check",
+                             "validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors",
+                             kTuneGroup};
+
 }  // namespace
 
 void add_commands(CLI::App& tune, Command& chosen) {
   {
     auto o = std::make_shared<AnalyzeFlags>();
-    CLI::App* cmd =
-        add_command(tune, "analyze",
-                    "the segment table: keyframe pair, distance, normalised distance, intermediate frames under\n"
-                    "Doom's default, uniformity, uniformity with each evolution curve, and combined (with timing)",
-                    kTuneGroup, chosen, [o] { return analyze(*o); });
+    CLI::App* cmd = add_command(tune, kAnalyze, chosen, o, analyze);
     add_mesh_and_anim(*cmd, o->mesh, o->anim);
     add_json(*cmd, o->json, "the guff.tune.analyze.v1 document");
     add_plan_flags(*cmd, o->plan);
   }
   {
     auto o = std::make_shared<PlanCommandFlags>();
-    CLI::App* cmd =
-        add_command(tune, "plan",
-                    "writes a character configuration; without --uniformity and --evolution: Doom's default plan",
-                    kTuneGroup, chosen, [o] { return plan(*o); });
+    CLI::App* cmd = add_command(tune, kPlan, chosen, o, plan);
     when_missing(cmd->add_option("MESH", o->mesh, "the .md5mesh")->required(), "expected MESH and at least one ANIM");
     when_missing(cmd->add_option("ANIM", o->anims, "the .md5anims")->required(), "expected MESH and at least one ANIM");
     add_text(*cmd, "--name", o->name, "the character's name (default: the mesh's file name)", "N");
@@ -378,11 +387,7 @@ void add_commands(CLI::App& tune, Command& chosen) {
   }
   {
     auto o = std::make_shared<ReduceFlags>();
-    CLI::App* cmd =
-        add_command(tune, "reduce",
-                    "drops keyframes the neighbours reproduce within X (model units; default 0.0005/1.8 of the\n"
-                    "model's size), writes OUT.md5anim and OUT.plan.json (its segment plan)",
-                    kTuneGroup, chosen, [o] { return reduce(*o); });
+    CLI::App* cmd = add_command(tune, kReduce, chosen, o, reduce);
     when_missing(cmd->add_option("ANIM", o->anim, "the .md5anim")->required(), "expected one ANIM");
     add_text(*cmd, "--mesh", o->mesh, "measure on this mesh's vertices (default: the one mesh beside ANIM that fits)",
              "MESH");
@@ -394,9 +399,7 @@ void add_commands(CLI::App& tune, Command& chosen) {
   }
   {
     auto o = std::make_shared<CheckFlags>();
-    CLI::App* cmd =
-        add_command(tune, "check", "validates and prints the transition warnings; exit 0 clean, 2 warnings, 1 errors",
-                    kTuneGroup, chosen, [o] { return check(*o); });
+    CLI::App* cmd = add_command(tune, kCheck, chosen, o, check);
     when_missing(cmd->add_option("CHARACTER.json", o->file, "the character configuration")->required(),
                  "expected one CHARACTER.json");
     add_json(*cmd, o->json, "the guff.tune.check.v1 document");

@@ -13,6 +13,10 @@
 namespace guff::cli::tune {
 namespace {
 
+constexpr CommandInfo kPlot{"plot",
+                            "figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)",
+                            kTuneGroup};
+
 std::string escape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -173,10 +177,7 @@ int plot(const PlotFlags& o) {
 
 void add_plot(CLI::App& tune, Command& chosen) {
   auto o = std::make_shared<PlotFlags>();
-  CLI::App* cmd =
-      add_command(tune, "plot",
-                  "figure 9 (distances per segment) and figure 10 (frames per segment for the three curves)",
-                  kTuneGroup, chosen, [o] { return plot(*o); });
+  CLI::App* cmd = add_command(tune, kPlot, chosen, o, plot);
   add_mesh_and_anim(*cmd, o->mesh, o->anim);
   add_output(*cmd, o->output, "the SVG to write", "PLOT.svg");
   add_plan_flags(*cmd, o->plan);
