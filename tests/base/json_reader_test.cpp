@@ -7,6 +7,7 @@
 #include <limits>
 #include <string>
 
+#include "guff/base/json.h"
 #include "guff/base/suggest.h"
 
 namespace guff {
@@ -31,6 +32,28 @@ constexpr const char* kDocument = R"({
   "nested": {"a": {"b": []}, "c": {}},
   "big": 9007199254740993
 })";
+
+// The writer's escapes are the reader's: every ASCII character, written and read back, is itself;
+// the two-character escapes are used where JSON has one (but "\/": '/' needs no escape).
+TEST(JsonReader, ReadsBackEveryStringTheWriterWrites) {
+  std::string all;
+  for (int c = 1; c < 0x80; ++c) all += static_cast<char>(c);
+  all += "\xc3\xa9";  // UTF-8 passes through
+  std::string json;
+  append_json_string(json, all);
+  EXPECT_NE(json.find("\\b\\t\\n"), std::string::npos) << json;
+  EXPECT_NE(json.find("\\u0001"), std::string::npos) << json;
+  EXPECT_EQ(json.find("\\/"), std::string::npos) << json;
+  auto back = read_json(json, "w.json");
+  ASSERT_TRUE(back.ok()) << back.error().to_string();
+  EXPECT_EQ(back->text, all);
+  // And every escape the reader knows reads as its character.
+  for (const JsonEscape& e : kJsonEscapes) {
+    auto one = read_json(std::string("\"\\") + e.letter + "\"", "e.json");
+    ASSERT_TRUE(one.ok()) << e.letter;
+    EXPECT_EQ(one->text, std::string(1, e.character)) << e.letter;
+  }
+}
 
 TEST(JsonReader, ReadsEveryKindWithPositions) {
   auto r = read_json(kDocument, "t.json");

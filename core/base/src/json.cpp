@@ -1,5 +1,6 @@
 #include "guff/base/json.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -26,20 +27,17 @@ void append_json_string(std::string& out, std::string_view s) {
   out += '"';
   for (const char ch : s) {
     const unsigned char c = static_cast<unsigned char>(ch);
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\r': out += "\\r"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (c < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += ch;  // UTF-8 passes through; MD5 names may hold any byte >= 0x80
-        }
+    const auto escape = std::find_if(std::begin(kJsonEscapes), std::end(kJsonEscapes),
+                                     [&](const JsonEscape& e) { return e.character == ch && e.letter != '/'; });
+    if (escape != std::end(kJsonEscapes)) {
+      out += '\\';
+      out += escape->letter;
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += ch;  // UTF-8 passes through; MD5 names may hold any byte >= 0x80
     }
   }
   out += '"';

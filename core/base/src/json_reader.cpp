@@ -1,6 +1,7 @@
 // guff/base/json_reader.h.
 #include "guff/base/json_reader.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -307,15 +308,13 @@ class Reader {
       if (at_end()) return fail("unterminated string");
       const char e = peek();
       ++i_;
+      const auto simple = std::find_if(std::begin(kJsonEscapes), std::end(kJsonEscapes),
+                                       [&](const JsonEscape& x) { return x.letter == e; });
+      if (simple != std::end(kJsonEscapes)) {
+        out += simple->character;
+        continue;
+      }
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
         case 'u': {
           uint32_t cp = 0;
           if (!hex4(cp)) return false;

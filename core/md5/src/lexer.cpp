@@ -431,6 +431,12 @@ bool Reader::open_block(std::string_view kw, std::string_view what) {
   return keyword(kw, what) && keyword("{", "'{' after '" + std::string(kw) + "'");
 }
 
+bool Reader::end_section() {
+  if (!keyword("}", "'}'")) return false;
+  ctx = {};
+  return true;
+}
+
 bool Reader::close_block(std::string_view item, std::string_view count_name, int n) {
   if (!at_punct('}')) {
     return fail_expected("'}' after the last " + std::string(item) + " (" + std::string(count_name) + " is " +

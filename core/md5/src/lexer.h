@@ -129,6 +129,8 @@ class Reader {
   bool open_block(std::string_view kw, std::string_view what);
   // The '}' closing a block of n items: "expected '}' after the last ITEM (COUNT_NAME is n)".
   bool close_block(std::string_view item, std::string_view count_name, int n);
+  // The '}' that ends a section; the section's context (ctx) ends with it.
+  bool end_section();
   // "KW INT" where INT must equal `position`; `what` completes "expected ..." for INT and
   // `label` names it when it differs ("vert index 3 must equal its position 2").
   bool item_index(std::string_view kw, std::string_view what, std::string_view label, int position);
@@ -181,5 +183,15 @@ bool read_header(Reader& r, std::string& commandline);
 // require of the hierarchy: joint 0 is the only root and every other parent is an earlier joint.
 // A negative parent is stored as -1.
 bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent);
+
+// Runs `parse` over the whole text: the file it filled, or the error that stopped it.
+template <class File>
+Result<File> parse_file(std::string_view text, std::string_view file_name, bool concatenate_strings,
+                        bool (*parse)(Reader&, File&)) {
+  Reader r(text, file_name, concatenate_strings);
+  File file;
+  if (!parse(r, file)) return r.take_error();
+  return file;
+}
 
 }  // namespace guff::md5::detail

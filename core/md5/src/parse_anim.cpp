@@ -146,10 +146,7 @@ bool parse_anim_file(Reader& r, AnimFile& a) {
 }  // namespace
 
 Result<AnimFile> parse_anim(std::string_view text, std::string_view file_name) {
-  Reader r(text, file_name, /*concatenate_strings=*/false);
-  AnimFile anim;
-  if (!parse_anim_file(r, anim)) return r.take_error();
-  return anim;
+  return detail::parse_file<AnimFile>(text, file_name, /*concatenate_strings=*/false, parse_anim_file);
 }
 
 }  // namespace guff::md5

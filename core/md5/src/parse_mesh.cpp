@@ -146,9 +146,7 @@ bool parse_part(Reader& r, int mesh_index, int num_meshes, int num_joints, MeshP
     }
   }
 
-  if (!r.keyword("}", "'}'")) return false;
-  r.ctx = {};
-  return true;
+  return r.end_section();
 }
 
 bool parse_mesh_file(Reader& r, MeshFile& out) {
@@ -175,10 +173,7 @@ bool parse_mesh_file(Reader& r, MeshFile& out) {
 }  // namespace
 
 Result<MeshFile> parse_mesh(std::string_view text, std::string_view file_name) {
-  Reader r(text, file_name, /*concatenate_strings=*/true);
-  MeshFile mesh;
-  if (!parse_mesh_file(r, mesh)) return r.take_error();
-  return mesh;
+  return detail::parse_file<MeshFile>(text, file_name, /*concatenate_strings=*/true, parse_mesh_file);
 }
 
 }  // namespace guff::md5

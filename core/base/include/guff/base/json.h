@@ -53,7 +53,17 @@ class JsonWriter {
   bool after_key_ = false;
 };
 
-// Appends s as a quoted, escaped JSON string.
+// Appends s as a quoted, escaped JSON string: the two-character escapes below where one exists
+// (but '/', which needs none), \u00XX for the other control characters, every other byte as is.
 void append_json_string(std::string& out, std::string_view s);
+
+// JSON's two-character escapes (RFC 8259, section 7): the letter after the backslash and the
+// character it stands for. The reader accepts all of them; the writer writes all but "\/".
+struct JsonEscape {
+  char letter;
+  char character;
+};
+inline constexpr JsonEscape kJsonEscapes[] = {{'"', '"'},  {'\\', '\\'}, {'/', '/'},  {'b', '\b'},
+                                              {'f', '\f'}, {'n', '\n'},  {'r', '\r'}, {'t', '\t'}};
 
 }  // namespace guff
