@@ -219,7 +219,10 @@ Result<int> GuffServer::start() {
   builder.SetResourceQuota(quota);
   m.server = builder.BuildAndStart();
   if (!m.server || port == 0) return Error{"", 0, 0, "cannot listen on " + o.listen};
-  if (auto* health = m.server->GetHealthCheckService()) health->SetServingStatus(true);
+  if (auto* health = m.server->GetHealthCheckService()) {
+    health->SetServingStatus(true);                  // "" : the server as a whole
+    health->SetServingStatus("guff.v1.Guff", true);  // and the service by its full name
+  }
   m.log.write(LogCategory::kServer, spdlog::level::info,
               "serving {}:{} (tick {} Hz, max {} fps, {} streams, {} threads, {} types, {} characters, tls "
               "{}, auth {})",

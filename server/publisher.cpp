@@ -164,7 +164,7 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams) {
       listed = true;
     }
     const std::vector<world::CharacterId>& candidates = by_id ? s.settings.interest.ids : ids_;
-    Due d{static_cast<uint32_t>(i), static_cast<uint32_t>(picks_.size()), 0, s.drops};
+    Due d{static_cast<uint32_t>(i), static_cast<uint32_t>(picks_.size()), 0, s.drops, s.settings.fps};
     for (world::CharacterId id : candidates) {
       const world::CharacterView v = world.view(id);
       if (v.type == nullptr || !wants(s.settings.interest, v)) continue;
@@ -241,6 +241,7 @@ void Publisher::build(const world::World& world, const Due& due, int64_t sampled
   frame.set_server_time(world.time());
   frame.set_sampled_unix_ns(sampled_unix_ns);
   frame.set_drops(due.drops);
+  frame.set_fps(due.fps);
   buffer->resize(static_cast<int>(due.end - due.begin));
   auto* characters = frame.mutable_characters();
   for (uint32_t p = due.begin; p < due.end; ++p)

@@ -128,6 +128,7 @@ class Publisher {
     uint32_t stream;
     uint32_t begin, end;  // its picks: picks_[begin, end), in frame order
     uint64_t drops;
+    double fps;  // the stream's served rate (Frame.fps)
   };
   struct Scratch {
     std::vector<Transform> local, model;

@@ -99,8 +99,12 @@ grpc::ServerUnaryReactor* Service::Spawn(grpc::CallbackServerContext* ctx, const
   return on_io(ctx, "Spawn", [this, req, reply](const Caller& caller) -> grpc::Status {
     if (grpc::Status s = check_spawn(*req); !s.ok()) return s;
     world::World& world = p_.world;
-    if (world.find_type(req->type()) == nullptr)
-      return grpc::Status(grpc::StatusCode::NOT_FOUND, "no character type '" + req->type() + "'");
+    const world::CharacterType* type = world.find_type(req->type());
+    if (type == nullptr) return grpc::Status(grpc::StatusCode::NOT_FOUND, "no character type '" + req->type() + "'");
+    // An unknown name is NOT_FOUND wherever it is (type, state, event).
+    if (!req->state().empty() && type->fsm().find_state(req->state()) < 0)
+      return grpc::Status(grpc::StatusCode::NOT_FOUND,
+                          "no state '" + req->state() + "' in character type '" + req->type() + "'");
     const int max_characters = p_.options.max_characters;
     if (world.num_characters() >= static_cast<size_t>(max_characters))
       return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,

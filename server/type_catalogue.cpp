@@ -44,6 +44,7 @@ void TypeCatalogue::describe(const world::World& world) {
     bind_local_.emplace_back(sk.bind_local().begin(), sk.bind_local().end());
     for (const behaviour::StateDef& s : type->fsm().states()) info->add_states(s.name);
     for (const playback::Sequence& s : type->sequences()) info->add_sequences(s.name());
+    for (const std::string& e : type->fsm().events()) info->add_events(e);
     info->set_num_vertices(type->mesh() ? static_cast<uint32_t>(type->mesh()->num_vertices()) : 0u);
   }
 }

@@ -362,7 +362,7 @@ TEST(ServerValidation, BadInputsGetCodesAndTheServerKeepsServing) {
   EXPECT_EQ(spawn_with([](auto& r) { r.set_type("dragon"); }).error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(spawn_with([](auto& r) { r.set_type(std::string(5000, 'x')); }).error_code(),
             grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_EQ(spawn_with([](auto& r) { r.set_state("flying"); }).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(spawn_with([](auto& r) { r.set_state("flying"); }).error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(force_state(*stub, 999, "attack").error_code(), grpc::StatusCode::NOT_FOUND);
   const uint32_t id = spawn(*stub);
   EXPECT_EQ(force_state(*stub, id, "flying").error_code(), grpc::StatusCode::NOT_FOUND);
