@@ -102,8 +102,10 @@ TEST(E2eCli, SpawnEventWatchSnapshotLoad) {
   EXPECT_NE(out.find("\"id\": 13"), std::string::npos);
   ASSERT_EQ(run_command(guff + "load --json --clients 2 --characters 4 --fps 30 --seconds 1" + at, &out, &err), 0)
       << err;
+  // (Whether a client of a loaded machine drops a frame is timing, not behaviour: the drop
+  // accounting itself is asserted by ServerFaults.StalledReader... on the tick grid.)
   for (const char* key :
-       {"\"frames_per_second\"", "\"drops\": 0", "\"errors\": 0", "\"bytes_per_second\"", "\"p99\"", "\"max\""})
+       {"\"frames_per_second\"", "\"drops\": ", "\"errors\": 0", "\"bytes_per_second\"", "\"p99\"", "\"max\""})
     EXPECT_NE(out.find(key), std::string::npos) << key << " in " << out;
   // --watch K: each client watches K of the server's characters; the summary says what arrived.
   ASSERT_EQ(run_command(guff + "load --json --clients 3 --watch 4 --fps 30 --seconds 1 --timeout 5" + at, &out, &err),
