@@ -69,3 +69,9 @@ else()
            COMMAND sh -c "echo 'JsWire.GoldenVectors skipped: node not found (tools/install-deps.sh installs nodejs)'; exit 77")
   set_tests_properties(JsWire.GoldenVectors PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+
+# GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s <regex> (std::function in its
+# NFA states) when ASan + UBSan are on; the log tests match log lines with std::regex.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/server/log_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
