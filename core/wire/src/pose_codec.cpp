@@ -321,7 +321,7 @@ int vertices_in_f32(std::string_view in) { return in.size() % 12 == 0 ? static_c
 
 bool decode_vertices_f32(std::string_view in, std::span<Vec3> out) {
   if (vertices_in_f32(in) != static_cast<int>(out.size())) return false;
-  std::memcpy(out.data(), in.data(), in.size());
+  if (!in.empty()) std::memcpy(out.data(), in.data(), in.size());  // an empty span's data() may be null
   return true;
 }
 
