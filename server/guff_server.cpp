@@ -23,6 +23,7 @@
 #include "director.h"
 #include "guff/base/thread_pool.h"
 #include "guff/world/world.h"
+#include "http_server.h"
 #include "log.h"
 #include "publisher.h"
 #include "server_limits.h"
@@ -66,6 +67,13 @@ Result<bool> check_options(const ServerOptions& o) {
   if (!std::isfinite(o.max_fps) || !limits::kMaxFps.contains(o.max_fps))
     return Error{"", 0, 0, "--max-fps must be in " + range_text(limits::kMaxFps)};
   if (o.max_streams < limits::kMaxStreams.min) return Error{"", 0, 0, "--max-streams must be >= 1"};
+  if (!o.http.empty() && o.http != "off") {
+    const auto colon = o.http.rfind(':');
+    const std::string port = colon == std::string::npos ? "" : o.http.substr(colon + 1);
+    if (colon == 0 || port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+        std::stoi(port) > 65535)
+      return Error{"", 0, 0, "--http must be HOST:PORT (port 0 picks one) or off, got '" + o.http + "'"};
+  }
   auto level = parse_log_level(o.log_level);
   if (!level.ok()) return Error{"", 0, 0, "--log-level " + level.error().message};
   return true;
@@ -94,6 +102,7 @@ struct GuffServer::Impl {
   asio::steady_timer timer;
   asio::signal_set signals;
   std::unique_ptr<grpc::Server> server;
+  std::unique_ptr<HttpServer> http;  // the browsers' way in (after `server`: it calls it)
   std::thread io_thread;
   std::atomic<bool> stopping{false};
   std::mutex shutdown_mu;
@@ -117,6 +126,28 @@ struct GuffServer::Impl {
   int window_ticks = 0;
 
   double dt() const { return 1.0 / options.tick_rate; }
+
+  // The viewer's HTTP server for the gRPC server on `grpc_port` (ServerOptions::http), if on.
+  Result<bool> start_http(int grpc_port) {
+    const std::string& h = options.http;
+    if (h == "off" || (h.empty() && !options.demo)) return true;
+    HttpOptions http_options;
+    const std::string& address = h.empty() ? options.listen : h;
+    http_options.host = address.substr(0, address.rfind(':'));
+    http_options.port = h.empty() ? std::min(grpc_port + 1, 65535) : std::stoi(address.substr(address.rfind(':') + 1));
+    http_options.fall_back_to_any = h.empty();
+    http_options.web_root = options.web_root.empty() ? default_web_root() : options.web_root;
+    http_options.tls_cert = options.tls_cert;
+    http_options.tls_key = options.tls_key;
+    // The browsers' calls and streams are calls of this server, in-process (web_stream.h).
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(limits::kMaxMessageBytes);
+    args.SetMaxSendMessageSize(limits::kMaxRequestBytes);
+    http = std::make_unique<HttpServer>(std::move(http_options), server->InProcessChannel(args), log);
+    auto port = http->start();
+    if (!port.ok()) return port.error();
+    return true;
+  }
 
   Result<bool> build_world() {
     auto loaded_types = types.load(world, options.type_files);
@@ -235,6 +266,13 @@ Result<int> GuffServer::start() {
                 "NO AUTHENTICATION (no tokens): anyone who can reach {}:{} may spawn, command and watch characters",
                 o.listen.substr(0, o.listen.rfind(':')), port);
 
+  if (auto http = m.start_http(port); !http.ok()) {
+    m.http.reset();
+    m.server->Shutdown(std::chrono::system_clock::now());
+    m.server->Wait();
+    return http.error();
+  }
+
   m.signals.async_wait([this](const boost::system::error_code& ec, int signal) {
     if (ec) return;
     impl_->log.write(LogCategory::kServer, spdlog::level::info, "signal {}: shutting down", signal);
@@ -254,6 +292,8 @@ void GuffServer::request_shutdown() {
   impl_->shutdown_requested = true;
   impl_->shutdown_cv.notify_all();
 }
+
+std::string GuffServer::viewer_url() const { return impl_->http ? impl_->http->url() : std::string(); }
 
 void GuffServer::run() {
   Impl& m = *impl_;
@@ -278,6 +318,7 @@ void GuffServer::run() {
     streams_ended.set_value();
   });
   streams_ended.get_future().wait();
+  if (m.http) m.http->stop();  // closes the browsers' sockets and ends their in-process calls
   // From this thread (neither the io thread, which posted calls may still need, nor a reaction).
   m.server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
   m.server->Wait();

@@ -39,6 +39,10 @@ struct ServerOptions {
   std::string snapshot_in;              // loaded at start when not empty
   std::vector<std::string> type_files;  // character configurations (JSON) to load besides the soldier
   std::string log_level = "info";       // trace|debug|info|warn|error|off (stderr; log.h)
+  // The browser viewer (http_server.h): "HOST:PORT" (port 0 picks one), "off", or "" for the
+  // default: with `demo` on the gRPC host at its port + 1 (any free port when that is taken), else off.
+  std::string http;
+  std::string web_root;  // the viewer's files; empty: default_web_root() (http_server.h)
 };
 
 class GuffServer {
@@ -54,6 +58,8 @@ class GuffServer {
   void run();
   // Thread-safe; run() returns soon after.
   void request_shutdown();
+  // After start(): the viewer's "http://HOST:PORT/" (https with TLS), or "" when it is off.
+  std::string viewer_url() const;
 
   struct Impl;
 

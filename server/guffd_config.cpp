@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 
 // ---- the settings --------------------------------------------------------------------------
 
-enum class Kind { kListen, kPath, kPaths, kNumber, kInteger, kBool, kLogLevel };
+enum class Kind { kListen, kHttp, kPath, kPaths, kNumber, kInteger, kBool, kLogLevel };
 
 struct Setting {
   const char* key;   // in the config file
@@ -67,6 +67,7 @@ const std::vector<Setting>& settings() {
       text_setting("snapshot_in", "snapshot-in", Kind::kPath, &C::snapshot_in),
       text_setting("snapshot_out", "snapshot-out", Kind::kPath, &C::snapshot_out),
       paths_setting("types", "types", &C::types),
+      text_setting("http", "http", Kind::kHttp, &C::http),
   };
   return table;
 }
@@ -103,6 +104,15 @@ std::string assign(const Setting& s, const JsonValue& v, const std::string& base
     case Kind::kListen:
       if (v.type != T::kString) return "expected a string HOST:PORT, got " + describe_json(v);
       if (!valid_listen(v.text)) return "expected HOST:PORT with a port in 0..65535, got " + describe_json(v);
+      config.*s.text = v.text;
+      return {};
+    case Kind::kHttp:
+      if (v.type == T::kNull || (v.type == T::kString && (v.text.empty() || v.text == "off"))) {
+        config.*s.text = v.type == T::kNull ? "" : v.text;
+        return {};
+      }
+      if (v.type != T::kString || !valid_listen(v.text))
+        return "expected HOST:PORT with a port in 0..65535, \"off\" or null, got " + describe_json(v);
       config.*s.text = v.text;
       return {};
     case Kind::kPath:
@@ -216,6 +226,7 @@ std::string guffd_config_json(const GuffdConfig& config) {
     switch (s.kind) {
       case Kind::kListen:
       case Kind::kLogLevel: append_json_string(out, config.*s.text); break;
+      case Kind::kHttp:
       case Kind::kPath:
         if ((config.*s.text).empty()) out += "null";
         else append_json_string(out, config.*s.text);
@@ -267,6 +278,7 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.snapshot_in = config.snapshot_in;
   o.snapshot_out = config.snapshot_out;
   o.type_files = config.types;
+  o.http = config.http;
   return o;
 }
 

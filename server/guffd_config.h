@@ -9,8 +9,11 @@
 //   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
 //     "max_streams": 256, "threads": 1, "log_level": "info", "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
-//     "snapshot_in": null, "snapshot_out": null, "types": ["trooper/trooper.character.json"] }
+//     "snapshot_in": null, "snapshot_out": null, "types": ["trooper/trooper.character.json"],
+//     "http": "127.0.0.1:7778" }
 //
+// "http" (flag: --http HOST:PORT) serves the browser viewer there (docs/viewer.md); "off" turns it off; null or
+// "" is the default: on with "demo", at the gRPC port + 1.
 // "types" (flag: --types A.json,B.json) lists character configurations (guff.config.v1 JSON, the
 // format `guff tune plan` writes) loaded as character types besides the built-in soldier.
 //
@@ -44,6 +47,7 @@ struct GuffdConfig {
   std::string tls_cert, tls_key;
   std::string snapshot_in, snapshot_out;
   std::vector<std::string> types;  // character configuration files
+  std::string http;                // the viewer: "HOST:PORT", "off", or "" (default: on with demo, ServerOptions::http)
 
   bool operator==(const GuffdConfig&) const = default;
 };

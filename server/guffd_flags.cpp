@@ -30,6 +30,9 @@ const std::vector<GuffdFlag>& guffd_flags() {
       {"snapshot-out", K::kText, "FILE", "write a world snapshot at shutdown"},
       {"types", K::kList, "A.json,...",
        "character configurations (as `guff tune plan` writes them) to serve besides the built-in soldier"},
+      {"http", K::kText, "HOST:PORT",
+       "serve the browser viewer there (port 0 picks one; 'off': not even with --demo, which serves it at the "
+       "gRPC port + 1)"},
   };
   return flags;
 }

@@ -21,7 +21,8 @@ directory), then from the flags over it in command-line order (the last of repea
 flags wins; relative paths against the working directory). --print-config prints the result as
 a config file and exits.
 
-Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.)";
+Prints "viewer at http://HOST:PORT/" when it serves the browser viewer (--http; on with --demo),
+then "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.)";
 
 int fail(const std::string& message) {
   std::fprintf(stderr, "guffd: %s\n", message.c_str());
@@ -102,6 +103,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string host = listen.substr(0, listen.rfind(':'));
+  // The viewer's line first: whoever waits for "listening on" then has both.
+  if (const std::string url = server.viewer_url(); !url.empty()) std::printf("viewer at %s\n", url.c_str());
   std::printf("listening on %s:%d\n", host.c_str(), *port);
   std::fflush(stdout);
   server.run();

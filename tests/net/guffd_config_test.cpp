@@ -52,7 +52,7 @@ TEST(GuffdConfig, EverySettingIsRead) {
     "listen": "0.0.0.0:9000", "tick_rate": 30.5, "max_fps": 50, "max_streams": 7, "threads": 2,
     "demo": true, "demo_soldiers": 3,
     "token_file": "tokens.txt", "tls_cert": "tls/server.pem", "tls_key": "/abs/server.key",
-    "snapshot_in": "../state/in.snap", "snapshot_out": null
+    "snapshot_in": "../state/in.snap", "snapshot_out": null, "http": "0.0.0.0:9001"
   })");
   ASSERT_TRUE(r.ok()) << r.error().to_string();
   EXPECT_EQ(r->listen, "0.0.0.0:9000");
@@ -74,7 +74,13 @@ TEST(GuffdConfig, EverySettingIsRead) {
   EXPECT_EQ(o.world_threads, 2);
   EXPECT_EQ(o.demo_soldiers, 3);
   EXPECT_EQ(o.tls_key, "/abs/server.key");
+  EXPECT_EQ(o.http, "0.0.0.0:9001");
   ASSERT_EQ(o.tokens.size(), 1u);
+  for (const char* off : {R"({"http": "off"})", R"({"http": null})", R"({"http": ""})"}) {
+    auto h = parse(off);
+    ASSERT_TRUE(h.ok()) << off;
+    EXPECT_EQ(h->http, std::string(off).find("off") != std::string::npos ? "off" : "") << off;
+  }
 }
 
 TEST(GuffdConfig, ErrorsNameFileLineColumnAndKey) {
@@ -170,6 +176,8 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   EXPECT_EQ(bad("listen", "nowhere"),
             "--listen: expected HOST:PORT with a port in 0..65535, got the string \"nowhere\"");
   EXPECT_EQ(bad("no-threads", ""), "unknown option --no-threads");
+  EXPECT_EQ(bad("http", "nowhere"),
+            "--http: expected HOST:PORT with a port in 0..65535, \"off\" or null, got the string \"nowhere\"");
   EXPECT_EQ(bad("threads", " 2"), "--threads needs a number, got ' 2'");
   EXPECT_EQ(bad("tick-rate", "nan"), "--tick-rate needs a number, got 'nan'");
   EXPECT_EQ(bad("log-level", "loud"),
@@ -180,7 +188,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   // Every setting has a flag: each key the printed config holds, with '-' for '_'.
   const auto values = server::guffd_value_flags();
   const auto bools = server::guffd_bool_flags();
-  EXPECT_EQ(values.size() + bools.size(), 15u);  // 13 with values, --demo and --no-demo
+  EXPECT_EQ(values.size() + bools.size(), 16u);  // 14 with values, --demo and --no-demo
   const std::string printed = server::guffd_config_json(GuffdConfig{});
   int keys = 0;
   for (size_t at = printed.find("\n  \""); at != std::string::npos; at = printed.find("\n  \"", at + 1)) {
@@ -192,7 +200,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
                 std::find(bools.begin(), bools.end(), key) != bools.end())
         << key;
   }
-  EXPECT_EQ(keys, 14);
+  EXPECT_EQ(keys, 15);
 }
 
 TEST(GuffdConfig, FlagsApplyInCommandLineOrder) {

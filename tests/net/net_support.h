@@ -57,6 +57,13 @@ class Guffd {
       if (at != std::string::npos && eol != std::string::npos) {
         const std::string addr = stdout_.substr(at + 13, eol - at - 13);
         port_ = std::stoi(addr.substr(addr.rfind(':') + 1));
+        // guffd prints "viewer at http://HOST:PORT/" before it, when it serves the viewer.
+        const auto viewer = stdout_.find("viewer at ");
+        if (viewer != std::string::npos && viewer < at) {
+          viewer_url_ = stdout_.substr(viewer + 10, stdout_.find('\n', viewer) - viewer - 10);
+          const auto colon = viewer_url_.rfind(':');
+          http_port_ = std::stoi(viewer_url_.substr(colon + 1));
+        }
       }
     }
   }
@@ -71,6 +78,9 @@ class Guffd {
   Guffd& operator=(const Guffd&) = delete;
 
   int port() const { return port_; }
+  // The viewer's port and URL ("http://HOST:PORT/"), when guffd serves it (0 and "" otherwise).
+  int http_port() const { return http_port_; }
+  const std::string& viewer_url() const { return viewer_url_; }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   pid_t pid() const { return pid_; }
 
@@ -115,6 +125,8 @@ class Guffd {
   pid_t pid_ = -1;
   int out_fd_ = -1;
   int port_ = 0;
+  int http_port_ = 0;
+  std::string viewer_url_;
   bool exited_ = false;
   std::string stdout_;
 };

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "net/net_support.h"
+#include "net/web_support.h"
 
 namespace guff::test {
 namespace {
@@ -133,6 +134,45 @@ TEST_F(Tls, StubTrustingTheCaSpawnsAndStreams) {
   while (stream->Read(&rest)) {
   }
   EXPECT_TRUE(stream->Finish().ok());
+  EXPECT_EQ(server.stop(), 0);
+}
+
+// The viewer serves https and wss with the same certificate, and still wants the token.
+TEST_F(Tls, ViewerServesWssWithTheServersCertificate) {
+  std::vector<std::string> args = tls_args();
+  args.insert(args.end(), {"--http", "127.0.0.1:0"});
+  Guffd server(args);
+  ASSERT_GT(server.http_port(), 0);
+  EXPECT_EQ(server.viewer_url().rfind("https://", 0), 0u) << server.viewer_url();
+  EXPECT_EQ(http_request(server.http_port(), "/").status, 0);  // plain HTTP gets nothing
+  boost::asio::ssl::context trust(boost::asio::ssl::context::tls_client);
+  trust.load_verify_file(path("ca.pem"));
+  trust.set_verify_mode(boost::asio::ssl::verify_peer);
+  {
+    TlsWebClient web(trust);
+    ASSERT_EQ(web.connect(server.http_port(), "https://127.0.0.1:" + std::to_string(server.http_port())), "");
+    ASSERT_TRUE(web.send(web::hello(kToken)));
+    const WebMessage listed = web.call(1, "ListTypes", guff::v1::ListTypesRequest());
+    EXPECT_EQ(listed.code, 0u) << listed.message;
+    ASSERT_TRUE(web.send(report_bytes(30, guff::v1::POSE_JOINTS_QUANTIZED)));
+    guff::v1::Frame f;
+    ASSERT_TRUE(web.read_frame(f));
+    EXPECT_GT(f.tick(), 0u);
+  }
+  {
+    TlsWebClient web(trust);
+    ASSERT_EQ(web.connect(server.http_port()), "");
+    ASSERT_TRUE(web.send(web::hello("not-the-token")));
+    EXPECT_EQ(web.call(1, "ListTypes", guff::v1::ListTypesRequest()).code,
+              static_cast<uint32_t>(grpc::StatusCode::UNAUTHENTICATED));
+  }
+  {  // a client trusting another CA does not get through
+    boost::asio::ssl::context other(boost::asio::ssl::context::tls_client);
+    other.load_verify_file(path("other.pem"));
+    other.set_verify_mode(boost::asio::ssl::verify_peer);
+    TlsWebClient web(other);
+    EXPECT_NE(web.connect(server.http_port()), "");
+  }
   EXPECT_EQ(server.stop(), 0);
 }
 
