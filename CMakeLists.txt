@@ -30,6 +30,7 @@ find_package(Boost 1.74 REQUIRED)
 add_subdirectory(proto)
 add_subdirectory(core)
 add_subdirectory(client)
+add_subdirectory(client/web)  # the browser viewer, bundled when node and npm are there
 add_subdirectory(server)
 # find_package(guff CONFIG) for projects outside the tree: the export set and package files.
 include(cmake/GuffPackage.cmake)

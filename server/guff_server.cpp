@@ -94,7 +94,7 @@ struct GuffServer::Impl {
         streams(io, stopping, options.max_streams, options.max_fps, log),
         publisher(types, options.tick_rate, &pool),
         director(world, owners),
-        service(ServiceParts{options, io, stopping, auth, owners, world, types, streams, stats, log}) {}
+        service(ServiceParts{options, io, stopping, auth, owners, world, types, streams, stats, log, shots}) {}
 
   ServerOptions options;
   Log log;
@@ -119,6 +119,7 @@ struct GuffServer::Impl {
   Publisher publisher;
   Director director;
   ServerStats stats;
+  ShotHistory shots;  // GetSnapshot's recent shots (the viewer draws them)
   Service service;
   std::chrono::steady_clock::time_point next_tick;
   // One-second windows of the io thread's work; GetServerInfo reads the last complete one.
@@ -187,6 +188,7 @@ struct GuffServer::Impl {
     const auto t0 = C::now();
     if (options.demo) director.step();
     world.tick(dt());
+    shots.record(world);
     // Before the frames go out: a client that has a frame of tick T then reads stats.tick >= T.
     stats.tick.store(world.tick_count(), std::memory_order_relaxed);
     stats.characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);

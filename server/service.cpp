@@ -218,6 +218,7 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
       s->set_player(e.kind == world::EntityKind::kPlayer);
       set_vec(s->mutable_position(), e.position);
     }
+    p_.shots.fill(*reply);
     if (req->include_binary()) {
       const std::vector<uint8_t> bytes = world.save_snapshot_bytes();
       reply->set_binary(std::string(bytes.begin(), bytes.end()));

@@ -16,6 +16,7 @@
 #include "guff/world/world.h"
 #include "guff_server.h"
 #include "log.h"
+#include "shot_history.h"
 #include "stream_registry.h"
 #include "type_catalogue.h"
 
@@ -41,6 +42,7 @@ struct ServiceParts {
   StreamRegistry& streams;
   const ServerStats& stats;
   Log& log;
+  const ShotHistory& shots;  // io thread
 };
 
 class Service final : public guff::v1::Guff::CallbackService {

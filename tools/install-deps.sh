@@ -10,13 +10,17 @@ packages=(
   libbenchmark-dev                    # bench/
   libprotobuf-dev protobuf-compiler   # proto/
   libgrpc++-dev protobuf-compiler-grpc
-  libboost-dev libboost-system-dev    # Boost.Asio (server)
+  libboost-dev libboost-system-dev    # Boost.Asio and Beast (server)
+  libssl-dev                          # the viewer's https/wss (Asio over OpenSSL)
   libspdlog-dev libfmt-dev            # guffd logs (levelled, rate-limited)
   libcli11-dev                        # the guff and guffd command lines
   clang-format                        # the format check
   openssl                             # the TLS tests make their certificates with the openssl CLI
   nodejs                              # tests/js: the JavaScript pose decoder against the golden vectors (v18 in Debian 12)
+  chromium                            # tests/js/viewer_test.mjs: the browser viewer in headless Chromium (SwiftShader WebGL)
 )
+# npm bundles the viewer at build time (client/web); a Node.js from elsewhere may bring its own.
+command -v npm >/dev/null 2>&1 || packages+=(npm)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -95,7 +95,8 @@ TEST(WebViewer, CallsGetWhatGrpcGets) {
   guff::v1::SpawnRequest spawn;
   spawn.set_type("soldier");
   spawn.set_state("dancing");
-  grpc::Status grpc_refused = stub->Spawn(context().get(), spawn, nullptr);
+  guff::v1::SpawnReply unused;
+  grpc::Status grpc_refused = stub->Spawn(context().get(), spawn, &unused);
   const WebMessage refused = web.call(2, "Spawn", spawn);
   EXPECT_EQ(refused.code, static_cast<uint32_t>(grpc::StatusCode::NOT_FOUND));
   EXPECT_EQ(refused.code, static_cast<uint32_t>(grpc_refused.error_code()));
@@ -274,6 +275,52 @@ TEST(WebViewer, ProtocolViolationsCloseTheSocket) {
   ASSERT_EQ(web.connect(port), "");
   ASSERT_TRUE(web.send(web::hello("")));
   EXPECT_EQ(web.call(1, "ListTypes", guff::v1::ListTypesRequest()).code, 0u);
+  EXPECT_EQ(server.stop(), 0);
+}
+
+// Shots live one tick in the world; GetSnapshot keeps the last few seconds' for the viewer to draw.
+TEST(WebViewer, SnapshotKeepsRecentShots) {
+  Guffd server({});
+  auto stub = server.stub();
+  guff::v1::SpawnRequest spawn;
+  spawn.set_type("soldier");
+  spawn.mutable_position()->set_x(5000.0f);
+  guff::v1::SpawnReply soldier;
+  ASSERT_TRUE(stub->Spawn(context().get(), spawn, &soldier).ok());
+  guff::v1::CommandRequest add;
+  add.mutable_add_entity()->mutable_position()->set_x(4700.0f);
+  add.mutable_add_entity()->mutable_position()->set_z(40.0f);
+  guff::v1::CommandReply added;
+  ASSERT_TRUE(stub->Command(context().get(), add, &added).ok());
+  guff::v1::Snapshot before;
+  ASSERT_TRUE(stub->GetSnapshot(context().get(), {}, &before).ok());
+  EXPECT_EQ(before.shots_size(), 0);
+  for (int i = 0; i < 2; ++i) {
+    guff::v1::CommandRequest fire;
+    fire.mutable_fire()->set_shooter(added.entity());
+    fire.mutable_fire()->mutable_origin()->set_x(4700.0f);
+    fire.mutable_fire()->mutable_origin()->set_z(40.0f);
+    fire.mutable_fire()->mutable_direction()->set_x(i == 0 ? 1.0f : -1.0f);  // the second one misses
+    guff::v1::CommandReply fired_reply;
+    ASSERT_TRUE(stub->Command(context().get(), fire, &fired_reply).ok());
+  }
+  guff::v1::Snapshot snap;
+  ASSERT_TRUE(wait_until([&] { return stub->GetSnapshot(context().get(), {}, &snap).ok() && snap.shots_size() == 2; }));
+  const auto& hit = snap.shots(0);
+  EXPECT_EQ(hit.shooter(), added.entity());
+  EXPECT_EQ(hit.hit(), soldier.id());
+  EXPECT_GT(hit.distance(), 200.0f);
+  EXPECT_LT(hit.distance(), 300.0f);
+  EXPECT_EQ(hit.origin().x(), 4700.0f);
+  EXPECT_EQ(hit.origin().z(), 40.0f);
+  EXPECT_LE(hit.tick(), snap.tick());
+  EXPECT_GT(hit.tick(), before.tick());
+  EXPECT_EQ(snap.shots(1).hit(), 0u);
+  // Three seconds later (180 ticks at 60 Hz) they are gone.
+  const uint64_t fired = hit.tick();
+  ASSERT_TRUE(
+      wait_until([&] { return stub->GetSnapshot(context().get(), {}, &snap).ok() && snap.tick() > fired + 200; }));
+  EXPECT_EQ(snap.shots_size(), 0);
   EXPECT_EQ(server.stop(), 0);
 }
 

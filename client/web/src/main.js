@@ -1,0 +1,264 @@
+// The Guff viewer (docs/viewer.md): connects to the guffd that served the page, learns the
+// character types, subscribes to the stream and draws every character it receives, with the
+// world's entities and shots from a slow GetSnapshot poll. window.guffViewer is the test hook
+// (tests/js/viewer_test.mjs): read-only state and a canvas read-back, nothing a user needs.
+import { CharacterView, TypeModel } from './characters.js';
+import { loadAssets } from './assets.js';
+import { Connection, CallError } from './connection.js';
+import { Hud } from './hud.js';
+import * as proto from './proto.js';
+import { Scene } from './scene.js';
+
+const $ = (id) => document.getElementById(id);
+const SNAPSHOT_PERIOD_MS = 250;
+
+const app = {
+  conn: null,
+  scene: null,
+  hud: null,
+  types: [],
+  views: new Map(), // character id -> CharacterView
+  frame: proto.newFrame(),
+  frames: 0, // frames received on this page
+  fps: Number($('fps').value),
+  format: Number($('format').value),
+  selected: 0,
+  serverInfo: null,
+  snapshotTimer: 0,
+  shotsSeen: new Set(),
+  errorShown: false,
+};
+
+// ---- errors ---------------------------------------------------------------------------------
+function showError(title, text, askToken = false) {
+  app.errorShown = true;
+  $('error-title').textContent = title;
+  $('error-text').textContent = text;
+  $('token-form').style.display = askToken ? 'flex' : 'none';
+  $('error').classList.add('shown');
+  $('hud').textContent = title;
+}
+
+function hideError() {
+  app.errorShown = false;
+  $('error').classList.remove('shown');
+}
+
+function refused(e) {
+  if (e instanceof CallError && e.status === 'UNAUTHENTICATED') {
+    showError(
+      'guffd refused the token',
+      `${e.method}: UNAUTHENTICATED (${e.detail}). This guffd wants a token from its token file: enter it below, or ` +
+        'open the page as …/#token=TOKEN (the part after # never leaves the browser).',
+      true,
+    );
+  } else {
+    showError('guffd refused the viewer', e.message, false);
+  }
+}
+
+// ---- the token: #token=… once (then out of the address bar), else this tab's last one ------
+function initialToken() {
+  const m = /(?:^#|&)token=([^&]*)/.exec(location.hash);
+  if (m) {
+    const token = decodeURIComponent(m[1]);
+    sessionStorage.setItem('guff-token', token);
+    history.replaceState(null, '', location.pathname + location.search);
+    return token;
+  }
+  return sessionStorage.getItem('guff-token') ?? '';
+}
+
+// ---- connecting -----------------------------------------------------------------------------
+async function connect(token) {
+  app.conn?.close();
+  for (const v of app.views.values()) v.dispose();
+  app.views.clear();
+  select(0);
+  const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/guff`;
+  const conn = new Connection(url, token, {
+    onFrame: (bytes) => onFrame(bytes),
+    onStreamEnd: (code, message) => {
+      if (app.conn !== conn) return;
+      refused(new CallError('Stream', code, message));
+    },
+    onClose: (code, reason) => {
+      if (app.conn !== conn || app.errorShown) return;
+      showError('the connection to guffd closed', `WebSocket close ${code}${reason ? `: ${reason}` : ''}. Reload to reconnect.`);
+    },
+  });
+  app.conn = conn;
+  try {
+    await conn.open();
+    app.serverInfo = proto.decodeServerInfo(await conn.call('GetServerInfo', proto.EMPTY_MESSAGE));
+    const types = proto.decodeListTypes(await conn.call('ListTypes', proto.EMPTY_MESSAGE));
+    app.types = types.map((info, i) => new TypeModel(info, i));
+    await loadAssets(conn, app.types);
+  } catch (e) {
+    refused(e);
+    return;
+  }
+  hideError();
+  conn.report(proto.encodeClientReport({ fps: app.fps, format: app.format, all: true }));
+  clearInterval(app.snapshotTimer);
+  app.snapshotTimer = setInterval(pollSnapshot, SNAPSHOT_PERIOD_MS);
+}
+
+// ---- the stream -----------------------------------------------------------------------------
+function onFrame(bytes) {
+  const t0 = performance.now();
+  const f = proto.decodeFrame(bytes, app.frame);
+  ++app.frames;
+  for (let i = 0; i < f.count; ++i) {
+    const c = f.characters[i];
+    let view = app.views.get(c.id);
+    if (!view) {
+      const type = app.types[c.typeIndex];
+      if (!type) continue;
+      view = new CharacterView(c.id, type, $('show-labels').checked);
+      app.views.set(c.id, view);
+      app.scene.characters.add(view.group);
+    }
+    try {
+      view.update(c, app.frames);
+    } catch (e) {
+      showError('a pose did not decode', `character ${c.id}: ${e.message}`);
+    }
+  }
+  for (const [id, view] of app.views) {
+    if (view.seen === app.frames) continue;
+    view.dispose();
+    app.views.delete(id);
+    if (app.selected === id) select(0);
+  }
+  if (app.frames === 1) app.scene.fit([...app.views.values()]);
+  if (app.selected) updateSelection();
+  app.hud.frame(f, bytes.length + 1, performance.now() - t0);
+}
+
+async function pollSnapshot() {
+  if (!app.conn) return;
+  try {
+    const snap = proto.decodeSnapshot(await app.conn.call('GetSnapshot', proto.EMPTY_MESSAGE));
+    app.scene.setEntities(snap.entities);
+    for (const s of snap.shots ?? []) {
+      const key = `${s.tick}:${s.shooter}:${s.hit}`;
+      if (app.shotsSeen.has(key)) continue;
+      app.shotsSeen.add(key);
+      if (s.tick + 120 < snap.tick) continue; // too old to draw
+      const target = app.views.get(s.hit);
+      const to = target ? target.position.clone().setZ(target.position.z + 45) : null;
+      if (to) app.scene.addShot({ x: s.origin.x, y: s.origin.y, z: s.origin.z }, to);
+    }
+    if (app.shotsSeen.size > 4096) app.shotsSeen.clear();
+  } catch (e) {
+    if (e instanceof CallError && e.status !== 'UNAVAILABLE') console.warn(`guff: ${e.message}`);
+  }
+}
+
+// ---- selection and commands -----------------------------------------------------------------
+function fillSelect(select, names) {
+  select.replaceChildren(...names.map((n) => new Option(n, n)));
+}
+
+function select(id) {
+  const old = app.views.get(app.selected);
+  old?.setSelected(false);
+  app.selected = id;
+  const view = app.views.get(id);
+  view?.setSelected(true);
+  for (const b of ['damage', 'event', 'send-event', 'state', 'force-state']) $(b).disabled = !view;
+  $('command-status').textContent = '';
+  if (!view) {
+    $('selected-name').textContent = 'click a character';
+    return;
+  }
+  fillSelect($('event'), view.type.info.events);
+  fillSelect($('state'), view.type.info.states);
+  updateSelection();
+}
+
+function updateSelection() {
+  const view = app.views.get(app.selected);
+  if (view) $('selected-name').textContent = `#${view.id} ${view.type.info.name}, ${view.state}`;
+}
+
+async function command(kind, value) {
+  const id = app.selected;
+  if (!id || !app.conn) return;
+  $('command-status').textContent = '…';
+  try {
+    await app.conn.call('Command', proto.encodeCommand(kind, id, value));
+    $('command-status').textContent = `${kind}: OK`;
+  } catch (e) {
+    $('command-status').textContent = e instanceof CallError ? `${e.status}: ${e.detail}` : e.message;
+  }
+}
+
+// ---- the page -------------------------------------------------------------------------------
+function wire() {
+  $('fps').addEventListener('change', () => {
+    app.fps = Number($('fps').value);
+    app.conn?.report(proto.encodeClientReport({ fps: app.fps }));
+  });
+  $('format').addEventListener('change', () => {
+    app.format = Number($('format').value);
+    app.conn?.report(proto.encodeClientReport({ format: app.format }));
+  });
+  $('show-labels').addEventListener('change', () => {
+    for (const v of app.views.values()) v.label.visible = $('show-labels').checked;
+  });
+  $('damage').addEventListener('click', () => command('damage', 1));
+  $('send-event').addEventListener('click', () => command('event', $('event').value));
+  $('force-state').addEventListener('click', () => command('force_state', $('state').value));
+  $('token-form').addEventListener('submit', (e) => {
+    e.preventDefault();
+    const token = $('token').value;
+    sessionStorage.setItem('guff-token', token);
+    hideError();
+    connect(token);
+  });
+  window.addEventListener('keydown', (e) => {
+    if (e.key === 'f' && e.target === document.body) app.scene.fit([...app.views.values()], true);
+  });
+  // A click (not a drag of the orbit camera) selects the character under it.
+  const canvas = $('view');
+  let down = null;
+  canvas.addEventListener('pointerdown', (e) => {
+    down = { x: e.clientX, y: e.clientY };
+  });
+  canvas.addEventListener('pointerup', (e) => {
+    if (down && Math.hypot(e.clientX - down.x, e.clientY - down.y) < 5) select(app.scene.pick(e.clientX, e.clientY));
+    down = null;
+  });
+}
+
+function loop(last) {
+  requestAnimationFrame((now) => {
+    const t0 = performance.now();
+    app.scene.render(Math.min(0.1, (now - last) / 1000));
+    app.hud.rendered(now, performance.now() - t0);
+    loop(now);
+  });
+}
+
+app.scene = new Scene($('view'), $('labels'));
+app.hud = new Hud($('hud'), () => ({ characters: app.views.size, info: app.serverInfo, types: app.types }));
+wire();
+loop(performance.now());
+connect(initialToken());
+
+window.guffViewer = {
+  get frames() {
+    return app.frames;
+  },
+  stats: () => app.hud.snapshot(),
+  characters: () =>
+    [...app.views.values()].map((v) => ({
+      id: v.id, x: v.position.x, y: v.position.y, z: v.position.z, heading: v.heading, state: v.state,
+      label: v.labelElement.textContent, drawn: v.drawnKind,
+    })),
+  capture: (options) => app.scene.capture(options),
+  fit: () => app.scene.fit([...app.views.values()], true),
+  selected: () => app.selected,
+};
