@@ -1,0 +1,235 @@
+// guff/client/subscription.h: starting and stopping, the live changes, the queue's consumer side.
+// The library thread's loop is in subscription_stream.cpp, the statistics in subscription_stats.cpp.
+#include <cmath>
+#include <string>
+
+#include "subscription_impl.h"
+
+namespace guff::client {
+namespace {
+
+bool valid_fps(double fps) { return std::isfinite(fps) && fps > 0.0 && fps <= kMaxStreamFps; }
+
+bool valid_interest(const Interest& in) {
+  switch (in.kind) {
+    case Interest::Kind::kAll:
+      return true;
+    case Interest::Kind::kIds:
+      return in.ids.size() <= kMaxInterestIds;
+    case Interest::Kind::kSphere:
+      return std::isfinite(in.centre[0]) && std::isfinite(in.centre[1]) && std::isfinite(in.centre[2]) &&
+             std::isfinite(in.radius) && in.radius > 0.0f;
+  }
+  return false;
+}
+
+Error option_error(std::string message) { return Error{"", 0, 0, std::move(message)}; }
+
+}  // namespace
+
+const char* state_name(SubscriptionState s) {
+  switch (s) {
+    case SubscriptionState::kConnecting:
+      return "connecting";
+    case SubscriptionState::kStreaming:
+      return "streaming";
+    case SubscriptionState::kBackingOff:
+      return "backing_off";
+    case SubscriptionState::kStopped:
+      return "stopped";
+  }
+  return "?";
+}
+
+bool retryable(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:         // a server (or proxy) ended the stream, which guffd does not do itself
+    case grpc::StatusCode::CANCELLED:  // cancelled by the other side (ours is not retried: stop())
+    case grpc::StatusCode::UNAVAILABLE:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+    case grpc::StatusCode::INTERNAL:
+    case grpc::StatusCode::UNKNOWN:
+    case grpc::StatusCode::ABORTED:
+      return true;
+    default:
+      return false;
+  }
+}
+
+void to_proto(const Interest& in, guff::v1::Interest& out) {
+  switch (in.kind) {
+    case Interest::Kind::kAll:
+      out.set_all(true);
+      break;
+    case Interest::Kind::kIds: {
+      auto* ids = out.mutable_ids()->mutable_ids();
+      ids->Clear();
+      for (uint32_t id : in.ids) ids->Add(id);
+      break;
+    }
+    case Interest::Kind::kSphere: {
+      auto* s = out.mutable_radius();
+      s->mutable_centre()->set_x(in.centre[0]);
+      s->mutable_centre()->set_y(in.centre[1]);
+      s->mutable_centre()->set_z(in.centre[2]);
+      s->set_radius(in.radius);
+      break;
+    }
+  }
+}
+
+guff::v1::ClientReport full_report(const StreamSettings& s) {
+  guff::v1::ClientReport r;
+  r.set_fps(s.fps);
+  to_proto(s.interest, *r.mutable_interest());
+  r.set_format(s.format);
+  return r;
+}
+
+// ---- Impl: construction, stop, the queue's consumer side, live changes -----------------------------
+
+Subscription::Impl::Impl(const Connection& connection, SubscribeOptions options, FrameCallback on_frame)
+    : connection_(connection),
+      options_(std::move(options)),
+      on_frame_(std::move(on_frame)),
+      settings_{options_.fps, options_.interest, options_.format},
+      jitter_rng_(std::random_device{}()) {
+  if (!on_frame_) queue_.resize(options_.queue_frames);
+}
+
+void Subscription::Impl::stop() {
+  {
+    std::lock_guard lock(mu_);
+    stop_requested_ = true;
+    stopping_.store(true, std::memory_order_relaxed);
+    if (context_ != nullptr) context_->TryCancel();
+  }
+  cv_.notify_all();
+  if (std::this_thread::get_id() == thread_.get_id()) return;  // from a callback: the loop ends after it
+  std::lock_guard join(join_mu_);
+  if (thread_.joinable()) thread_.join();
+}
+
+bool Subscription::Impl::pop_locked(guff::v1::Frame& out, FrameMeta* meta) {
+  if (queue_size_ == 0) return false;
+  Slot& s = queue_[queue_head_];
+  out.Swap(&s.frame);  // the caller's old Frame (and its capacity) takes the slot
+  if (meta != nullptr) *meta = s.meta;
+  queue_head_ = (queue_head_ + 1) % queue_.size();
+  --queue_size_;
+  return true;
+}
+
+void Subscription::Impl::send_locked(const guff::v1::ClientReport& delta) {
+  // A failed Write means the stream is ending; the next one is opened with settings_.
+  if (writer_ != nullptr) (void)writer_->Write(delta);
+}
+
+// ---- Subscription --------------------------------------------------------------------------------
+
+Subscription::Subscription(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+Subscription::~Subscription() { stop(); }
+
+Result<std::unique_ptr<Subscription>> Subscription::start(const Connection& connection, SubscribeOptions options,
+                                                          FrameCallback on_frame) {
+  if (!valid_fps(options.fps))
+    return option_error("fps must be a finite number in (0, 1000], got " + std::to_string(options.fps));
+  if (!valid_interest(options.interest))
+    return option_error("interest: at most 4096 ids, or a sphere with a finite centre and a radius > 0");
+  if (!guff::v1::PoseFormat_IsValid(options.format))
+    return option_error("unknown pose format " + std::to_string(static_cast<int>(options.format)));
+  if (!on_frame && options.queue_frames == 0) return option_error("queue_frames must be at least 1");
+  const Backoff& b = options.backoff;
+  if (!(std::isfinite(b.initial) && b.initial >= 0.0 && std::isfinite(b.max) && b.max >= b.initial &&
+        std::isfinite(b.multiplier) && b.multiplier >= 1.0 && b.jitter >= 0.0 && b.jitter < 1.0))
+    return option_error("backoff: need 0 <= initial <= max (finite), multiplier >= 1, jitter in [0, 1)");
+  if (!(options.stats_window > 0.0 && options.stats_window <= 60.0))
+    return option_error("stats_window must be in (0, 60] seconds");
+  auto impl = std::make_unique<Impl>(connection, std::move(options), std::move(on_frame));
+  Impl* raw = impl.get();
+  std::unique_ptr<Subscription> s(new Subscription(std::move(impl)));
+  raw->thread_ = std::thread([raw] { raw->run(); });
+  return s;
+}
+
+void Subscription::stop() { impl_->stop(); }
+
+bool Subscription::poll(guff::v1::Frame& out, FrameMeta* meta) {
+  std::lock_guard lock(impl_->mu_);
+  return impl_->pop_locked(out, meta);
+}
+
+bool Subscription::wait_for(guff::v1::Frame& out, std::chrono::nanoseconds timeout, FrameMeta* meta) {
+  std::unique_lock lock(impl_->mu_);
+  impl_->cv_.wait_for(lock, timeout,
+                      [&] { return impl_->queue_size_ > 0 || impl_->state_ == SubscriptionState::kStopped; });
+  return impl_->pop_locked(out, meta);
+}
+
+bool Subscription::wait_stopped(std::chrono::nanoseconds timeout) const {
+  std::unique_lock lock(impl_->mu_);
+  return impl_->cv_.wait_for(lock, timeout, [&] { return impl_->state_ == SubscriptionState::kStopped; });
+}
+
+bool Subscription::set_fps(double fps) {
+  if (!valid_fps(fps)) return false;
+  std::lock_guard lock(impl_->write_mu_);
+  if (impl_->settings_.fps == fps) return true;
+  impl_->settings_.fps = fps;
+  guff::v1::ClientReport delta;
+  delta.set_fps(fps);  // no interest, no format: both unchanged
+  impl_->send_locked(delta);
+  return true;
+}
+
+bool Subscription::set_interest(const Interest& interest) {
+  if (!valid_interest(interest)) return false;
+  std::lock_guard lock(impl_->write_mu_);
+  if (impl_->settings_.interest == interest) return true;
+  impl_->settings_.interest = interest;
+  guff::v1::ClientReport delta;  // fps 0 and no format: unchanged
+  to_proto(interest, *delta.mutable_interest());
+  impl_->send_locked(delta);
+  return true;
+}
+
+bool Subscription::set_format(guff::v1::PoseFormat format) {
+  if (!guff::v1::PoseFormat_IsValid(format)) return false;
+  std::lock_guard lock(impl_->write_mu_);
+  if (impl_->settings_.format == format) return true;
+  impl_->settings_.format = format;
+  guff::v1::ClientReport delta;  // fps 0 and no interest: unchanged
+  delta.set_format(format);
+  impl_->send_locked(delta);
+  return true;
+}
+
+StreamSettings Subscription::settings() const {
+  std::lock_guard lock(impl_->write_mu_);
+  return impl_->settings_;
+}
+
+SubscriptionState Subscription::state() const {
+  std::lock_guard lock(impl_->mu_);
+  return impl_->state_;
+}
+
+grpc::Status Subscription::last_status() const {
+  std::lock_guard lock(impl_->mu_);
+  return impl_->last_status_;
+}
+
+Stats Subscription::stats() const {
+  const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
+  Stats out;
+  std::lock_guard lock(impl_->mu_);
+  impl_->stats_.snapshot(out, now, impl_->options_.stats_window);
+  out.queued = impl_->queue_size_;
+  out.state = impl_->state_;
+  return out;
+}
+
+}  // namespace guff::client
