@@ -112,7 +112,7 @@ TEST(SubscriptionReconnect, ARestartedServerOnTheSamePortIsResubscribedWithTheSa
   const client::Stats st = sub.stats();
   EXPECT_EQ(st.session, 2u);
   EXPECT_EQ(st.reconnects, 1u);
-  EXPECT_GE(st.attempts, 3u);  // the first stream, at least one refused attempt, the second stream
+  EXPECT_GE(st.attempts, 3u);              // the first stream, at least one refused attempt, the second stream
   EXPECT_EQ(st.attempts, log.size() + 1);  // every stream but the open one has ended
   {
     std::lock_guard lock(log.mu);

@@ -270,8 +270,7 @@ TEST(Subscription, StartRefusesBadOptions) {
   const auto refused = [&](SubscribeOptions o, const std::string& what) {
     auto s = Subscription::start(*conn, std::move(o));
     if (s.ok()) return ::testing::AssertionFailure() << "started";
-    if (s.error().message.find(what) == std::string::npos)
-      return ::testing::AssertionFailure() << s.error().message;
+    if (s.error().message.find(what) == std::string::npos) return ::testing::AssertionFailure() << s.error().message;
     return ::testing::AssertionSuccess();
   };
   SubscribeOptions o;
@@ -462,9 +461,10 @@ TEST(Subscription, TheLibraryThreadAllocatesNothingBeyondGrpcsRead) {
   for (size_t k = 1; k <= kCounted; ++k) EXPECT_GT(ticks[k], ticks[k - 1]);
   for (int c : sizes) EXPECT_EQ(c, 12);
   const auto per = [&](size_t count) { return static_cast<double>(count) / static_cast<double>(kCounted); };
-  std::printf("[ per Read of a 12-character quantized frame: bare gRPC loop %.2f allocations, the subscription's "
-              "library thread %.2f (largest %zu bytes) ]\n",
-              per(bare), per(lib), lib_largest);
+  std::printf(
+      "[ per Read of a 12-character quantized frame: bare gRPC loop %.2f allocations, the subscription's "
+      "library thread %.2f (largest %zu bytes) ]\n",
+      per(bare), per(lib), lib_largest);
   // One allocation a frame in our path would add kCounted; the slack is gRPC's occasional own work
   // (pings, window updates) differing between the two runs.
   EXPECT_LE(lib, bare + kCounted / 4) << "bare " << bare << ", library thread " << lib;

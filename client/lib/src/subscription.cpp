@@ -12,10 +12,8 @@ bool valid_fps(double fps) { return std::isfinite(fps) && fps > 0.0 && fps <= kM
 
 bool valid_interest(const Interest& in) {
   switch (in.kind) {
-    case Interest::Kind::kAll:
-      return true;
-    case Interest::Kind::kIds:
-      return in.ids.size() <= kMaxInterestIds;
+    case Interest::Kind::kAll: return true;
+    case Interest::Kind::kIds: return in.ids.size() <= kMaxInterestIds;
     case Interest::Kind::kSphere:
       return std::isfinite(in.centre[0]) && std::isfinite(in.centre[1]) && std::isfinite(in.centre[2]) &&
              std::isfinite(in.radius) && in.radius > 0.0f;
@@ -29,14 +27,10 @@ Error option_error(std::string message) { return Error{"", 0, 0, std::move(messa
 
 const char* state_name(SubscriptionState s) {
   switch (s) {
-    case SubscriptionState::kConnecting:
-      return "connecting";
-    case SubscriptionState::kStreaming:
-      return "streaming";
-    case SubscriptionState::kBackingOff:
-      return "backing_off";
-    case SubscriptionState::kStopped:
-      return "stopped";
+    case SubscriptionState::kConnecting: return "connecting";
+    case SubscriptionState::kStreaming: return "streaming";
+    case SubscriptionState::kBackingOff: return "backing_off";
+    case SubscriptionState::kStopped: return "stopped";
   }
   return "?";
 }
@@ -49,18 +43,14 @@ bool retryable(grpc::StatusCode code) {
     case grpc::StatusCode::DEADLINE_EXCEEDED:
     case grpc::StatusCode::INTERNAL:
     case grpc::StatusCode::UNKNOWN:
-    case grpc::StatusCode::ABORTED:
-      return true;
-    default:
-      return false;
+    case grpc::StatusCode::ABORTED: return true;
+    default: return false;
   }
 }
 
 void to_proto(const Interest& in, guff::v1::Interest& out) {
   switch (in.kind) {
-    case Interest::Kind::kAll:
-      out.set_all(true);
-      break;
+    case Interest::Kind::kAll: out.set_all(true); break;
     case Interest::Kind::kIds: {
       auto* ids = out.mutable_ids()->mutable_ids();
       ids->Clear();
@@ -221,9 +211,8 @@ grpc::Status Subscription::last_status() const {
 }
 
 Stats Subscription::stats() const {
-  const int64_t now = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                          std::chrono::steady_clock::now().time_since_epoch())
-                          .count();
+  const int64_t now =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
   Stats out;
   std::lock_guard lock(impl_->mu_);
   impl_->stats_.snapshot(out, now, impl_->options_.stats_window);

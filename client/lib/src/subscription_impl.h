@@ -55,7 +55,7 @@ class Subscription::Impl {
   void stop();
 
   bool pop_locked(guff::v1::Frame& out, FrameMeta* meta);  // under mu_
-  void send_locked(const guff::v1::ClientReport& delta);  // under write_mu_: to the open stream, if any
+  void send_locked(const guff::v1::ClientReport& delta);   // under write_mu_: to the open stream, if any
 
   // Fixed at start.
   const Connection connection_;

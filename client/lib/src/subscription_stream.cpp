@@ -29,8 +29,7 @@ void Subscription::Impl::run() {
     const bool delivered = stream_once(session, status);
     failures = delivered ? 0 : failures + 1;
     const size_t limit = options_.backoff.max_retries;
-    const bool retry =
-        options_.reconnect && retryable(status.error_code()) && (limit == 0 || failures <= limit);
+    const bool retry = options_.reconnect && retryable(status.error_code()) && (limit == 0 || failures <= limit);
     const SubscriptionState next = retry ? SubscriptionState::kBackingOff : SubscriptionState::kStopped;
     // The callback runs before state() shows `next`: once wait_stopped() returns, it has run.
     if (stopping_.load()) break;

@@ -56,18 +56,18 @@ namespace guff::client {
 
 // The protocol's limits (docs/network.md), checked here so that a bad value is refused by the call
 // that sets it instead of ending the stream with INVALID_ARGUMENT / RESOURCE_EXHAUSTED.
-inline constexpr double kMaxStreamFps = 1000.0;     // a report's fps is in (0, this]
-inline constexpr size_t kMaxInterestIds = 4096;     // ids in one interest list
-inline constexpr size_t kLatencySamples = 1024;     // latency percentiles: over the last this many frames
-inline constexpr size_t kRateSamples = 1024;        // fps and bytes/s: at most this many frames in the window
+inline constexpr double kMaxStreamFps = 1000.0;  // a report's fps is in (0, this]
+inline constexpr size_t kMaxInterestIds = 4096;  // ids in one interest list
+inline constexpr size_t kLatencySamples = 1024;  // latency percentiles: over the last this many frames
+inline constexpr size_t kRateSamples = 1024;     // fps and bytes/s: at most this many frames in the window
 
 // Which characters a stream carries: all of them, a set of ids, or those within a sphere.
 struct Interest {
   enum class Kind { kAll, kIds, kSphere };
   Kind kind = Kind::kAll;
-  std::vector<uint32_t> ids;         // kIds (the server treats it as a set)
-  std::array<float, 3> centre{};     // kSphere: world position, Z up
-  float radius = 0.0f;               // kSphere: > 0
+  std::vector<uint32_t> ids;      // kIds (the server treats it as a set)
+  std::array<float, 3> centre{};  // kSphere: world position, Z up
+  float radius = 0.0f;            // kSphere: > 0
 
   static Interest all() { return {}; }
   static Interest only(std::vector<uint32_t> ids) { return {Kind::kIds, std::move(ids), {}, 0.0f}; }
@@ -96,8 +96,8 @@ const char* state_name(SubscriptionState s);  // "connecting", "streaming", "bac
 
 // What the subscription asks the server for. All three are sent in the first report of every stream.
 struct StreamSettings {
-  double fps = 30.0;                                   // (0, kMaxStreamFps]; the server clamps to its max_fps
-  Interest interest;                                   // default: all
+  double fps = 30.0;                                  // (0, kMaxStreamFps]; the server clamps to its max_fps
+  Interest interest;                                  // default: all
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;  // the protocol's default: state only
 };
 
@@ -125,10 +125,13 @@ struct FrameMeta {
 
 // A snapshot of the subscription's counters. Counts are since start(), over every session.
 struct Stats {
-  uint64_t frames = 0;        // frames received (the ones the full queue dropped included)
-  uint64_t bytes = 0;         // their wire_bytes
-  // Rates over the frames received in the last stats_window seconds before the call (or since the
-  // first frame, while that is shorter; window_seconds says which span was used; 0 before a frame).
+  uint64_t frames = 0;  // frames received (the ones the full queue dropped included)
+  uint64_t bytes = 0;   // their wire_bytes
+  // Rates over a sliding window of the receive times: the frames (bytes) received in the last
+  // stats_window seconds before the call, over stats_window. Until a whole window has passed since
+  // the first frame (or when more than kRateSamples frames fall in it), the frames' own rate: n - 1
+  // intervals over the span from the oldest to the newest of them. window_seconds is the span used
+  // (0: no rate yet, e.g. a single frame).
   double fps = 0.0;
   double bytes_per_second = 0.0;
   double window_seconds = 0.0;
