@@ -1,5 +1,5 @@
 // guff spawn|despawn|event|snapshot|watch|load: the online subcommands, thin gRPC clients of guffd
-// on guff::client::Connection.
+// on guff::client (Connection; watch and load stream through Subscription).
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -15,6 +15,7 @@
 
 #include "commands.h"
 #include "guff/base/json.h"
+#include "guff/client/subscription.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "online_common.h"
 #include "progress.h"
@@ -150,74 +151,94 @@ struct WatchFlags {
   double fps = 30, seconds = 0;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
   std::vector<uint32_t> ids;
-  bool json = false;
+  bool json = false, reconnect = false;
 };
 
+client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
+  client::SubscribeOptions so;
+  so.fps = fps;
+  so.format = format;
+  if (!ids.empty()) so.interest = client::Interest::only(ids);
+  so.reconnect = false;
+  return so;
+}
+
+// The frames are printed on the subscription's thread as they arrive (a slow terminal slows the
+// reading, and the server's drops show it, as for any reader). --reconnect: a stream that ends
+// for a retryable reason is reopened with backoff (guff/client/subscription.h); the types are
+// fetched again for each new session (a restarted server may have others).
 int watch(const WatchFlags& o) {
   auto c = connect(o.server);
   if (!c) return 1;
   guff::v1::ListTypesReply types;
   if (grpc::Status s = c->stub().ListTypes(c->context().get(), {}, &types); !s.ok()) return fail_status("watch", s);
-  guff::v1::ClientReport report;
-  report.set_fps(o.fps);
-  report.set_format(o.format);
-  for (uint32_t id : o.ids) report.mutable_interest()->mutable_ids()->add_ids(id);
+  client::SubscribeOptions so = stream_options(o.fps, o.format, o.ids);
+  so.reconnect = o.reconnect;
+  so.on_status = [](const grpc::Status& s, client::SubscriptionState next) {
+    if (next == client::SubscriptionState::kBackingOff)
+      std::fprintf(stderr, "guff watch: the stream ended (%d: %s); reconnecting\n", static_cast<int>(s.error_code()),
+                   s.error_message().c_str());
+  };
   const double seconds = o.seconds;
-  grpc::ClientContext ctx;
-  c->authorize(ctx);
-  if (seconds > 0)
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::milliseconds>(
-                                                            std::chrono::duration<double>(seconds + 10)));
-  auto stream = c->stub().Stream(&ctx);
-  stream->Write(report);
   const bool json = o.json;
   const auto start = Clock::now();
-  auto window = start;
-  int window_frames = 0;
-  size_t window_bytes = 0;
-  double shown_fps = 0, shown_bps = 0, latency_ms = 0;
-  guff::v1::Frame f;
+  std::atomic<bool> done{false};
+  std::atomic<client::Subscription*> self{nullptr};
+  uint64_t types_session = 1;
   std::string line;
-  while (stream->Read(&f)) {
-    const double lat = static_cast<double>(unix_ns_now() - f.sampled_unix_ns()) * 1e-6;
-    ++window_frames;
-    window_bytes += f.ByteSizeLong();
-    const auto now = Clock::now();
-    const double age = std::chrono::duration<double>(now - window).count();
-    if (age >= 1.0) {
-      shown_fps = window_frames / age;
-      shown_bps = static_cast<double>(window_bytes) / age;
-      window = now;
-      window_frames = 0;
-      window_bytes = 0;
+  auto sub = client::Subscription::start(*c, so, [&](const guff::v1::Frame& f, const client::FrameMeta& m) {
+    if (done.load()) return;
+    if (m.session != types_session) {  // a new stream after a reconnect
+      types_session = m.session;
+      guff::v1::ListTypesReply fresh;
+      if (c->stub().ListTypes(c->context().get(), {}, &fresh).ok()) types = std::move(fresh);
     }
-    latency_ms = lat;
+    const double lat = static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6;
     if (json) {
       line = frame_json_line(f, types, lat);
       std::fputs(line.c_str(), stdout);
       std::fflush(stdout);
     } else {
+      client::Stats st;
+      if (client::Subscription* s = self.load()) st = s->stats();
       // A live view: redraw in place (ANSI home + clear).
-      std::printf("\x1b[H\x1b[2Jguff watch %s  tick %llu  %.1f fps  %.1f KiB/s  latency %.2f ms  drops %llu\n\n",
-                  o.server.server.c_str(), static_cast<unsigned long long>(f.tick()), shown_fps, shown_bps / 1024.0,
-                  latency_ms, static_cast<unsigned long long>(f.drops()));
-      std::printf("  %5s %-8s %-12s %8s %22s\n", "id", "state", "sequence", "frame", "position");
+      std::printf("\x1b[H\x1b[2Jguff watch %s  tick %llu  %.1f fps  %.1f KiB/s  latency %.2f ms  drops %llu",
+                  o.server.server.c_str(), static_cast<unsigned long long>(f.tick()), st.fps,
+                  st.bytes_per_second / 1024.0, lat,
+                  static_cast<unsigned long long>(std::max<uint64_t>(st.server_drops, f.drops())));
+      if (st.reconnects > 0) std::printf("  reconnects %llu", static_cast<unsigned long long>(st.reconnects));
+      std::printf("\n\n  %5s %-8s %-12s %8s %22s\n", "id", "state", "sequence", "frame", "position");
       for (const auto& ch : f.characters()) {
-        const auto& type = types.types(static_cast<int>(ch.type_index()));
-        std::printf("  %5u %-8s %-12s %8.2f  (%6.0f, %6.0f, %4.0f)\n", ch.id(),
-                    type.states(static_cast<int>(ch.state_index())).c_str(),
-                    type.sequences(static_cast<int>(ch.sequence_index())).c_str(), ch.frame(),
-                    static_cast<double>(ch.position().x()), static_cast<double>(ch.position().y()),
-                    static_cast<double>(ch.position().z()));
+        static const guff::v1::CharacterTypeInfo kUnknown;  // an index a fresh ListTypes did not cover
+        const bool known = ch.type_index() < static_cast<uint32_t>(types.types_size());
+        const auto& type = known ? types.types(static_cast<int>(ch.type_index())) : kUnknown;
+        const auto name = [](const auto& names, uint32_t i) {
+          return i < static_cast<uint32_t>(names.size()) ? names[static_cast<int>(i)].c_str() : "?";
+        };
+        std::printf("  %5u %-8s %-12s %8.2f  (%6.0f, %6.0f, %4.0f)\n", ch.id(), name(type.states(), ch.state_index()),
+                    name(type.sequences(), ch.sequence_index()), ch.frame(), static_cast<double>(ch.position().x()),
+                    static_cast<double>(ch.position().y()), static_cast<double>(ch.position().z()));
       }
       std::fflush(stdout);
     }
     if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds) {
-      ctx.TryCancel();
-      break;
+      done = true;
+      if (client::Subscription* s = self.load()) s->stop();  // from the callback: ends after it returns
+    }
+  });
+  if (!sub.ok()) return std::fprintf(stderr, "guff watch: %s\n", sub.error().message.c_str()), 1;
+  self = sub->get();
+  // --seconds S ends the watch at the first frame after S; without a frame by S + 10 s it fails as
+  // the stream's deadline did.
+  const auto guard = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds + 10));
+  while (!(*sub)->wait_stopped(std::chrono::milliseconds(100)) && !done.load()) {
+    if (seconds > 0 && Clock::now() >= guard) {
+      (*sub)->stop();
+      return fail_status("watch", grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED, "Deadline Exceeded"));
     }
   }
-  const grpc::Status s = stream->Finish();
+  (*sub)->stop();
+  const grpc::Status s = (*sub)->last_status();
   if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED) return fail_status("watch", s);
   return 0;
 }
@@ -228,6 +249,13 @@ struct LoadFlags {
   double fps = 30, seconds = 5;
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
   bool json = false, any_host = false;
+};
+
+// One load client's figures, written on its subscription's thread, read after it stopped.
+struct LoadClient {
+  std::vector<double> latencies;  // ms, the measured window's frames
+  uint64_t drops_before = 0, drops_now = 0;
+  bool counted = false;
 };
 
 int load(const LoadFlags& o) {
@@ -263,66 +291,39 @@ int load(const LoadFlags& o) {
     for (const auto& ch : snap.characters()) pool.push_back(ch.id());
     if (pool.empty()) return std::fprintf(stderr, "guff load: --watch needs characters (the server has none)\n"), 1;
   }
-  const auto interest_of = [&](int client, guff::v1::ClientReport& r) {
-    if (watch <= 0) return;
-    auto* ids = r.mutable_interest()->mutable_ids();
+  const auto interest_of = [&](int client) {
+    std::vector<uint32_t> ids;
+    if (watch <= 0) return ids;
     const size_t k = static_cast<size_t>(watch);
     for (size_t j = 0; j < std::min(k, pool.size()); ++j)
-      ids->add_ids(pool[(static_cast<size_t>(client) * k + j) % pool.size()]);
+      ids.push_back(pool[(static_cast<size_t>(client) * k + j) % pool.size()]);
+    return ids;
   };
-  std::mutex mu;
-  std::vector<double> latencies;
-  std::vector<double> client_fps;
-  std::atomic<uint64_t> frames{0}, frames_seen{0}, bytes{0}, errors{0}, character_frames{0}, drops{0};
+  std::atomic<uint64_t> frames_seen{0}, bytes{0}, character_frames{0};
   std::atomic<bool> measuring{false};
-  std::vector<std::unique_ptr<grpc::ClientContext>> contexts;
-  for (int i = 0; i < static_cast<int>(clients); ++i) {
-    contexts.push_back(std::make_unique<grpc::ClientContext>());
-    c.authorize(*contexts.back());
-    contexts.back()->set_deadline(std::chrono::system_clock::now() +
-                                  std::chrono::seconds(static_cast<long>(seconds) + 30));
-  }
-  std::vector<std::thread> threads;
-  double window = 0.0;  // the measured window's length, set before the streams are cancelled
-  for (int i = 0; i < static_cast<int>(clients); ++i) {
-    threads.emplace_back([&, i] {
-      auto channel = c.new_channel();
-      auto stub = guff::v1::Guff::NewStub(channel);
-      grpc::ClientContext& ctx = *contexts[static_cast<size_t>(i)];
-      auto stream = stub->Stream(&ctx);
-      guff::v1::ClientReport r;
-      r.set_fps(fps);
-      r.set_format(format);
-      interest_of(i, r);
-      stream->Write(r);
-      std::vector<double> mine;
-      guff::v1::Frame f;
-      uint64_t drops_before = 0, drops_now = 0;
-      bool counted = false;
-      while (stream->Read(&f)) {
-        if (!measuring.load()) {  // warm-up (the first second), or the window has closed
-          if (counted) break;
-          drops_before = f.drops();
-          continue;
-        }
-        counted = true;
-        drops_now = f.drops();
-        bytes.fetch_add(f.ByteSizeLong());
-        frames_seen.fetch_add(1);
-        character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
-        mine.push_back(static_cast<double>(unix_ns_now() - f.sampled_unix_ns()) * 1e-6);
-      }
-      ctx.TryCancel();
-      const grpc::Status s = stream->Finish();
-      if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED && errors.fetch_add(1) < 5)
-        std::fprintf(stderr, "guff load: client %d: %s (%d)\n", i, s.error_message().c_str(),
-                     static_cast<int>(s.error_code()));
-      if (counted) drops.fetch_add(drops_now - std::min(drops_now, drops_before));
-      frames.fetch_add(mine.size());
-      std::lock_guard lock(mu);
-      latencies.insert(latencies.end(), mine.begin(), mine.end());
-      client_fps.push_back(static_cast<double>(mine.size()));
-    });
+  const auto n = static_cast<size_t>(clients);
+  std::vector<LoadClient> state(n);
+  std::vector<std::unique_ptr<client::Subscription>> subs;
+  for (size_t i = 0; i < n; ++i) {
+    // Each subscription opens a channel (a connection) of its own.
+    auto sub =
+        client::Subscription::start(c, stream_options(fps, format, interest_of(static_cast<int>(i))),
+                                    [&, i](const guff::v1::Frame& f, const client::FrameMeta& m) {
+                                      LoadClient& me = state[i];
+                                      if (!measuring.load()) {  // warm-up (the first second), or the window has closed
+                                        if (!me.counted) me.drops_before = f.drops();
+                                        return;
+                                      }
+                                      me.counted = true;
+                                      me.drops_now = f.drops();
+                                      bytes.fetch_add(m.wire_bytes);
+                                      frames_seen.fetch_add(1);
+                                      character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
+                                      me.latencies.push_back(
+                                          static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
+                                    });
+    if (!sub.ok()) return std::fprintf(stderr, "guff load: %s\n", sub.error().message.c_str()), 1;
+    subs.push_back(std::move(*sub));
   }
   std::this_thread::sleep_for(std::chrono::seconds(1));
   measuring = true;
@@ -335,12 +336,25 @@ int load(const LoadFlags& o) {
   }
   progress.finish();
   measuring = false;
-  window = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double window = std::chrono::duration<double>(Clock::now() - t0).count();  // the measured window's length
   guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
   const bool have_info = c.stub().GetServerInfo(c.context().get(), {}, &info).ok();
   const auto& st = info.stats();
-  for (auto& ctx : contexts) ctx->TryCancel();
-  for (auto& t : threads) t.join();
+  uint64_t frames = 0, drops = 0, errors = 0;
+  std::vector<double> latencies;
+  std::vector<double> client_fps;
+  for (size_t i = 0; i < n; ++i) {
+    subs[i]->stop();
+    const grpc::Status s = subs[i]->last_status();  // CANCELLED: ours; anything else ended the stream before
+    if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED && errors++ < 5)
+      std::fprintf(stderr, "guff load: client %zu: %s (%d)\n", i, s.error_message().c_str(),
+                   static_cast<int>(s.error_code()));
+    const LoadClient& me = state[i];
+    if (me.counted) drops += me.drops_now - std::min(me.drops_now, me.drops_before);
+    frames += me.latencies.size();
+    latencies.insert(latencies.end(), me.latencies.begin(), me.latencies.end());
+    client_fps.push_back(static_cast<double>(me.latencies.size()));
+  }
   for (uint32_t id : spawned) {
     guff::v1::DespawnRequest req;
     req.set_id(id);
@@ -349,7 +363,7 @@ int load(const LoadFlags& o) {
   }
   const double elapsed = window;
   for (double& f : client_fps) f /= elapsed;
-  const double fps_total = static_cast<double>(frames.load()) / elapsed;
+  const double fps_total = static_cast<double>(frames) / elapsed;
   const double mx = latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end());
   const double p50 = percentile(latencies, 0.5), p90 = percentile(latencies, 0.9), p99 = percentile(latencies, 0.99);
   const double fps_min = client_fps.empty() ? 0.0 : *std::min_element(client_fps.begin(), client_fps.end());
@@ -366,13 +380,13 @@ int load(const LoadFlags& o) {
                 "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
                 "\"fan_out_ms\": %.2f, \"late_ticks\": %llu}}\n",
                 static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
-                format_name(format), elapsed, static_cast<unsigned long long>(frames.load()), fps_total, fps_min,
-                fps_median, static_cast<unsigned long long>(drops.load()),
-                static_cast<unsigned long long>(errors.load()), static_cast<double>(bytes.load()) / elapsed,
-                per_character, p50, p90, p99, mx, have_info ? st.characters() : 0u, have_info ? st.streams() : 0u,
-                st.tick_budget_ms(), st.world_ms(), st.fan_out_ms(), static_cast<unsigned long long>(st.late_ticks()));
+                format_name(format), elapsed, static_cast<unsigned long long>(frames), fps_total, fps_min, fps_median,
+                static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
+                static_cast<double>(bytes.load()) / elapsed, per_character, p50, p90, p99, mx,
+                have_info ? st.characters() : 0u, have_info ? st.streams() : 0u, st.tick_budget_ms(), st.world_ms(),
+                st.fan_out_ms(), static_cast<unsigned long long>(st.late_ticks()));
   std::fputs(buf, stdout);
-  return errors.load() == 0 ? 0 : 1;
+  return errors == 0 ? 0 : 1;
 }
 
 }  // namespace
@@ -426,6 +440,9 @@ void add_online(CLI::App& app, Command& chosen) {
     add_ids(*cmd, o->ids, "watch only these characters");
     add_seconds(*cmd, o->seconds, "stop after S seconds (default: until Ctrl-C)");
     add_json(*cmd, o->json, "one JSON line per frame");
+    cmd->add_flag("--reconnect", o->reconnect,
+                  "when the stream ends for a retryable reason (server gone or restarting), reopen it\n"
+                  "with backoff and the same settings (default: exit with the stream's status)");
     add_server_flags(*cmd, o->server);
     cmd->callback([&chosen, o] { chosen = [o] { return watch(*o); }; });
   }

@@ -1,5 +1,5 @@
-// guff record: a Stream written to a recording file; guff replay: a recording read back (summary,
-// watch-shaped JSON lines, real-time pacing), every pose decoded. File format: client/recording.h,
+// guff record: a Stream (guff::client::Subscription) written to a recording file; guff replay: a recording read back
+// (summary, watch-shaped JSON lines, real-time pacing), every pose decoded. File format: client/recording.h,
 // docs/network.md ("Recordings").
 #include <grpcpp/grpcpp.h>
 #include <pthread.h>
@@ -20,6 +20,7 @@
 
 #include "commands.h"
 #include "guff/base/json.h"
+#include "guff/client/subscription.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "guff/wire/recording.h"
 #include "online_common.h"
@@ -91,8 +92,9 @@ int record(const RecordFlags& o) {
   const std::string& output = o.output;
   const bool json = o.json;
 
-  // SIGINT/SIGTERM are taken by a watcher thread (blocked here, before gRPC starts its threads, so
-  // every thread inherits the mask): the stream is cancelled and the file closed cleanly.
+  // SIGINT/SIGTERM are taken by this thread's sigtimedwait below (blocked here, before gRPC and the
+  // subscription start their threads, so every thread inherits the mask): the stream is cancelled
+  // and the file closed cleanly.
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGINT);
@@ -117,59 +119,49 @@ int record(const RecordFlags& o) {
     std::fprintf(stderr, "guff record: recording %s to %s until Ctrl-C (no --seconds or --frames)\n", server.c_str(),
                  output.c_str());
 
-  grpc::ClientContext ctx;
-  c.authorize(ctx);
-  if (seconds > 0)
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::duration_cast<std::chrono::milliseconds>(
-                                                            std::chrono::duration<double>(seconds + 30)));
   const auto start = Clock::now();
   const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  std::atomic<bool> done{false}, by_signal{false}, by_time{false};
-  std::thread watcher([&] {
-    const timespec poll{0, 50'000'000};
-    while (!done.load()) {
-      if (sigtimedwait(&stop_signals, nullptr, &poll) > 0) {
-        by_signal = true;
-        ctx.TryCancel();
-        return;
-      }
-      if (seconds > 0 && Clock::now() >= end) {
-        by_time = true;
-        ctx.TryCancel();
-        return;
-      }
-    }
-  });
+  std::atomic<bool> by_signal{false}, by_time{false}, by_frames{false}, write_failed{false};
   Progress progress("record", "frames", progress_wanted(stderr_is_tty(), json));
   progress.set_time_limit(seconds);
   progress.set_count_limit(static_cast<double>(max_frames));
-  auto stream = c.stub().Stream(&ctx);
-  stream->Write(report);
-  guff::v1::Frame f;
+  // One stream (no reconnect: a recording is one stream's frames), written on the subscription's
+  // thread as each frame arrives; these are read here once it has stopped.
+  client::SubscribeOptions so;
+  so.fps = fps;
+  so.format = format;
+  if (!o.ids.empty()) so.interest = client::Interest::only(o.ids);
+  so.reconnect = false;
   uint64_t first_tick = 0, last_tick = 0, drops = 0;
-  bool by_frames = false, write_failed = false;
-  while (stream->Read(&f)) {
-    const int64_t received = unix_ns_now();
-    if (by_signal.load() || by_time.load()) break;  // cancelled while this frame was in flight
-    if (!writer.write_frame(f, received)) {
+  auto sub = client::Subscription::start(c, so, [&](const guff::v1::Frame& f, const client::FrameMeta& m) {
+    if (by_signal.load() || by_frames.load() || write_failed.load()) return;  // stopping: this frame was in flight
+    if (seconds > 0 && Clock::now() >= end) {
+      by_time = true;
+      return;
+    }
+    if (!writer.write_frame(f, m.received_unix_ns)) {
       write_failed = true;
-      ctx.TryCancel();
-      break;
+      return;
     }
     if (writer.frames() == 1) first_tick = f.tick();
     last_tick = f.tick();
     drops = f.drops();
     progress.update(static_cast<double>(writer.frames()));
-    if (max_frames > 0 && writer.frames() >= max_frames) {
-      by_frames = true;
-      ctx.TryCancel();
+    if (max_frames > 0 && writer.frames() >= max_frames) by_frames = true;
+  });
+  if (!sub.ok()) return std::fprintf(stderr, "guff record: %s\n", sub.error().message.c_str()), 1;
+  // Until a bound, a signal, a failed write or the stream's own end.
+  const timespec poll{0, 50'000'000};
+  while (!by_frames.load() && !write_failed.load() && !by_time.load()) {
+    if (sigtimedwait(&stop_signals, nullptr, &poll) > 0) {
+      by_signal = true;
       break;
     }
+    if (seconds > 0 && Clock::now() >= end) by_time = true;
+    if ((*sub)->state() == client::SubscriptionState::kStopped) break;
   }
-  done = true;
-  ctx.TryCancel();
-  const grpc::Status status = stream->Finish();
-  watcher.join();
+  (*sub)->stop();
+  const grpc::Status status = (*sub)->last_status();
   progress.finish();
   // The mask stays: a signal arriving now is left pending instead of killing the process before the
   // file is closed and the summary printed (the process ends when this returns).
