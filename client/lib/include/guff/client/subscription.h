@@ -33,10 +33,11 @@
 // Allocation: after warm-up (frames of a steady size) the per-frame path of our code — the
 // statistics, the queue (a ring of Frames swapped, never copied), poll()/wait_for() swapping into
 // the caller's Frame, the callback's call — allocates nothing; the application's side of poll mode
-// allocates nothing at all. gRPC's Read does allocate by itself (measured with gRPC 1.51 and
-// protobuf 3.21: about 2 per Read in gRPC, plus one per character in the parse, whose generated
-// Clear() deletes each CharacterFrame's `position` sub-message). tests/client/subscription_test.cpp
-// measures both sides.
+// allocates nothing at all. gRPC's Read does allocate by itself (measured on the reading thread
+// with gRPC 1.51 and protobuf 3.21, a 12-character frame: ~15.6 mallocs per Read — one per
+// character in the parse, whose generated Clear() deletes each CharacterFrame's `position`
+// sub-message, ~2 operator news in grpc++ and ~1.5 C mallocs in gRPC core). The tests in
+// tests/client/subscription_test.cpp measure both sides (operator new only outside ASan).
 
 #include <grpcpp/grpcpp.h>
 
