@@ -16,6 +16,7 @@ option(GUFF_WERROR "Treat warnings as errors" OFF)
 option(GUFF_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(GUFF_BUILD_TESTS "Build the test suite" ON)
 option(GUFF_BUILD_BENCH "Build the benchmarks" ON)
+option(GUFF_BUILD_EXAMPLES "Build the SDK examples (examples/)" ON)
 option(GUFF_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 include(cmake/GuffOptions.cmake)
@@ -31,6 +32,9 @@ add_subdirectory(proto)
 add_subdirectory(core)
 add_subdirectory(client)
 add_subdirectory(server)
+if(GUFF_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
 # find_package(guff CONFIG) for projects outside the tree: the export set and package files.
 include(cmake/GuffPackage.cmake)
 

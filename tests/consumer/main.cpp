@@ -4,11 +4,17 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <type_traits>
 #include <vector>
 
 #include "guff/client/connection.h"
+#include "guff/client/interpolator.h"
+#include "guff/client/pose.h"
+#include "guff/client/subscription.h"
+#include "guff/client/types.h"
 #include "guff/config/character_type.h"
 #include "guff/sample/soldier.h"
 #include "guff/world/world.h"
@@ -98,6 +104,33 @@ void client() {
   const grpc::Status status = connection->stub().GetServerInfo(context.get(), request, &info);
   check(!status.ok(), "a call to a port nobody listens on fails");
   std::printf("client: GetServerInfo on %s -> status %d\n", options.address.c_str(), int(status.error_code()));
+}
+
+// README.md's SDK snippet ("Using Guff as a library"), line for line between the markers
+// (tests/client/readme_snippet_test.cpp), so the README cannot drift from the installed headers. Compiled, not run (it
+// needs a guffd).
+int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+[[maybe_unused]] void readme_snippet(uint32_t id, std::vector<guff::Transform>& model) {
+  // README snippet begins
+  namespace gc = guff::client;
+  auto conn = gc::Connection::open(gc::ConnectOptions{}).value();  // 127.0.0.1:7777 unless set
+  guff::v1::ListTypesReply reply;
+  conn.stub().ListTypes(conn.context().get(), {}, &reply);
+  auto types = std::make_shared<const gc::TypeTable>(gc::TypeTable::build(reply).value());
+  gc::Interpolator poses(types);  // a small ring per character, the server clock
+  auto on_frame = [&](const guff::v1::Frame& f, const gc::FrameMeta& m) { poses.push(f, m.received_steady_ns); };
+  gc::SubscribeOptions options;
+  options.fps = 60, options.format = guff::v1::POSE_JOINTS_QUANTIZED;
+  auto sub = gc::Subscription::start(conn, options, on_frame).value();
+  // each render frame:
+  gc::CharacterPose pose;
+  if (poses.sample(id, steady_now_ns(), pose))                  // slerped between frames, <= 1 frame extrapolated
+    gc::local_to_model(pose.type->parents, pose.local, model);  // then the skinning palette
+  // README snippet ends
+  sub->stop();
 }
 
 }  // namespace
