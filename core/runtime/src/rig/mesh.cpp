@@ -28,6 +28,7 @@ Result<std::shared_ptr<const Mesh>> Mesh::build(const md5::MeshFile& file, const
     const std::string where = "mesh " + std::to_string(p);
     MeshSection section;
     section.shader = part.shader;
+    section.name = part.name;
     section.first_vertex = static_cast<int>(m->uvs_.size());
     section.num_vertices = static_cast<int>(part.vertices.size());
     section.first_triangle = static_cast<int>(m->triangles_.size());

@@ -20,6 +20,7 @@ class Skeleton;
 
 struct MeshSection {  // one "mesh { }" block of the md5mesh
   std::string shader;
+  std::string name;  // the block's optional "name" line; empty when absent
   int first_vertex = 0;
   int num_vertices = 0;
   int first_triangle = 0;
