@@ -191,6 +191,12 @@ Result<int> GuffServer::start() {
   if (auto checked = check_options(o); !checked.ok()) return checked.error();
   auto built = m.build_world();
   if (!built.ok()) return built.error();
+  for (uint32_t i = 0; i < static_cast<uint32_t>(m.types.list_types().types_size()); ++i) {
+    const auto& name = m.types.list_types().types(static_cast<int>(i)).name();
+    m.log.write(LogCategory::kServer, spdlog::level::info,
+                "type {}: assets {} bytes, conversion error {:.3g}, built and measured in {:.1f} ms", name,
+                m.types.assets_bytes(i), m.types.assets(name)->max_conversion_error(), m.types.assets_build_ms(i));
+  }
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!o.tls_cert.empty() || !o.tls_key.empty()) {

@@ -52,9 +52,13 @@ void set_vec(guff::v1::Vec3* out, const Vec3& v) {
   out->set_z(v.z);
 }
 
+grpc::Status check_type_name(const std::string& type) {
+  if (!valid_name(type)) return invalid("type must be 1.." + std::to_string(limits::kMaxNameLength) + " characters");
+  return grpc::Status::OK;
+}
+
 grpc::Status check_spawn(const guff::v1::SpawnRequest& req) {
-  if (!valid_name(req.type()))
-    return invalid("type must be 1.." + std::to_string(limits::kMaxNameLength) + " characters");
+  if (grpc::Status s = check_type_name(req.type()); !s.ok()) return s;
   if (req.state().size() > limits::kMaxNameLength) return invalid("state name too long");
   if (!valid_vec(req.position())) return invalid(kPositionMessage);
   if (!std::isfinite(req.heading()) || std::fabs(req.heading()) > limits::kMaxHeading)

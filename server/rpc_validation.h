@@ -23,6 +23,8 @@ bool valid_vec(const guff::v1::Vec3& v);
 Vec3 to_vec(const guff::v1::Vec3& v);
 void set_vec(guff::v1::Vec3* out, const Vec3& v);
 
+// A type name as requests give it (Spawn, GetTypeAssets): 1..kMaxNameLength bytes.
+grpc::Status check_type_name(const std::string& type);
 // A Spawn's own values: type and state names, position, heading.
 grpc::Status check_spawn(const guff::v1::SpawnRequest& req);
 // A Command's own values (names, hits, positions, rays); the command must be set.

@@ -5,6 +5,7 @@
 #include <optional>
 #include <string>
 
+#include "guff/base/suggest.h"
 #include "rpc_validation.h"
 #include "server_limits.h"
 
@@ -91,6 +92,35 @@ grpc::ServerUnaryReactor* Service::ListTypes(grpc::CallbackServerContext* ctx, c
   grpc::Status auth = p_.auth.check(ctx, "ListTypes", &caller);
   if (auth.ok()) *reply = p_.types.list_types();
   reactor->Finish(auth);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* Service::GetTypeAssets(grpc::CallbackServerContext* ctx,
+                                                 const guff::v1::GetTypeAssetsRequest* req,
+                                                 guff::v1::TypeAssets* reply) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  grpc::Status status = p_.auth.check(ctx, "GetTypeAssets", &caller);
+  if (!status.ok()) {  // logged by the authenticator
+    reactor->Finish(status);
+    return reactor;
+  }
+  status = check_type_name(req->type());
+  const guff::v1::TypeAssets* assets = status.ok() ? p_.types.assets(req->type()) : nullptr;
+  if (status.ok() && assets == nullptr)
+    status = grpc::Status(grpc::StatusCode::NOT_FOUND,
+                          "no character type '" + req->type() + "'" + did_you_mean(req->type(), p_.types.names()));
+  if (assets != nullptr) {
+    if (req->has_if_hash() && req->if_hash() == assets->content_hash()) {
+      // The client's copy is current: the hash and nothing else.
+      reply->set_type(assets->type());
+      reply->set_content_hash(assets->content_hash());
+      reply->set_unchanged(true);
+    } else {
+      *reply = *assets;
+    }
+  }
+  finish(reactor, "GetTypeAssets", ctx->peer(), status);
   return reactor;
 }
 

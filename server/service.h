@@ -2,7 +2,7 @@
 // The gRPC callback service (proto/guff/v1/guff.proto). Reactions run on gRPC's threads and never
 // touch the World: they authenticate and check the request's own values there, then post the rest
 // to the io thread (which owns the World, the ownership table and the stream list) and finish
-// the call from there. GetServerInfo and ListTypes answer from immutable or atomic state at once.
+// the call from there. GetServerInfo, ListTypes and GetTypeAssets answer from immutable or atomic state at once.
 // Every refusal after authentication is logged (method, status), rate-limited (log.h).
 
 #include <atomic>
@@ -51,6 +51,8 @@ class Service final : public guff::v1::Guff::CallbackService {
                                           guff::v1::ServerInfo* reply) override;
   grpc::ServerUnaryReactor* ListTypes(grpc::CallbackServerContext* ctx, const guff::v1::ListTypesRequest*,
                                       guff::v1::ListTypesReply* reply) override;
+  grpc::ServerUnaryReactor* GetTypeAssets(grpc::CallbackServerContext* ctx, const guff::v1::GetTypeAssetsRequest* req,
+                                          guff::v1::TypeAssets* reply) override;
   grpc::ServerUnaryReactor* Spawn(grpc::CallbackServerContext* ctx, const guff::v1::SpawnRequest* req,
                                   guff::v1::SpawnReply* reply) override;
   grpc::ServerUnaryReactor* Despawn(grpc::CallbackServerContext* ctx, const guff::v1::DespawnRequest* req,

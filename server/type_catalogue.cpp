@@ -1,9 +1,12 @@
 #include "type_catalogue.h"
 
+#include <chrono>
+
 #include "guff/config/character_type.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
 #include "guff/sample/soldier.h"
+#include "type_assets.h"
 
 namespace guff::server {
 
@@ -26,6 +29,8 @@ void TypeCatalogue::describe(const world::World& world) {
   reply_.Clear();
   index_.clear();
   bind_local_.clear();
+  assets_.clear();
+  assets_ms_.clear();
   for (const auto& type : world.types()) {
     const uint32_t index = static_cast<uint32_t>(reply_.types_size());
     index_[type.get()] = index;
@@ -46,7 +51,22 @@ void TypeCatalogue::describe(const world::World& world) {
     for (const playback::Sequence& s : type->sequences()) info->add_sequences(s.name());
     for (const std::string& e : type->fsm().events()) info->add_events(e);
     info->set_num_vertices(type->mesh() ? static_cast<uint32_t>(type->mesh()->num_vertices()) : 0u);
+    const auto t0 = std::chrono::steady_clock::now();
+    assets_.push_back(build_type_assets(*type));
+    assets_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   }
+}
+
+const guff::v1::TypeAssets* TypeCatalogue::assets(std::string_view name) const {
+  for (const guff::v1::TypeAssets& a : assets_)
+    if (a.type() == name) return &a;
+  return nullptr;
+}
+
+std::vector<std::string_view> TypeCatalogue::names() const {
+  std::vector<std::string_view> out;
+  for (const guff::v1::CharacterTypeInfo& t : reply_.types()) out.push_back(t.name());
+  return out;
 }
 
 }  // namespace guff::server

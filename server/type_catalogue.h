@@ -2,12 +2,13 @@
 // The character types guffd serves: the built-in soldier (config::sample_character_type) and
 // the --types files (config::load_character_type), registered in the World, and what clients
 // learn of them (ListTypes: names, skeletons, bind poses, states, sequences; frames name a type
-// by its index here).
+// by its index here; GetTypeAssets: each type's geometry and linear-blend skin, type_assets.h).
 //
 // Built once at start on the io thread; immutable afterwards, so readable from any thread.
 
 #include <span>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -23,7 +24,8 @@ class TypeCatalogue {
   // Registers the soldier, then each file's type, in `world`; fails on the first file that does
   // not load or whose name is taken (the error names the file).
   Result<bool> load(world::World& world, const std::vector<std::string>& type_files);
-  // Describes every type registered in `world` (after load; also usable alone, e.g. in tests).
+  // Describes every type registered in `world` (after load; also usable alone, e.g. in tests),
+  // building each one's assets (the costly part; assets_build_ms says how long each took).
   void describe(const world::World& world);
 
   const guff::v1::ListTypesReply& list_types() const { return reply_; }
@@ -31,11 +33,20 @@ class TypeCatalogue {
   uint32_t index_of(const world::CharacterType* type) const { return index_.at(type); }
   // The bind pose of the type at `index` (the quantized joint codec's reference).
   std::span<const Transform> bind_local(uint32_t index) const { return bind_local_[index]; }
+  // GetTypeAssets's reply for the type called `name`, or null.
+  const guff::v1::TypeAssets* assets(std::string_view name) const;
+  // The type names, in ListTypes order (for did-you-mean hints).
+  std::vector<std::string_view> names() const;
+  // Per type (ListTypes order): the serialized size of its assets and how long building them took.
+  size_t assets_bytes(uint32_t index) const { return assets_[index].ByteSizeLong(); }
+  double assets_build_ms(uint32_t index) const { return assets_ms_[index]; }
 
  private:
   guff::v1::ListTypesReply reply_;
   std::unordered_map<const world::CharacterType*, uint32_t> index_;
   std::vector<std::vector<Transform>> bind_local_;
+  std::vector<guff::v1::TypeAssets> assets_;  // ListTypes order
+  std::vector<double> assets_ms_;
 };
 
 }  // namespace guff::server

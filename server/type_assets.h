@@ -1,0 +1,26 @@
+#pragma once
+// GetTypeAssets's reply for one character type: its mesh sections' bind-pose geometry and the
+// skin converted to linear-blend form (guff/rig/linear_skin.h), packed little-endian, with the
+// conversion's measured error and the content hash (docs/wire-format.md "Type assets").
+//
+// Built once per type at start (TypeCatalogue), on the io thread; the messages are immutable
+// afterwards. Pure functions otherwise: callable from any thread.
+
+#include <cstdint>
+#include <string>
+
+#include "guff/v1/guff.pb.h"
+#include "guff/world/character_type.h"
+
+namespace guff::server {
+
+// The assets of `type`: content_hash set, unchanged false. A type without a mesh has no sections
+// (error 0, "no mesh"). Measures the conversion error over the bind pose and every keyframe of
+// every distinct clip of the type's sequences (the costly part: ~40 ms for the soldier).
+guff::v1::TypeAssets build_type_assets(const world::CharacterType& type);
+
+// FNV-1a 64 of the reply's canonical bytes (every field but content_hash and unchanged, in the
+// order docs/wire-format.md gives). Clients recompute it to check what they received.
+uint64_t type_assets_hash(const guff::v1::TypeAssets& assets);
+
+}  // namespace guff::server
