@@ -4,6 +4,7 @@
 // malformed replies, and the point of it all: the assets skinned with the streamed model joints
 // give the streamed vertices (POSE_VERTICES_F32, POSE_VERTICES_Q16) within max_conversion_error.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -112,12 +113,19 @@ TEST(TypeAssets, SoldierReplyCountsLengthsAndBytesMatchALocalConversion) {
   for (size_t j = 0; j < skin->inverse_bind.size(); ++j)
     EXPECT_EQ(std::memcmp(assets->inverse_bind[j].m, skin->inverse_bind[j].m, sizeof(float) * 12), 0) << j;
 
+  // What the hash costs (information for the documentation, not asserted: wall clock).
+  const auto t0 = std::chrono::steady_clock::now();
+  uint64_t sink = 0;
+  for (int i = 0; i < 20; ++i) sink ^= client::type_assets_hash(reply);
+  const double hash_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / 20;
+  EXPECT_EQ(sink, 0u);  // an even number of equal hashes
+
   const size_t bytes = reply.ByteSizeLong();
   std::printf(
       "[ GetTypeAssets soldier: %zu bytes (%d sections, %u vertices, %u triangles, %u joints); "
-      "max_conversion_error %.3g over %s ]\n",
+      "max_conversion_error %.3g over %s; content_hash %016llx, %.2f ms to hash ]\n",
       bytes, reply.sections_size(), vertices, triangles, reply.num_joints(), double(reply.max_conversion_error()),
-      reply.error_measured_over().c_str());
+      reply.error_measured_over().c_str(), static_cast<unsigned long long>(reply.content_hash()), hash_ms);
   RecordProperty("soldier_type_assets_bytes", static_cast<int>(bytes));
 }
 
