@@ -12,10 +12,13 @@
 
 #include "guff/client/assets.h"
 #include "guff/config/character_type.h"
+#include "guff/jobs/jobs.h"
+#include "guff/rig/clip.h"
 #include "guff/rig/linear_skin.h"
 #include "guff/sample/soldier.h"
 #include "guff/wire/pose_codec.h"
 #include "net/net_support.h"
+#include "support/alloc_counter.h"
 #include "type_assets.h"
 
 namespace guff::test {
@@ -244,6 +247,47 @@ TEST(TypeAssets, ClientRejectsMalformedReplies) {
   EXPECT_TRUE(rejected([](A& a) { a.set_error_measured_over("x"); }, "content_hash"));
   EXPECT_TRUE(rejected([](A& a) { a.set_unchanged(true); }, "unchanged"));
   EXPECT_TRUE(rejected([](A& a) { a.clear_type(); }, "no type name"));
+}
+
+// skin_vertices: the runtime's LBS (LinearSkinJob) to float rounding, without allocating, and
+// nothing written when the spans are short.
+TEST(TypeAssets, SkinVerticesMatchesTheRuntimeAndAllocatesNothing) {
+  auto assets = client::decode_type_assets(server::build_type_assets(*soldier_type()));
+  ASSERT_TRUE(assets.ok()) << assets.error().to_string();
+  const auto type = soldier_type();
+  auto skin = make_linear_skin(*type->mesh(), type->skeleton());
+  ASSERT_TRUE(skin.ok());
+  // A posed skeleton: the walk's keyframe 5.
+  const Clip& walk = type->sequences()[size_t(type->find_sequence("walk"))].clip();
+  std::vector<Transform> model(size_t(type->num_joints()));
+  LocalToModelJob l2m;
+  l2m.skeleton = &type->skeleton();
+  l2m.local = walk.keyframe(5);
+  l2m.model = model;
+  ASSERT_TRUE(l2m.run());
+  std::vector<Vec3> got(size_t(assets->num_vertices), Vec3(-1.0f)), want(got.size());
+  std::vector<Mat3x4> palette(model.size());
+  LinearSkinJob job;
+  job.skin = &*skin;
+  job.model = model;
+  job.palette = palette;
+  job.positions = want;
+  ASSERT_TRUE(job.run());
+  {
+    AllocationCounter counter;
+    ASSERT_TRUE(client::skin_vertices(*assets, model, got));
+    EXPECT_EQ(counter.count(), 0u);
+  }
+  for (size_t v = 0; v < got.size(); ++v) ASSERT_LE(glm::length(got[v] - want[v]), 1e-4f) << v;
+  EXPECT_NE(got, skin->positions);  // posed, not the bind pose
+  std::vector<Vec3> untouched(got.size(), Vec3(7.0f));
+  EXPECT_FALSE(client::skin_vertices(*assets, std::span<const Transform>(model).first(10), untouched));
+  EXPECT_FALSE(client::skin_vertices(*assets, model, std::span<Vec3>(untouched).first(untouched.size() - 1)));
+  for (const Vec3& p : untouched) ASSERT_EQ(p, Vec3(7.0f));
+  AllocationCounter control;
+  std::vector<int> v(10);
+  asm volatile("" : : "g"(v.data()) : "memory");
+  EXPECT_GE(control.count(), 1u);
 }
 
 // ---- the vertex streams ---------------------------------------------------------------------
