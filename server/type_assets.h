@@ -16,7 +16,7 @@ namespace guff::server {
 
 // The assets of `type`: content_hash set, unchanged false. A type without a mesh has no sections
 // (error 0, "no mesh"). Measures the conversion error over the bind pose and every keyframe of
-// every distinct clip of the type's sequences (the costly part: ~40 ms for the soldier).
+// every distinct clip of the type's sequences (the costly part: 22-35 ms measured for the soldier).
 guff::v1::TypeAssets build_type_assets(const world::CharacterType& type);
 
 // FNV-1a 64 of the reply's canonical bytes (every field but content_hash and unchanged, in the
