@@ -33,9 +33,32 @@ void StreamReactor::refresh(StreamSettings& out) {
 FrameBuffer* StreamReactor::frame_for() {
   std::lock_guard lock(mu_);
   if (done_ || finishing_) return nullptr;
+  // The first free buffer in array order: a stream of large frames, which never queues more than
+  // one, keeps reusing (and holding the capacity of) the first three only.
   for (FrameBuffer& f : frames_)
-    if (&f != in_flight_ && &f != pending_) return &f;
-  return nullptr;  // unreachable: three buffers, at most two taken
+    if (&f != in_flight_ && !is_pending_locked(&f)) return &f;
+  return nullptr;  // unreachable: one in flight and kMaxPendingFrames pending leave one free
+}
+
+bool StreamReactor::is_pending_locked(const FrameBuffer* buffer) const {
+  for (size_t i = 0; i < pending_count_; ++i)
+    if (pending_[i] == buffer) return true;
+  return false;
+}
+
+void StreamReactor::drop_oldest_pending_locked() {
+  pending_bytes_ -= pending_size_[0];
+  for (size_t i = 1; i < pending_count_; ++i) {
+    pending_[i - 1] = pending_[i];
+    pending_size_[i - 1] = pending_size_[i];
+  }
+  pending_[--pending_count_] = nullptr;
+}
+
+void StreamReactor::clear_pending_locked() {
+  pending_.fill(nullptr);
+  pending_count_ = 0;
+  pending_bytes_ = 0;
 }
 
 void StreamReactor::frame_ready(FrameBuffer* frame) {
@@ -43,10 +66,16 @@ void StreamReactor::frame_ready(FrameBuffer* frame) {
   if (done_ || finishing_) return;
   if (in_flight_ == nullptr) {
     start_write_locked(frame);
-  } else {
-    if (pending_ != nullptr) drops_.fetch_add(1, std::memory_order_relaxed);
-    pending_ = frame;
+    return;
   }
+  const size_t bytes = frame->frame.ByteSizeLong();
+  while (pending_count_ > 0 && (pending_count_ == kMaxPendingFrames || pending_bytes_ + bytes > kMaxPendingBytes)) {
+    drop_oldest_pending_locked();
+    drops_.fetch_add(1, std::memory_order_relaxed);
+  }
+  pending_[pending_count_] = frame;
+  pending_size_[pending_count_++] = bytes;
+  pending_bytes_ += bytes;
 }
 
 void StreamReactor::start_write_locked(FrameBuffer* buffer) {
@@ -82,7 +111,7 @@ void StreamReactor::OnWriteDone(bool ok) {
   std::lock_guard lock(mu_);
   in_flight_ = nullptr;
   if (!ok) {  // the client went away or the server is cancelling the call
-    pending_ = nullptr;
+    clear_pending_locked();
     if (!finishing_) {
       finishing_ = true;
       final_status_ = grpc::Status::CANCELLED;
@@ -94,14 +123,18 @@ void StreamReactor::OnWriteDone(bool ok) {
     start_finish_locked();
     return;
   }
-  if (pending_ != nullptr) start_write_locked(std::exchange(pending_, nullptr));
+  if (pending_count_ > 0) {
+    FrameBuffer* next = pending_[0];
+    drop_oldest_pending_locked();  // taken off the queue, not lost
+    start_write_locked(next);
+  }
 }
 
 void StreamReactor::finish_locked(grpc::Status status) {
   if (finishing_ || done_) return;
   finishing_ = true;
   final_status_ = std::move(status);
-  pending_ = nullptr;
+  clear_pending_locked();
   if (in_flight_ == nullptr) start_finish_locked();
 }
 
@@ -117,7 +150,8 @@ void StreamReactor::OnDone() {
   {
     std::lock_guard lock(mu_);
     done_ = true;
-    in_flight_ = pending_ = nullptr;
+    in_flight_ = nullptr;
+    clear_pending_locked();
     status = final_status_;
     written = written_;
   }

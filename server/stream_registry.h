@@ -1,7 +1,11 @@
 #pragma once
 // The live Stream calls: admission (max_streams), each stream's settings (its checked reports),
-// its frames (one write in flight and one latest-wins pending frame, so a slow client holds at
-// most three frames: in flight, pending, being built) and drop counts.
+// its frames (one write in flight and a short queue of pending frames: at most kMaxPendingFrames,
+// and beyond the first at most kMaxPendingBytes in all; when full the oldest pending frame is
+// dropped and counted, so the newest always goes out next) and drop counts. The queue rides out a
+// write that completes late (gRPC's threads starved for a few frame intervals on a loaded machine)
+// without a drop; a reader that stays slow loses frames, and a stream of large frames (skinned
+// vertices) still holds at most three: in flight, one pending, one being built.
 //
 // Threads: a StreamReactor's gRPC callbacks run on gRPC's threads and share its state with the
 // io thread under the reactor's mutex. The registry's list is the io thread's: add/remove are
@@ -32,6 +36,9 @@ class StreamRegistry;
 // registry holds another reference, so the io thread never touches a deleted reactor.
 class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame> {
  public:
+  static constexpr size_t kMaxPendingFrames = 3;
+  static constexpr size_t kMaxPendingBytes = 256 * 1024;
+
   StreamReactor(StreamRegistry* registry, uint64_t number, Caller caller, std::string peer);
 
   void begin(std::shared_ptr<StreamReactor> self);
@@ -44,8 +51,8 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
   uint64_t drops() const { return drops_.load(std::memory_order_relaxed); }
 
   // Pool thread (FrameSink, one call each per publish): a frame buffer that is neither in flight
-  // nor pending (null when the stream is ending); the filled frame, written now or made the
-  // pending one (latest wins: a frame still pending is dropped and counted).
+  // nor pending (null when the stream is ending); the filled frame, written now or queued (a full
+  // queue drops its oldest frame and counts it).
   FrameBuffer* frame_for();
   void frame_ready(FrameBuffer* buffer);
 
@@ -58,6 +65,9 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
   void finish_locked(grpc::Status status);
   void start_finish_locked();
   void start_write_locked(FrameBuffer* buffer);
+  bool is_pending_locked(const FrameBuffer* buffer) const;
+  void drop_oldest_pending_locked();
+  void clear_pending_locked();
 
   StreamRegistry* registry_;
   const uint64_t number_;  // for the log
@@ -69,9 +79,12 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
   std::mutex mu_;
   StreamSettings settings_;
   uint64_t settings_version_ = 0, refreshed_version_ = 0;
-  std::array<FrameBuffer, 3> frames_;  // reused; alive until OnDone, as gRPC requires
+  std::array<FrameBuffer, kMaxPendingFrames + 2> frames_;  // reused; alive until OnDone, as gRPC requires
   FrameBuffer* in_flight_ = nullptr;
-  FrameBuffer* pending_ = nullptr;
+  std::array<FrameBuffer*, kMaxPendingFrames> pending_{};  // oldest first
+  std::array<size_t, kMaxPendingFrames> pending_size_{};   // their ByteSizeLong()
+  size_t pending_count_ = 0;
+  size_t pending_bytes_ = 0;
   bool finishing_ = false;
   bool finish_started_ = false;
   bool done_ = false;
