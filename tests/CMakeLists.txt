@@ -70,18 +70,19 @@ else()
   set_tests_properties(JsWire.GoldenVectors PROPERTIES SKIP_RETURN_CODE 77)
 endif()
 
-# The viewer (client/web, docs/viewer.md): its protobuf field table against guff.proto (plain
-# node), and the page in Debian's headless Chromium (puppeteer-core from the build's npm ci)
+# The viewer (client/web, docs/viewer.md): its protobuf field table against guff.proto and its
+# joint math against matrix products (plain node), and the page in Debian's headless Chromium (puppeteer-core from the build's npm ci)
 # against the real guffd. The browser test exits 77, a skip, when Chromium, the npm modules or
 # the bundle are missing, saying which. GUFF_VIEWER_FIGURES=DIR rewrites the README's pictures.
 if(GUFF_NODE)
   add_test(NAME JsViewer.ProtoSchema COMMAND ${GUFF_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/js/proto_schema_test.mjs)
+  add_test(NAME JsViewer.Math COMMAND ${GUFF_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/js/viewer_math_test.mjs)
   add_test(NAME JsViewer.Browser
            COMMAND ${GUFF_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/js/viewer_test.mjs --bin ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}
                    --node-modules ${GUFF_WEB_NODE_DIR}/node_modules)
   set_tests_properties(JsViewer.Browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS browser)
 else()
-  foreach(t JsViewer.ProtoSchema JsViewer.Browser)
+  foreach(t JsViewer.ProtoSchema JsViewer.Math JsViewer.Browser)
     add_test(NAME ${t} COMMAND sh -c "echo '${t} skipped: node not found (tools/install-deps.sh installs nodejs)'; exit 77")
     set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77)
   endforeach()

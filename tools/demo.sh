@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The demo of the README: installs what the build needs, builds the release preset, starts
-# `guffd --demo` (a dozen sample soldiers and a wandering enemy that shoots) on loopback, and shows
-# them live with `guff watch` until Ctrl-C (or for DEMO_SECONDS seconds). guffd stops with it.
+# `guffd --demo` (a dozen sample soldiers and a wandering enemy that shoots) on loopback with the
+# browser viewer (at the gRPC port + 1), prints the viewer's URL and shows them live with
+# `guff watch` until Ctrl-C (or for DEMO_SECONDS seconds). guffd stops with it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash tools/install-deps.sh
@@ -20,6 +21,10 @@ for _ in $(seq 1 300); do
 done
 grep -q "listening on" "$log" || { cat "$log"; echo "guffd did not start in 30 s" >&2; exit 1; }
 cat "$log"
+viewer=$(sed -n 's/^viewer at //p' "$log" | head -1)
+if [ -n "$viewer" ]; then
+  echo "== open the viewer in a browser: $viewer  (the same soldiers, drawn; the text view follows)"
+fi
 watch_args=(--server "$listen")
 [ -n "${DEMO_SECONDS:-}" ] && watch_args+=(--seconds "$DEMO_SECONDS")
 "$bin/guff" watch "${watch_args[@]}"

@@ -226,8 +226,12 @@ try {
     await page.select('#fps', '30');
   }
 
-  // The skinned-vertex formats draw too.
-  for (const [format, kinds] of [['4', ['points', 'vertices-mesh']], ['5', ['points', 'vertices-mesh']], ['3', ['lines', 'skinned']]]) {
+  // GPU skinning from the quantized joints with GetTypeAssets' geometry; the skinned-vertex formats
+  // (the server's own skinning) on the same triangles; back to joints.
+  check((await page.evaluate(() => window.guffViewer.geometry())).every(Boolean), 'every type has its GetTypeAssets geometry');
+  check((await page.evaluate(() => window.guffViewer.characters())).every((c) => c.drawn === 'skinned'),
+        'quantized joints are drawn GPU-skinned');
+  for (const [format, kinds] of [['4', ['vertices-mesh']], ['5', ['vertices-mesh']], ['1', ['skinned']], ['3', ['skinned']]]) {
     await page.select('#format', format);
     const ok = await until(page, (k) => window.guffViewer.characters().every((c) => k.includes(c.drawn)), kinds, `format ${format}`);
     const [bg, fg, now] = await page.evaluate(() => [window.guffViewer.fit(), window.guffViewer.capture({ hideCharacters: true }),
@@ -275,6 +279,8 @@ try {
     const s = await page2.evaluate(() => window.guffViewer.stats());
     const n = (await page2.evaluate(() => window.guffViewer.characters())).length;
     check(n === 12, `the demo's 12 soldiers (${n})`);
+    check((await page2.evaluate(() => window.guffViewer.entities())).length === 1, 'the demo\'s enemy is drawn');
+    check(await until(page2, () => window.guffViewer.shotsDrawn > 0, null, 'a shot is drawn', 90), 'the enemy\'s shots are drawn');
     console.log(`demo, 12 soldiers, quantized joints at 30 fps: ${s.kibPerSecond.toFixed(1)} KiB/s ` +
                 `(${(s.bytesPerSecond / 30 / 12).toFixed(0)} bytes per soldier per frame), draw ${s.renderMs.toFixed(2)} ms, ` +
                 `decode ${s.decodeMs.toFixed(2)} ms`);

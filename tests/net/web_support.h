@@ -69,9 +69,11 @@ inline HttpReply http_request(int port, const std::string& target, web_net::http
   }
   http::write(socket, req, ec);
   beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  http::read(socket, buffer, res, ec);
+  http::response_parser<http::string_body> parser;
+  parser.skip(verb == http::verb::head);  // a HEAD reply has a Content-Length and no body
+  http::read(socket, buffer, parser, ec);
   if (ec) return out;
+  const auto& res = parser.get();
   out.status = static_cast<int>(res.result_int());
   out.body = res.body();
   out.content_type = std::string(res[http::field::content_type]);

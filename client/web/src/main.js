@@ -26,6 +26,7 @@ const app = {
   serverInfo: null,
   snapshotTimer: 0,
   shotsSeen: new Set(),
+  shotsDrawn: 0,
   errorShown: false,
 };
 
@@ -148,7 +149,9 @@ async function pollSnapshot() {
       if (s.tick + 120 < snap.tick) continue; // too old to draw
       const target = app.views.get(s.hit);
       const to = target ? target.position.clone().setZ(target.position.z + 45) : null;
-      if (to) app.scene.addShot({ x: s.origin.x, y: s.origin.y, z: s.origin.z }, to);
+      if (!to) continue;
+      app.scene.addShot({ x: s.origin.x, y: s.origin.y, z: s.origin.z }, to);
+      ++app.shotsDrawn;
     }
     if (app.shotsSeen.size > 4096) app.shotsSeen.clear();
   } catch (e) {
@@ -261,4 +264,9 @@ window.guffViewer = {
   capture: (options) => app.scene.capture(options),
   fit: () => app.scene.fit([...app.views.values()], true),
   selected: () => app.selected,
+  entities: () => [...app.scene.entities.values()].map((m) => ({ name: m.name, x: m.position.x, y: m.position.y })),
+  get shotsDrawn() {
+    return app.shotsDrawn;
+  },
+  geometry: () => app.types.map((t) => Boolean(t.assets)),
 };
