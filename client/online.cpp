@@ -152,6 +152,7 @@ struct WatchFlags {
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
   std::vector<uint32_t> ids;
   bool json = false, reconnect = false;
+  std::string note;  // a line under the live view's header (tools/demo.sh: the viewer's URL)
 };
 
 client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
@@ -207,6 +208,7 @@ int watch(const WatchFlags& o) {
                   st.bytes_per_second / 1024.0, lat,
                   static_cast<unsigned long long>(std::max<uint64_t>(st.server_drops, f.drops())));
       if (st.reconnects > 0) std::printf("  reconnects %llu", static_cast<unsigned long long>(st.reconnects));
+      if (!o.note.empty()) std::printf("\n%s", o.note.c_str());
       std::printf("\n\n  %5s %-8s %-12s %8s %22s\n", "id", "state", "sequence", "frame", "position");
       for (const auto& ch : f.characters()) {
         static const guff::v1::CharacterTypeInfo kUnknown;  // an index a fresh ListTypes did not cover
@@ -443,6 +445,8 @@ void add_online(CLI::App& app, Command& chosen) {
     cmd->add_flag("--reconnect", o->reconnect,
                   "when the stream ends for a retryable reason (server gone or restarting), reopen it\n"
                   "with backoff and the same settings (default: exit with the stream's status)");
+    cmd->add_option("--note", o->note, "a line to show under the live view's header (not with --json)")
+        ->type_name("TEXT");
     add_server_flags(*cmd, o->server);
     cmd->callback([&chosen, o] { chosen = [o] { return watch(*o); }; });
   }

@@ -22,9 +22,10 @@ done
 grep -q "listening on" "$log" || { cat "$log"; echo "guffd did not start in 30 s" >&2; exit 1; }
 cat "$log"
 viewer=$(sed -n 's/^viewer at //p' "$log" | head -1)
-if [ -n "$viewer" ]; then
-  echo "== open the viewer in a browser: $viewer  (the same soldiers, drawn; the text view follows)"
-fi
 watch_args=(--server "$listen")
+if [ -n "$viewer" ]; then
+  echo "== open the viewer in a browser: $viewer"
+  watch_args+=(--note "viewer: $viewer  (open it in a browser: the same soldiers, drawn)")
+fi
 [ -n "${DEMO_SECONDS:-}" ] && watch_args+=(--seconds "$DEMO_SECONDS")
 "$bin/guff" watch "${watch_args[@]}"

@@ -98,6 +98,10 @@ TEST(E2eCli, SpawnEventWatchSnapshotLoad) {
     EXPECT_TRUE(on_frame_grid(marks, 2)) << out;
   }
   EXPECT_NE(out.find("\"id\": 13"), std::string::npos) << out;
+  // The live view shows a --note under its header (tools/demo.sh: the viewer's URL).
+  ASSERT_EQ(run_command(guff + "watch --fps 30 --seconds 1 --note 'viewer: http://x/'" + at, &out, &err), 0) << err;
+  EXPECT_NE(out.find(" drops "), std::string::npos) << out;
+  EXPECT_NE(out.find("\nviewer: http://x/\n\n"), std::string::npos) << out;
   ASSERT_EQ(run_command(guff + "snapshot --json" + at, &out, &err), 0) << err;
   EXPECT_NE(out.find("\"id\": 13"), std::string::npos);
   ASSERT_EQ(run_command(guff + "load --json --clients 2 --characters 4 --fps 30 --seconds 1" + at, &out, &err), 0)
