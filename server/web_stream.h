@@ -5,10 +5,10 @@
 // the browser's token as their 'authorization: Bearer' metadata. So a browser gets exactly what
 // a gRPC client gets: the same Authenticator, request checks and status codes (rpc_validation.h,
 // service.cpp), and its stream is one more stream of the StreamRegistry, counted in max_streams,
-// fed by the one Publisher with its latest-wins frame slots. Nothing is encoded a second time:
+// fed by the one Publisher through the registry's bounded frame queue. Nothing is encoded a second time:
 // the Frame bytes the service serialised are written to the WebSocket as they are.
 //
-// Memory per browser is bounded: the registry's three frames; here at most one frame being
+// Memory per browser is bounded: the registry's per-stream queue (stream_registry.h); here at most one frame being
 // written to the socket (the peer asks the stream for the next frame only when the socket has
 // taken the last one, so a slow browser makes frames drop at the registry, counted in
 // Frame.drops, exactly like a slow gRPC reader); at most kMaxCallsInFlight unary calls and
