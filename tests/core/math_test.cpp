@@ -20,8 +20,12 @@ TEST(MathQuat, Md5RecoveryTakesNegativeWAndAbsoluteValue) {
   const Quat over = quat_from_md5(Vec3(0.6f, 0.6f, 0.5291f));
   EXPECT_FALSE(std::isnan(over.w));
   EXPECT_LE(over.w, 0.0f);
-  const float t = 1.0f - (0.36f + 0.36f + 0.5291f * 0.5291f);
-  EXPECT_NEAR(over.w, -std::sqrt(std::fabs(t)), 1e-6f);
+  // The rule on the stored floats, exactly (in double): w is that to float rounding. (This compared
+  // with a float evaluation of the rule within 1e-6; the float cancellation in 1 - s was off by
+  // 2.4e-6, so the reference is now exact and the bound 200 times tighter.)
+  const double x = 0.6f, z = 0.5291f;
+  const double t = 1.0 - (x * x + x * x + z * z);
+  EXPECT_NEAR(over.w, -std::sqrt(std::fabs(t)), 5e-9);
 }
 
 TEST(MathQuat, Md5RoundTripKeepsTheRotation) {

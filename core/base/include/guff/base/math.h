@@ -34,10 +34,27 @@ struct Transform {
   Quat rotation{1.0f, 0.0f, 0.0f, 0.0f};  // identity (w, x, y, z constructor)
 };
 
-// Doom's w-recovery rule turned into a Hamilton quaternion (see the header comment).
+// Doom's w-recovery rule turned into a Hamilton quaternion (see the header comment). Every
+// quaternion Guff reads from a file (bind pose, baseframe, keyframes) comes from here, so the
+// joints it reports and the vertices it skins from them agree.
+// * w is computed in double: the squares of floats are exact there, so 1 - x^2 - y^2 - z^2 keeps
+//   its digits when it is tiny (float arithmetic can turn 1 + 1e-7 into exactly 1 and w into 0)
+//   and the result does not depend on how the compiler orders or fuses the operations.
+// * x^2 + y^2 + z^2 = s <= 1: (x, y, z, w) is a unit quaternion and x y z are kept bit for bit.
+// * s > 1 (rounded exports: Bob.md5mesh has six such joints): Doom's |.| gives w^2 = s - 1 and a
+//   quaternion of squared length 2s - 1. It is divided by its length, which keeps the rotation
+//   v -> q v q^-1 and Doom's rule (w'^2 = |1 - x'^2 - y'^2 - z'^2| still holds), and makes it unit,
+//   as every formula downstream assumes (rotate(), the joint matrices, slerp, the wire codecs).
+//   Without it a joint with s = 1 + d skins its vertices through a matrix that is not a rotation
+//   (off by up to 4d times the distance from the joint), unlike any reading of the reported joint.
 inline Quat quat_from_md5(Vec3 xyz) {
-  const float t = 1.0f - glm::dot(xyz, xyz);
-  return Quat(-std::sqrt(std::fabs(t)), xyz.x, xyz.y, xyz.z);
+  const double x = xyz.x, y = xyz.y, z = xyz.z;
+  const double s = x * x + y * y + z * z;
+  const double w = -std::sqrt(std::fabs(1.0 - s));
+  if (s <= 1.0) return Quat(static_cast<float>(w), xyz.x, xyz.y, xyz.z);
+  const double inv = 1.0 / std::sqrt(2.0 * s - 1.0);
+  return Quat(static_cast<float>(w * inv), static_cast<float>(x * inv), static_cast<float>(y * inv),
+              static_cast<float>(z * inv));
 }
 
 // The (x, y, z) to write to an MD5 file for q: the representative of {q, -q} with w <= 0.
