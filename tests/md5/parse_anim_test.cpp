@@ -130,11 +130,33 @@ TEST(Md5AnimParse, SectionOrderIsFixed) {
 TEST(Md5AnimParse, HierarchyParents) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0", "\"child\" 1")), 9, 9,
                         "parent 1 of joint 1 must be an earlier joint");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"child\" 0", "\"child\" -1")), 9, 9, "only joint 0 may be a root");
+  // Several roots (issue 14): accepted as in md5mesh (Doom's md5anim loader refuses them with
+  // "Animations may have only one root joint", so no multi-root mesh could be animated there;
+  // Guff follows the mesh loader and Sauerbraten). This was an error ("only joint 0 may be a root").
+  const auto two_roots = parse(replace_once(kAnim, "\"child\" 0", "\"child\" -1"));
+  ASSERT_TRUE(two_roots.ok()) << two_roots.error().to_string();
+  EXPECT_EQ(two_roots->hierarchy[1].parent, -1);
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kAnim, "\"root\" -1", "\"root\" 0")), 8, 8, "joint 0 must be the root");
   const auto r = parse(replace_once(kAnim, "\"root\" -1", "\"root\" -2"));
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r->hierarchy[0].parent, -1);
+}
+
+// Issue 14 item 2: the parser keeps where numJoints and each hierarchy line are, for mesh/anim
+// mismatch errors (Clip::build, tests/rig/multi_root_test.cpp).
+TEST(Md5AnimParse, KeepsThePositionsOfNumJointsAndTheHierarchyLines) {
+  const auto r = parse(replace_once(kAnim, "\"child\" 0", "  \"child\"   0"));
+  ASSERT_TRUE(r.ok()) << r.error().to_string();
+  EXPECT_EQ(r->num_joints_at.line, 4);
+  EXPECT_EQ(r->num_joints_at.column, 11);
+  ASSERT_EQ(r->hierarchy_at.size(), 2u);
+  EXPECT_EQ(r->hierarchy_at[0].name.line, 8);
+  EXPECT_EQ(r->hierarchy_at[0].name.column, 1);
+  EXPECT_EQ(r->hierarchy_at[0].parent.line, 8);
+  EXPECT_EQ(r->hierarchy_at[0].parent.column, 8);  // the '-' of -1
+  EXPECT_EQ(r->hierarchy_at[1].name.line, 9);
+  EXPECT_EQ(r->hierarchy_at[1].name.column, 3);
+  EXPECT_EQ(r->hierarchy_at[1].parent.column, 13);
 }
 
 TEST(Md5AnimParse, FlagsAndComponentRanges) {

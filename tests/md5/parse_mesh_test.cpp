@@ -136,7 +136,14 @@ TEST(Md5MeshParse, IntegerOverflowIsAnError) {
 TEST(Md5MeshParse, JointParentChecks) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\" 0", "\"child\" 1")), 7, 9,
                         "parent 1 of joint 1 must be an earlier joint (0..0)");
-  GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"child\" 0", "\"child\" -1")), 7, 9, "only joint 0 may be a root");
+  // Several roots (issue 14): any negative parent makes a root, as in Doom's md5mesh loader. This
+  // was an error ("only joint 0 may be a root"); now the file parses with both joints as roots.
+  const auto two_roots = parse(replace_once(kMesh, "\"child\" 0", "\"child\" -3"));
+  ASSERT_TRUE(two_roots.ok()) << two_roots.error().to_string();
+  EXPECT_EQ(two_roots->joints[0].parent, -1);
+  EXPECT_EQ(two_roots->joints[1].parent, -1);
+  EXPECT_EQ(two_roots->joints[1].name, "child");
+  EXPECT_TRUE(two_roots->warnings.empty());
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "\"root\" -1", "\"root\" 0")), 6, 8, "joint 0 must be the root");
   // Any negative parent is a root and is stored as -1.
   const auto r = parse(replace_once(kMesh, "\"root\" -1", "\"root\" -7"));
@@ -303,7 +310,46 @@ TEST(Md5MeshParse, EmbeddedNulEndsTheFile) {
   EXPECT_TRUE(r.ok());
 }
 
-TEST(Md5MeshParse, TrailingTextIsNotRead) { EXPECT_TRUE(parse(kMesh + "\"unterminated garbage\n").ok()); }
+TEST(Md5MeshParse, TrailingTextIsNotRead) {
+  const auto r = parse(kMesh + "\"unterminated garbage\n");
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->warnings.empty());  // not a mesh block: nothing to warn about
+}
+
+// Issue 14 item 4: Doom reads numMeshes blocks and nothing after them; Guff does the same and
+// warns at the first block it ignores (Hell Knight variants: numMeshes 1 with 2 or 4 blocks).
+TEST(Md5MeshParse, MeshBlocksBeyondNumMeshesAreIgnoredWithAWarning) {
+  const std::string block =
+      "mesh {\n"            // 22
+      "shader \"extra\"\n"  // 23
+      "numverts 0\nnumtris 0\nnumweights 0\n"
+      "}\n";
+  const auto r = parse(kMesh + block + "  " + block);
+  ASSERT_TRUE(r.ok()) << r.error().to_string();
+  ASSERT_EQ(r->meshes.size(), 1u);
+  EXPECT_EQ(r->meshes[0].shader, "skin");
+  ASSERT_EQ(r->warnings.size(), 1u);  // the first ignored block only
+  const Warning& w = r->warnings[0];
+  EXPECT_EQ(w.file, "t.md5mesh");
+  EXPECT_EQ(w.line, 22);
+  EXPECT_EQ(w.column, 1);
+  EXPECT_EQ(w.to_string(),
+            "t.md5mesh:22:1: mesh block ignored: numMeshes is 1, and Doom reads that many blocks and nothing after "
+            "them (neither does Guff)");
+  // The ignored block is not parsed: a broken one is no error (Doom never reads it either).
+  const auto broken = parse(kMesh + "\n\n   mesh { shader 5 garbage");
+  ASSERT_TRUE(broken.ok()) << broken.error().to_string();
+  ASSERT_EQ(broken->warnings.size(), 1u);
+  EXPECT_EQ(broken->warnings[0].line, 24);
+  EXPECT_EQ(broken->warnings[0].column, 4);
+  // numMeshes 0 with one block: the block is ignored too.
+  const auto none = parse(replace_once(kMesh, "numMeshes 1", "numMeshes 0"));
+  ASSERT_TRUE(none.ok()) << none.error().to_string();
+  EXPECT_TRUE(none->meshes.empty());
+  ASSERT_EQ(none->warnings.size(), 1u);
+  EXPECT_EQ(none->warnings[0].line, 9);
+  EXPECT_NE(none->warnings[0].message.find("numMeshes is 0"), std::string::npos);
+}
 
 TEST(Md5MeshParse, CommentGluedTokenIsRejected) {
   GUFF_EXPECT_MD5_ERROR(parse(replace_once(kMesh, "numtris 1", "/* x */numtris 1")), 15, 8,

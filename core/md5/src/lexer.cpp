@@ -571,21 +571,21 @@ bool read_header(Reader& r, std::string& commandline) {
          r.name(commandline, "commandline string after 'commandline'");
 }
 
-bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent) {
+bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent, Where* name_at, Where* parent_at) {
   int p = 0;
-  if (!r.name(name, "joint name") || !r.integer(p, "integer parent index after the joint name")) return false;
-  // Doom's md5mesh loader only checks parent < numJoints - 1; every later stage assumes
-  // parent < own index and a single root at 0, so Guff checks that for both file types.
+  if (!r.name(name, "joint name")) return false;
+  if (name_at != nullptr) *name_at = r.last();
+  if (!r.integer(p, "integer parent index after the joint name")) return false;
+  if (parent_at != nullptr) *parent_at = r.last();
+  // Any negative parent makes a root, as in Doom's md5mesh loader (which has no single-root
+  // rule; Sauerbraten's player model has three roots). Joint 0 is always a root: its parent can
+  // only be negative, because every parent must be an earlier joint (later stages rely on it).
   if (i == 0 && p >= 0) {
     return r.fail_last("joint 0 must be the root (parent < 0), but its parent is " + std::to_string(p));
   }
-  if (i > 0 && p < 0) {
-    return r.fail_last("only joint 0 may be a root, but joint " + std::to_string(i) + " has parent " +
-                       std::to_string(p));
-  }
   if (i > 0 && p >= i) {
     return r.fail_last("parent " + std::to_string(p) + " of joint " + std::to_string(i) +
-                       " must be an earlier joint (0.." + std::to_string(i - 1) + ")");
+                       " must be an earlier joint (0.." + std::to_string(i - 1) + ") or negative (a root)");
   }
   parent = p < 0 ? -1 : p;
   return true;

@@ -149,7 +149,17 @@ class Reader {
   // Fails with "expected WHAT, found ..." at the next token.
   bool fail_expected(std::string_view what);
 
+  // A Warning at `where` in this file (parsing goes on).
+  Warning warning_at(Where where, std::string message) const {
+    return Warning{std::string(file_name_), where.line, where.column, std::move(message)};
+  }
+
   Where last() const { return last_; }
+  // Where the next token starts (it is lexed, not consumed).
+  Where next_at() {
+    const Token& t = peek();
+    return Where{t.line, t.column};
+  }
   std::size_t remaining() const { return lexer_.remaining(); }
   Error take_error() { return std::move(error_); }
 
@@ -180,9 +190,11 @@ class Reader {
 bool read_header(Reader& r, std::string& commandline);
 
 // Reads "NAME PARENT" of joint i of a joints/hierarchy section and checks what both file types
-// require of the hierarchy: joint 0 is the only root and every other parent is an earlier joint.
-// A negative parent is stored as -1.
-bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent);
+// require of the hierarchy: joint 0 is a root and every other parent is negative (another root)
+// or an earlier joint. A negative parent is stored as -1. name_at / parent_at (optional) get
+// where the two tokens are.
+bool read_joint_name_and_parent(Reader& r, int i, std::string& name, int& parent, Where* name_at = nullptr,
+                                Where* parent_at = nullptr);
 
 // Runs `parse` over the whole text: the file it filled, or the error that stopped it.
 template <class File>

@@ -28,7 +28,10 @@ bool parse_hierarchy(Reader& r, AnimFile& a) {
   for (int i = 0; i < nj; ++i) {
     r.ctx = {"joint", i, nj, -1};
     AnimJoint& j = a.hierarchy[static_cast<std::size_t>(i)];
-    if (!detail::read_joint_name_and_parent(r, i, j.name, j.parent)) return false;
+    detail::Where name_at, parent_at;
+    if (!detail::read_joint_name_and_parent(r, i, j.name, j.parent, &name_at, &parent_at)) return false;
+    a.hierarchy_at[static_cast<std::size_t>(i)] = {SourcePos{name_at.line, name_at.column},
+                                                   SourcePos{parent_at.line, parent_at.column}};
     if (!r.integer(j.flags, "integer component flags after the parent index")) return false;
     if (j.flags < 0 || j.flags > 63) {
       return r.fail_last("joint " + std::to_string(i) + ": flags " + std::to_string(j.flags) + " are not in 0..63");
@@ -57,6 +60,8 @@ bool parse_bounds(Reader& r, AnimFile& a) {
   for (int f = 0; f < a.num_frames; ++f) {
     r.ctx = {"bounds", f, a.num_frames, -1};
     Aabb& b = a.bounds[static_cast<std::size_t>(f)];
+    const detail::Where at = r.next_at();
+    a.bounds_line_at[static_cast<std::size_t>(f)] = SourcePos{at.line, at.column};
     if (!r.vec(b.min, "to open the bounds minimum", "bounds minimum") ||
         !r.vec(b.max, "to open the bounds maximum", "bounds maximum")) {
       return false;
@@ -111,8 +116,11 @@ bool parse_anim_file(Reader& r, AnimFile& a) {
   int nj = 0;
   if (!r.keyed_count(a.num_frames, "numFrames", "after the commandline", "integer frame count after 'numFrames'", 1,
                      kMinFrameBytes) ||
-      !r.keyed_count(nj, "numJoints", "after numFrames", "integer joint count after 'numJoints'", 1, kMinJointBytes) ||
-      !r.keyword("frameRate", "'frameRate' after numJoints") ||
+      !r.keyed_count(nj, "numJoints", "after numFrames", "integer joint count after 'numJoints'", 1, kMinJointBytes)) {
+    return false;
+  }
+  a.num_joints_at = SourcePos{r.last().line, r.last().column};
+  if (!r.keyword("frameRate", "'frameRate' after numJoints") ||
       !r.integer(a.frame_rate, "integer frame rate after 'frameRate'")) {
     return false;
   }
@@ -137,7 +145,9 @@ bool parse_anim_file(Reader& r, AnimFile& a) {
                        " is more than the rest of the file can hold");
   }
   a.hierarchy.resize(static_cast<std::size_t>(nj));
+  a.hierarchy_at.resize(static_cast<std::size_t>(nj));
   a.bounds.resize(static_cast<std::size_t>(a.num_frames));
+  a.bounds_line_at.resize(static_cast<std::size_t>(a.num_frames));
   a.baseframe.resize(static_cast<std::size_t>(nj));
   a.components.resize(static_cast<std::size_t>(a.num_frames) * static_cast<std::size_t>(nc));
   return parse_hierarchy(r, a) && parse_bounds(r, a) && parse_baseframe(r, a) && parse_frames(r, a);

@@ -166,7 +166,14 @@ bool parse_mesh_file(Reader& r, MeshFile& out) {
       return false;
     }
   }
-  // Like Doom, nothing after the last mesh block is read.
+  // Like Doom, nothing after the last mesh block is read, but a further block (exporters that
+  // forget to update numMeshes: Hell Knight variants with numMeshes 1 and 2 or 4 blocks) is worth
+  // telling: its mesh is not drawn. Only its first token is looked at; what follows stays unread.
+  if (r.optional_keyword("mesh")) {
+    out.warnings.push_back(
+        r.warning_at(r.last(), "mesh block ignored: numMeshes is " + std::to_string(num_meshes) +
+                                   ", and Doom reads that many blocks and nothing after them (neither does Guff)"));
+  }
   return true;
 }
 

@@ -22,6 +22,18 @@ struct Error {
   std::string to_string() const;
 };
 
+// A problem that does not stop loading (the file is used as Doom would use it) but that a person
+// should see. Same fields and text form as Error; loaders that can warn return them in a
+// `warnings` list next to their result.
+struct Warning {
+  std::string file;
+  int line = 0;
+  int column = 0;
+  std::string message;
+
+  std::string to_string() const { return Error{file, line, column, message}.to_string(); }
+};
+
 template <typename T>
 class [[nodiscard]] Result {
  public:

@@ -16,11 +16,18 @@
 
 namespace guff::md5 {
 
+// Where a token starts in the text: 1-based line and column (bytes), as in Error. 0 = not known
+// (a struct built in code rather than parsed).
+struct SourcePos {
+  int line = 0;
+  int column = 0;
+};
+
 // ---- md5mesh ---------------------------------------------------------------------------------
 
 struct MeshJoint {
   std::string name;
-  int parent = -1;         // < 0: no parent. The parser guarantees parent < own index.
+  int parent = -1;         // -1: a root (joint 0 always is; others may be). Else parent < own index.
   Vec3 position{0.0f};     // bind pose, MODEL space
   Vec3 orientation{0.0f};  // x y z as stored; the rotation is quat_from_md5(orientation)
 };
@@ -48,7 +55,11 @@ struct MeshPart {
 struct MeshFile {
   std::string commandline;
   std::vector<MeshJoint> joints;
-  std::vector<MeshPart> meshes;
+  std::vector<MeshPart> meshes;  // the numMeshes blocks Doom reads
+  // What the parser accepted but a person should know, in file order: a `mesh` block after the
+  // last of numMeshes (Doom ignores it and everything after it; so does Guff). Each names the file,
+  // line and column like an Error.
+  std::vector<Warning> warnings;
 };
 
 // ---- md5anim ---------------------------------------------------------------------------------
@@ -58,9 +69,15 @@ enum ComponentBit : int { kTx = 1, kTy = 2, kTz = 4, kQx = 8, kQy = 16, kQz = 32
 
 struct AnimJoint {
   std::string name;
-  int parent = -1;  // joint 0: < 0; others: 0 <= parent < own index
+  int parent = -1;  // -1: a root (joint 0 always is; others may be). Else 0 <= parent < own index.
   int flags = 0;    // 0..63, ComponentBit
   int start = 0;    // first component in each frame; start + popcount(flags) <= components
+};
+
+// Where a hierarchy line's name and parent index are (AnimFile::hierarchy_at).
+struct AnimJointPos {
+  SourcePos name;
+  SourcePos parent;
 };
 
 struct BaseJoint {
@@ -77,6 +94,11 @@ struct AnimFile {
   std::vector<Aabb> bounds;          // one per frame, model space
   std::vector<BaseJoint> baseframe;  // one per joint
   std::vector<float> components;     // num_frames * num_animated_components, frame-major
+  // Where things are in the text, for mesh/anim mismatch errors (Clip::build). Empty / {} for an
+  // AnimFile made in code; the parser fills one hierarchy_at entry per joint.
+  SourcePos num_joints_at;                 // the numJoints count
+  std::vector<AnimJointPos> hierarchy_at;  // per joint: its hierarchy line
+  std::vector<SourcePos> bounds_line_at;   // per frame: its bounds line (for bounds warnings)
 
   const float* frame(int f) const { return components.data() + size_t(f) * num_animated_components; }
 };
@@ -94,7 +116,8 @@ Result<MeshFile> load_mesh(const std::string& path);
 Result<AnimFile> load_anim(const std::string& path);
 
 // Mesh/anim compatibility as Doom checks it (joint count, names in order, parents).
-// Returns an empty message when they match.
+// Returns an empty message when they match. (Clip::build makes the same checks against a
+// Skeleton and returns them as Errors at the anim's positions.)
 std::string check_compatible(const MeshFile& mesh, const AnimFile& anim);
 
 // ---- writing ---------------------------------------------------------------------------------
