@@ -2,10 +2,13 @@
 // checked against what the files themselves say.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
 #include "guff/jobs/jobs.h"
+#include "guff/md5/md5.h"
+#include "guff/rig/bounds_check.h"
 #include "guff/rig/model.h"
 #include "support/test_support.h"
 
@@ -109,6 +112,33 @@ TEST(RigRealAssets, BobKeyframesMatchTheFileBoundsInXAndZ) {
       EXPECT_NEAR(skinned.max[c], file_bounds.max[c], 0.05f) << "frame " << f << " axis " << c;
     }
   }
+}
+
+// Issue 14 item 3 on a real export: Bob's boxes miss its mesh in Y (see above), by more than the
+// tolerance on a few keyframes: a warning at the worst keyframe's bounds line; real files with
+// boxes that hold the mesh give none (the multi-root rig in tests/rig/multi_root_test.cpp).
+TEST(RigRealAssets, BobsBoxesMissItsMeshInYAndThatIsAWarning) {
+  GUFF_REQUIRE_MD5_DATA();
+  auto model = load_model(data("Bob.md5mesh"));
+  ASSERT_TRUE(model);
+  auto anim = md5::load_anim(data("Bob.md5anim"));
+  ASSERT_TRUE(anim) << anim.error().to_string();
+  auto clip = Clip::build(*anim, *model->skeleton, "bob", "Bob.md5anim");
+  ASSERT_TRUE(clip) << clip.error().to_string();
+  const KeyframeBoundsCheck c = check_keyframe_bounds(*model, **clip);
+  const Vec3 size = model->mesh->bind_bounds().size();
+  EXPECT_FLOAT_EQ(c.tolerance, 0.01f + 0.01f * std::max({size.x, size.y, size.z}));
+  EXPECT_EQ(c.frames_outside, 6);
+  EXPECT_EQ(c.worst_frame, 109);
+  EXPECT_NEAR(c.worst_distance, 1.145f, 0.01f);
+  // Out in Y only: X and Z are within the tolerance at every keyframe (the test above: 0.05).
+  const Aabb& box = (*clip)->frame_bounds(c.worst_frame);
+  EXPECT_NEAR(box.min.y - c.worst_position.y, c.worst_distance, 1e-4f);
+  const auto w = keyframe_bounds_warnings(*model, **clip, *anim, "Bob.md5anim");
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_EQ(w[0].line, 155);  // frame 109's line of the bounds block (which starts at line 45)
+  EXPECT_EQ(w[0].column, 2);
+  EXPECT_NE(w[0].message.find("6 of 140 keyframes"), std::string::npos) << w[0].message;
 }
 
 }  // namespace

@@ -41,17 +41,28 @@ TEST(RigSkeleton, BreadthFirstOrderVisitsEveryJointOnceParentsFirst) {
   EXPECT_EQ(std::vector<int>(order.begin(), order.end()), (std::vector<int>{0, 1, 4, 2, 5, 3}));
 }
 
-TEST(RigSkeleton, RejectsNoJointsSecondRootAndChildBeforeParent) {
+TEST(RigSkeleton, RejectsNoJointsAndChildBeforeParentAcceptsSeveralRoots) {
   md5::MeshFile empty;
   auto e = Skeleton::build(empty, "empty.md5mesh");
   ASSERT_FALSE(e);
   EXPECT_NE(e.error().to_string().find("empty.md5mesh: model has no joints"), std::string::npos);
 
+  // Several roots (issue 14): this was an error ("joint 0 must be the only root"); now joint 2 is a
+  // second root whose parent-relative bind pose is its model-space one.
   auto two_roots = make_chain_mesh(3);
   two_roots.joints[2].parent = -1;
   auto r = Skeleton::build(two_roots, "x");
-  ASSERT_FALSE(r);
-  EXPECT_NE(r.error().message.find("only root"), std::string::npos) << r.error().message;
+  ASSERT_TRUE(r) << r.error().to_string();
+  EXPECT_EQ((*r)->parents()[2], -1);
+  EXPECT_EQ(std::vector<int>((*r)->roots().begin(), (*r)->roots().end()), (std::vector<int>{0, 2}));
+  EXPECT_EQ((*r)->bind_local()[2].translation, (*r)->bind_model()[2].translation);
+  EXPECT_EQ((*r)->bind_local()[2].rotation, (*r)->bind_model()[2].rotation);
+
+  auto not_root = make_chain_mesh(3);
+  not_root.joints[0].parent = 1;
+  auto n = Skeleton::build(not_root, "x");
+  ASSERT_FALSE(n);
+  EXPECT_NE(n.error().message.find("joint 0 (\"j0\") must be the root"), std::string::npos) << n.error().message;
 
   auto forward = make_chain_mesh(3);
   forward.joints[1].parent = 2;

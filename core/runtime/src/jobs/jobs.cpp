@@ -62,8 +62,10 @@ bool LocalToModelJob::run() const {
   const int* order = skeleton->breadth_first_order().data();
   const Transform* l = local.data();
   Transform* m = model.data();
-  m[0] = compose(root, l[0]);
-  for (int k = 1; k < n; ++k) {
+  // The breadth-first order starts with the roots (usually only joint 0).
+  const int num_roots = static_cast<int>(skeleton->roots().size());
+  for (int k = 0; k < num_roots; ++k) m[order[k]] = compose(root, l[order[k]]);
+  for (int k = num_roots; k < n; ++k) {
     const int i = order[k];
     const Transform& p = m[parents[i]];
     m[i].translation = p.translation + rotate(p.rotation, l[i].translation);

@@ -41,25 +41,11 @@ float Sequence::keyframe_position(double p) const {
   return static_cast<float>(static_cast<double>(k) + within);
 }
 
-Vec3 Sequence::root_translation(double p) const {
-  const float kp = keyframe_position(p);
-  const int last = clip_->num_frames() - 1;
-  const int k = std::min(static_cast<int>(kp), last);
-  const int k1 = std::min(k + 1, last);
-  const float t = kp - static_cast<float>(k);
-  const Vec3 a = clip_->keyframe(k)[0].translation;
-  const Vec3 b = clip_->keyframe(k1)[0].translation;
-  return a + (b - a) * t;
-}
+Vec3 Sequence::root_translation(double p) const { return clip_->root_translation_at(keyframe_position(p)); }
 
 Aabb Sequence::bounds(double p) const {
-  Aabb b = clip_->bounds_at(keyframe_position(p));
-  if (root_motion_ && !b.empty()) {
-    const Vec3 r = root_translation(p);
-    b.min -= r;
-    b.max -= r;
-  }
-  return b;
+  const float kp = keyframe_position(p);
+  return root_motion_ ? clip_->origin_bounds_at(kp) : clip_->bounds_at(kp);
 }
 
 }  // namespace guff::playback

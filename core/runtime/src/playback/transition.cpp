@@ -25,15 +25,16 @@ double earlier(const Sequence& s, double frame, double back, bool may_cycle) {
   return std::max(p, 0.0);
 }
 
-// Samples one side into `out`; with root motion the root keeps its place (Doom: the translation
-// goes to the character instead).
+// Samples one side into `out`; with root motion the root (joint 0) keeps its place (Doom: the
+// translation goes to the character instead). The positioning offset moves the whole model, so
+// it goes to every root (other roots carry no root motion).
 void sample_side(const Sequence& s, double frame, Vec3 offset, std::span<Transform> out) {
   // The callers checked out's size and the frame is finite (a restored one was checked too): a
   // job that refuses here would leave a stale pose behind and out[0] below could be out of range.
   const bool sampled = SampleJob{&s.clip(), s.keyframe_position(frame), out}.run();
   GUFF_ASSERT(sampled && !out.empty());
   if (s.root_motion()) out[0].translation = Vec3(0.0f);
-  out[0].translation += offset;
+  for (const int r : s.clip().roots()) out[size_t(r)].translation += offset;
 }
 
 Aabb shifted(Aabb b, Vec3 d) {

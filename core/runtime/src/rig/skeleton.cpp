@@ -16,19 +16,21 @@ Result<std::shared_ptr<const Skeleton>> Skeleton::build(const md5::MeshFile& mes
   s->bind_local_.resize(n);
   for (size_t i = 0; i < n; ++i) {
     const md5::MeshJoint& j = mesh.joints[i];
-    if (i > 0 && (j.parent < 0 || static_cast<size_t>(j.parent) >= i)) {
+    const bool root = j.parent < 0;
+    if (!root && static_cast<size_t>(j.parent) >= i) {
       return fail("joint " + std::to_string(i) + " (\"" + j.name + "\"): parent " + std::to_string(j.parent) +
-                  (j.parent < 0 ? " makes a second root; joint 0 must be the only root" : " does not precede it"));
+                  " does not precede it");
     }
-    s->parents_[i] = i == 0 ? -1 : j.parent;
+    s->parents_[i] = root ? -1 : j.parent;
+    if (root) s->roots_.push_back(static_cast<int>(i));
     s->names_[i] = j.name;
     s->bind_model_[i] = Transform{j.position, quat_from_md5(j.orientation)};
-    // Doom's default pose: parent-relative, r = rp^-1 r, t = rp^-1 (t - tp).
+    // Doom's default pose: parent-relative, r = rp^-1 r, t = rp^-1 (t - tp); a root's is its model pose.
     s->bind_local_[i] =
-        i == 0 ? s->bind_model_[0] : compose(inverse(s->bind_model_[size_t(j.parent)]), s->bind_model_[i]);
+        root ? s->bind_model_[i] : compose(inverse(s->bind_model_[size_t(j.parent)]), s->bind_model_[i]);
   }
   std::vector<int> depth(n, 0);
-  for (size_t i = 1; i < n; ++i) depth[i] = depth[size_t(s->parents_[i])] + 1;
+  for (size_t i = 1; i < n; ++i) depth[i] = s->parents_[i] < 0 ? 0 : depth[size_t(s->parents_[i])] + 1;
   s->breadth_first_.resize(n);
   for (size_t i = 0; i < n; ++i) s->breadth_first_[i] = static_cast<int>(i);
   std::stable_sort(s->breadth_first_.begin(), s->breadth_first_.end(),

@@ -41,7 +41,8 @@ struct BlendJob {
 };
 
 // Concatenates a local pose down the hierarchy into model space: model[i] = model[parent] * local[i].
-// An optional root transform is applied to joint 0 (use it for a world or positioning offset).
+// Roots (joint 0 and any other joint without a parent) take their local transform as their model
+// one, after the optional `root` transform (use it for a world or positioning offset).
 struct LocalToModelJob {
   const Skeleton* skeleton = nullptr;
   std::span<const Transform> local;  // size >= joints

@@ -7,7 +7,7 @@
 // with following frame j, j = 0..B (the alignment tuning/transitions.h analyses). Each tick:
 //  * positioning (eq. 2): when the blend starts, the following sequence is remapped so that its
 //    model centre starts where the current pose's centre is: offset = c_a - c_f, horizontal (X, Y;
-//    Z is up and both poses stand on the same floor), added to the following pose's root. When
+//    Z is up and both poses stand on the same floor), added to the following pose's roots. When
 //    the blend ends the offset moves into the character's world position, so nothing jumps;
 //  * cross-fade (eq. 3): A = (1 - t) A_a + t A_f with t = j / B, on joint transforms (lerp +
 //    slerp, BlendJob); crossfade_vertices() is the paper's per-vertex form, for comparison;
@@ -16,8 +16,9 @@
 //    as t grows: "displace and back"); one that may not cycle ends the blend there, the following
 //    taking full weight at once ("jump", the paper's "goes smoothly then suddenly jumps"); a
 //    following sequence that may not cycle holds its last frame for the rest of the blend;
-//  * root motion (Doom 3): sequences with root_motion keep the root in place in the pose; the
-//    root's delta per tick, wraps included, moves the character instead, blended with the weights.
+//  * root motion (Doom 3): sequences with root_motion keep the root (joint 0) in place in the pose;
+//    its delta per tick, wraps included, moves the character instead, blended with the weights.
+//    In a skeleton with several roots the others are plain joints: no root motion is taken out.
 //
 // A transition requested while a blend runs: BlendPolicy::kInterrupt (default) freezes the current
 // blended pose and blends from it into the new sequence; kWait refuses (the paper: the following
@@ -58,7 +59,7 @@ struct Blend {
   bool frozen = false;  // the current side is a frozen pose (an interrupted blend)
   BlendParams params;
   double elapsed = 0.0;     // playback frames since the blend started, [0, B]
-  Vec3 offset{0.0f};        // positioning offset added to the following's root (model space)
+  Vec3 offset{0.0f};        // positioning offset added to the following's roots (model space)
   int32_t transition = -1;  // the FSM transition that started it (-1: none / forced)
 
   float weight() const {

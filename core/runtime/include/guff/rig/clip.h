@@ -8,7 +8,8 @@
 //
 // Root translation is re-based as Doom 3 does on load: each animated root translation component
 // has the baseframe's value subtracted, and an unanimated one is 0. total_delta() is the root
-// translation of the last frame (the root motion of one cycle).
+// translation of the last frame (the root motion of one cycle). "The root" is joint 0; in a
+// skeleton with several roots the others are not re-based and carry no root motion.
 
 #include <memory>
 #include <span>
@@ -44,11 +45,19 @@ class Clip {
   }
   // The joint's flags from the md5anim (which components the clip animates).
   std::span<const uint8_t> joint_flags() const { return flags_; }
+  // The skeleton's roots (Skeleton::roots()): roots()[0] == 0.
+  std::span<const int> roots() const { return roots_; }
 
   // The file's model-space bounds of keyframe f, and the bounds over the two keyframes around a
   // fractional position (their union: conservative at every in-between).
   const Aabb& frame_bounds(int f) const { return bounds_[size_t(f)]; }
   Aabb bounds_at(float position) const;
+  // Joint 0's (re-based) translation at a position in [0, num_frames - 1]: the keyframes' lerp.
+  Vec3 root_translation_at(float position) const;
+  // Doom's answer to a bounds query (idMD5Anim::GetBounds): bounds_at(position) minus
+  // root_translation_at(position), i.e. the box relative to the character's origin when the root
+  // motion is taken out of the pose. Empty when the file's box is.
+  Aabb origin_bounds_at(float position) const;
   // The model centre at a position: the centre of bounds_at(position).
   Vec3 centre_at(float position) const { return bounds_at(position).centre(); }
   // Root motion of one full pass (re-based root translation of the last keyframe).
@@ -62,6 +71,7 @@ class Clip {
   int frame_rate_ = 24;
   std::vector<Transform> keys_;
   std::vector<uint8_t> flags_;
+  std::vector<int> roots_;
   std::vector<Aabb> bounds_;
   Vec3 total_delta_{0.0f};
 };
