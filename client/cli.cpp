@@ -330,6 +330,12 @@ int fail(const std::string& command, const std::string& message) {
   return 1;
 }
 
+std::string does_not_fit(const Error& clip_error, const std::string& mesh_path) {
+  Error e = clip_error;
+  e.message = "does not fit " + mesh_path + ": " + e.message;
+  return e.to_string();
+}
+
 bool write_file(const std::string& command, const std::string& path, const std::string& text) {
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
   if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "guff/base/result.h"
+
 namespace guff::cli {
 
 // What a chosen (sub)command does once the whole command line has parsed cleanly; returns the exit code.
@@ -86,6 +88,10 @@ void setup_root(CLI::App& app);
 
 // Prints "COMMAND: message" on stderr (COMMAND as "guff record"); returns 1.
 int fail(const std::string& command, const std::string& message);
+
+// Clip::build's error for an anim that does not fit a mesh, as one line:
+// "ANIM:LINE:COL: does not fit MESH: what differs" (the anim's numJoints or hierarchy line).
+std::string does_not_fit(const Error& clip_error, const std::string& mesh_path);
 
 // Writes `text` to `path` (replacing the file); on failure prints "COMMAND: cannot write PATH" on
 // stderr and returns false.

@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "guff/base/json.h"
 #include "guff/jobs/jobs.h"
+#include "guff/rig/bounds_check.h"
 #include "guff/rig/model.h"
 
 namespace guff::cli {
@@ -73,11 +74,21 @@ void write_vertices_by_section(JsonWriter& w, const Mesh& mesh, const std::vecto
 }
 
 std::string to_json(const md5::MeshFile& file, const Model& model, const md5::AnimFile* anim_file, const Clip* clip,
-                    const std::vector<int>& frames) {
+                    const std::vector<int>& frames, const std::vector<Warning>& warnings) {
   std::string out;
   JsonWriter w(out);
   w.begin_object();
   w.field("format", "guff.inspect.v1");
+  w.key("warnings").begin_array();
+  for (const Warning& x : warnings) {
+    w.begin_object()
+        .field("file", x.file)
+        .field("line", x.line)
+        .field("column", x.column)
+        .field("message", x.message)
+        .end_object();
+  }
+  w.end_array();
   w.key("mesh").begin_object();
   w.key("joints").begin_array();
   for (int j = 0; j < model.skeleton->num_joints(); ++j) {
@@ -124,6 +135,8 @@ std::string to_json(const md5::MeshFile& file, const Model& model, const md5::An
       w.begin_object().field("frame", f);
       const Aabb& b = clip->frame_bounds(f);
       w.key("bounds").begin_object().field("min", b.min).field("max", b.max).end_object();
+      const Aabb ob = clip->origin_bounds_at(static_cast<float>(f));
+      w.key("origin_bounds").begin_object().field("min", ob.min).field("max", ob.max).end_object();
       w.key("joints").begin_array();
       for (const Transform& t : pose.model)
         w.begin_object().field("position", t.translation).field("orientation", t.rotation).end_object();
@@ -182,9 +195,12 @@ void print_summary(const std::string& mesh_path, const md5::MeshFile& file, cons
   std::printf("\n");
   for (const int f : frames) {
     const Aabb& fb = clip->frame_bounds(f);
+    const Aabb ob = clip->origin_bounds_at(static_cast<float>(f));
     std::printf("  frame %4d bounds", f);
     print_vec(" ", fb.min);
     print_vec(" .. ", fb.max);
+    print_vec("  about the origin ", ob.min);
+    print_vec(" .. ", ob.max);
     std::printf("\n");
   }
 }
@@ -209,11 +225,7 @@ int inspect(const InspectFlags& o) {
     if (!a) return fail("guff inspect", a.error().to_string());
     anim_file = std::move(*a);
     auto c = Clip::build(*anim_file, *model->skeleton, "", anim_path);
-    if (!c) {
-      std::fprintf(stderr, "guff inspect: %s does not fit %s: %s\n", anim_path.c_str(), mesh_path.c_str(),
-                   c.error().message.c_str());
-      return 1;
-    }
+    if (!c) return fail("guff inspect", does_not_fit(c.error(), mesh_path));
     clip = *c;
     if (o.frames_given) {
       std::string error;
@@ -228,8 +240,15 @@ int inspect(const InspectFlags& o) {
     std::fprintf(stderr, "guff inspect: --frames needs --anim\n");
     return 1;
   }
+  // Warnings go to stderr (so that stdout stays the summary or the JSON) and into the JSON.
+  std::vector<Warning> warnings = file->warnings;
+  if (clip) {
+    const auto more = keyframe_bounds_warnings(*model, *clip, *anim_file, anim_path);
+    warnings.insert(warnings.end(), more.begin(), more.end());
+  }
+  for (const Warning& x : warnings) std::fprintf(stderr, "guff inspect: warning: %s\n", x.to_string().c_str());
   if (o.json) {
-    const std::string json = to_json(*file, *model, anim_file ? &*anim_file : nullptr, clip.get(), frames);
+    const std::string json = to_json(*file, *model, anim_file ? &*anim_file : nullptr, clip.get(), frames, warnings);
     std::fwrite(json.data(), 1, json.size(), stdout);
   } else {
     print_summary(mesh_path, *file, *model, anim_path, anim_file ? &*anim_file : nullptr, clip.get(), frames);

@@ -257,11 +257,7 @@ int reduce(const ReduceFlags& o) {
     model = std::move(*m);
   }
   auto clip = Clip::build(*anim, *model.skeleton, std::filesystem::path(anim_path).stem().string(), anim_path);
-  if (!clip) {
-    std::fprintf(stderr, "guff tune reduce: %s does not fit %s: %s\n", anim_path.c_str(), mesh_path.c_str(),
-                 clip.error().message.c_str());
-    return 1;
-  }
+  if (!clip) return fail("guff tune reduce", does_not_fit(clip.error(), mesh_path));
   const Mesh* mesh = mesh_path.empty() ? nullptr : model.mesh.get();
   tuning::PoseShaper shaper(*model.skeleton, mesh);
   const tuning::KeyframeShapes shapes =

@@ -41,8 +41,7 @@ bool load_analysed(const std::string& cmd, const std::string& mesh_path, const s
   const std::string stem = std::filesystem::path(anim_path).stem().string();
   auto clip = Clip::build(out.anim, *out.model.skeleton, stem, anim_path);
   if (!clip) {
-    std::fprintf(stderr, "guff tune %s: %s does not fit %s: %s\n", cmd.c_str(), anim_path.c_str(), mesh_path.c_str(),
-                 clip.error().message.c_str());
+    std::fprintf(stderr, "guff tune %s: %s\n", cmd.c_str(), does_not_fit(clip.error(), mesh_path).c_str());
     return false;
   }
   out.clip = *clip;
