@@ -212,9 +212,12 @@ class WebSocketSession final : public Connection,
 
   void on_write(beast::error_code ec) {
     writing_ = false;
-    if (ec) return end(ec.message());
     const bool frame = queue_.front().frame;
-    queue_.pop_front();
+    queue_.pop_front();  // the message just written (end() keeps it while its write runs)
+    if (ec || ended_) {
+      queue_.clear();
+      return end(ec ? ec.message() : "ended");
+    }
     if (frame) ++frames_;
     if (closing_) {
       queue_.clear();
@@ -234,7 +237,8 @@ class WebSocketSession final : public Connection,
     if (ended_) return;
     ended_ = true;
     if (peer_) peer_->closed();
-    queue_.clear();
+    // The message being written stays until its write completes (the write reads its bytes).
+    queue_.erase(writing_ ? queue_.begin() + 1 : queue_.begin(), queue_.end());
     server_.log.write(LogCategory::kStreamEnd, spdlog::level::info, "web {} end: {} (frames={})", id_, printable(why),
                       frames_);
   }
