@@ -3,10 +3,12 @@
 file(GLOB GUFF_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM GUFF_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/guffd_main.cpp)
 find_package(spdlog REQUIRED)
+# Token digests (auth.cpp): libcrypto, which gRPC's TLS needs anyway (libssl-dev).
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
 add_library(guff_server STATIC ${GUFF_SERVER_SOURCES})
 target_include_directories(guff_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(guff_server PUBLIC guff::authoring guff::wire guff::grpc Boost::headers
-  gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog PRIVATE guff_options)
+  gRPC::grpc++ gRPC::grpc++_reflection spdlog::spdlog PRIVATE OpenSSL::Crypto guff_options)
 target_compile_definitions(guff_server PRIVATE GUFF_VERSION="${PROJECT_VERSION}")
 
 # guffd: the daemon.

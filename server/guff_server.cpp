@@ -23,6 +23,7 @@
 #include "director.h"
 #include "guff/base/thread_pool.h"
 #include "guff/world/world.h"
+#include "guffd_config.h"
 #include "log.h"
 #include "publisher.h"
 #include "server_limits.h"
@@ -79,6 +80,7 @@ struct GuffServer::Impl {
         log(parse_log_level(options.log_level).ok() ? *parse_log_level(options.log_level) : spdlog::level::info),
         timer(io),
         signals(io, SIGINT, SIGTERM),
+        hangup(io, SIGHUP),
         pool(options.world_threads),
         world({}, &pool),
         auth(options.tokens, &log),
@@ -93,6 +95,7 @@ struct GuffServer::Impl {
   asio::io_context io;
   asio::steady_timer timer;
   asio::signal_set signals;
+  asio::signal_set hangup;  // SIGHUP: reload the token file
   std::unique_ptr<grpc::Server> server;
   std::thread io_thread;
   std::atomic<bool> stopping{false};
@@ -117,6 +120,32 @@ struct GuffServer::Impl {
   int window_ticks = 0;
 
   double dt() const { return 1.0 / options.tick_rate; }
+
+  // Reads options.token_file into the authenticator, logging what looks wrong in it. At start a
+  // bad file is an error; on SIGHUP the tokens in use stay.
+  Result<bool> load_tokens() {
+    std::vector<std::string> warnings;
+    auto read = read_token_file(options.token_file, &warnings);
+    for (const std::string& w : warnings) log.write(LogCategory::kServer, spdlog::level::warn, "tokens: {}", w);
+    if (!read.ok()) return read.error();
+    auth.replace(*read);
+    return true;
+  }
+
+  void wait_for_hangup() {
+    hangup.async_wait([this](const boost::system::error_code& ec, int) {
+      if (ec) return;
+      if (options.token_file.empty()) {
+        log.write(LogCategory::kServer, spdlog::level::info, "SIGHUP: no token file to reload");
+      } else if (auto loaded = load_tokens(); !loaded.ok()) {
+        log.write(LogCategory::kServer, spdlog::level::err, "SIGHUP: {}; the tokens in use stay",
+                  loaded.error().to_string());
+      } else {
+        log.write(LogCategory::kServer, spdlog::level::info, "SIGHUP: tokens reloaded from {}", options.token_file);
+      }
+      wait_for_hangup();
+    });
+  }
 
   Result<bool> build_world() {
     auto loaded_types = types.load(world, options.type_files);
@@ -189,6 +218,10 @@ Result<int> GuffServer::start() {
   Impl& m = *impl_;
   const ServerOptions& o = m.options;
   if (auto checked = check_options(o); !checked.ok()) return checked.error();
+  if (!o.token_file.empty()) {
+    if (auto loaded = m.load_tokens(); !loaded.ok()) return loaded.error();
+    m.owners.set_enforced(true);
+  }
   auto built = m.build_world();
   if (!built.ok()) return built.error();
 
@@ -240,6 +273,7 @@ Result<int> GuffServer::start() {
     impl_->log.write(LogCategory::kServer, spdlog::level::info, "signal {}: shutting down", signal);
     request_shutdown();
   });
+  m.wait_for_hangup();
   m.next_tick = std::chrono::steady_clock::now();
   m.schedule_tick();
   m.io_thread = std::thread([&m] {
@@ -268,6 +302,7 @@ void GuffServer::run() {
     m.stopping.store(true);
     m.timer.cancel();
     m.signals.cancel();
+    m.hangup.cancel();
     if (auto* health = m.server->GetHealthCheckService()) health->SetServingStatus(false);
     m.streams.finish_all(grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
     if (!m.options.snapshot_out.empty()) {

@@ -12,9 +12,10 @@
 // service.h; this file is the glue (io thread, tick timer, signals, snapshots, start/stop).
 //
 // Lifecycle: start() binds and starts serving (returns the bound port); run() blocks until
-// SIGINT/SIGTERM or request_shutdown(), then ends every stream with UNAVAILABLE, writes the
-// snapshot when configured, shuts gRPC down (with a deadline) from the calling thread, which is
-// neither a gRPC reaction thread nor the io thread, and returns.
+// SIGINT/SIGTERM or request_shutdown() (SIGHUP only re-reads the token file), then ends every
+// stream with UNAVAILABLE, writes the snapshot when configured, shuts gRPC down (with a
+// deadline) from the calling thread, which is neither a gRPC reaction thread nor the io thread,
+// and returns.
 
 #include <memory>
 #include <string>
@@ -33,7 +34,10 @@ struct ServerOptions {
   int world_threads = 1;
   bool demo = false;  // a dozen soldiers and a wandering, shooting enemy
   int demo_soldiers = 12;
-  std::vector<std::string> tokens;      // empty: no authentication
+  std::vector<std::string> tokens;  // empty: no authentication (unless token_file is set)
+  // One token per line (read_token_file, guffd_config.h): read at start() in place of `tokens`
+  // and again on SIGHUP (a file that no longer reads keeps the tokens in use; see auth.h).
+  std::string token_file;
   std::string tls_cert, tls_key;        // PEM files; both or neither
   std::string snapshot_out;             // written at shutdown when not empty
   std::string snapshot_in;              // loaded at start when not empty

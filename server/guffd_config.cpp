@@ -238,15 +238,36 @@ std::string guffd_config_json(const GuffdConfig& config) {
   return out;
 }
 
-Result<std::vector<std::string>> read_token_file(const std::string& path) {
-  std::ifstream in(path);
+Result<std::vector<std::string>> read_token_file(const std::string& path, std::vector<std::string>* warnings) {
+  std::ifstream in(path, std::ios::binary);
   if (!in) return Error{path, 0, 0, "cannot read the token file"};
   std::vector<std::string> tokens;
+  std::vector<int> lines;  // where each token is
+  auto warn = [&](int line, const std::string& what) {
+    if (warnings != nullptr) warnings->push_back(path + ":" + std::to_string(line) + ": " + what);
+  };
+  const auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; };
   std::string line;
-  while (std::getline(in, line)) {
-    while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) line.pop_back();
-    if (!line.empty() && line[0] != '#') tokens.push_back(line);
+  for (int number = 1; std::getline(in, line); ++number) {
+    size_t begin = 0, end = line.size();
+    while (begin < end && blank(line[begin])) ++begin;
+    while (end > begin && blank(line[end - 1])) --end;
+    if (begin == end || line[begin] == '#') continue;  // empty, or a comment (indented or not)
+    const std::string token = line.substr(begin, end - begin);
+    // Never the token itself in a message: its line says which one.
+    const auto same = std::find(tokens.begin(), tokens.end(), token);
+    if (same != tokens.end()) {
+      warn(number,
+           "this token repeats the one on line " + std::to_string(lines[size_t(same - tokens.begin())]) + " (ignored)");
+      continue;
+    }
+    if (token.size() < kMinTokenBytes)
+      warn(number, "this token is " + std::to_string(token.size()) + " bytes; tokens under " +
+                       std::to_string(kMinTokenBytes) + " bytes are easy to guess");
+    tokens.push_back(token);
+    lines.push_back(number);
   }
+  if (in.bad()) return Error{path, 0, 0, "cannot read the token file"};
   if (tokens.empty()) return Error{path, 0, 0, "the token file holds no token"};
   return tokens;
 }
@@ -262,6 +283,7 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.demo = config.demo;
   o.demo_soldiers = config.demo_soldiers;
   o.tokens = std::move(tokens);
+  o.token_file = config.token_file;
   o.tls_cert = config.tls_cert;
   o.tls_key = config.tls_key;
   o.snapshot_in = config.snapshot_in;

@@ -62,11 +62,15 @@ Result<bool> check_guffd_config(const GuffdConfig& config, const std::string& so
 // The configuration as a config file ("format" first, then every setting; unset paths as null).
 std::string guffd_config_json(const GuffdConfig& config);
 
-// Reads a token file: one token per line, '#' comments, trailing blanks dropped; an error when it
-// cannot be read or holds no token.
-Result<std::vector<std::string>> read_token_file(const std::string& path);
+// Reads a token file: one token per line, blanks (space, tab, CR, FF, VT) trimmed on both sides,
+// empty lines ignored, a line whose first non-blank character is '#' a comment. An error when it
+// cannot be read or holds no token. `warnings` (when given) receives "FILE:LINE: ..." for a token
+// repeated (kept once) and for one shorter than kMinTokenBytes; no message holds a token.
+inline constexpr size_t kMinTokenBytes = 16;
+Result<std::vector<std::string>> read_token_file(const std::string& path, std::vector<std::string>* warnings = nullptr);
 
-// The server options of a configuration (and its tokens, read by the caller).
+// The server options of a configuration: its token file (ServerOptions::token_file, which the
+// server reads at start and again on SIGHUP) and, for servers built in code, `tokens`.
 ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::string> tokens);
 
 }  // namespace guff::server

@@ -21,7 +21,8 @@ directory), then from the flags over it in command-line order (the last of repea
 flags wins; relative paths against the working directory). --print-config prints the result as
 a config file and exits.
 
-Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly.)";
+Prints "listening on HOST:PORT" once serving; SIGINT/SIGTERM end it cleanly; SIGHUP re-reads
+the token file (streams stay open; new calls use the new tokens).)";
 
 int fail(const std::string& message) {
   std::fprintf(stderr, "guffd: %s\n", message.c_str());
@@ -87,13 +88,8 @@ int main(int argc, char** argv) {
     std::fputs(guff::server::guffd_config_json(config).c_str(), stdout);
     return 0;
   }
-  std::vector<std::string> tokens;
-  if (!config.token_file.empty()) {
-    auto read = guff::server::read_token_file(config.token_file);
-    if (!read.ok()) return fail_with(read.error());
-    tokens = std::move(*read);
-  }
-  guff::server::ServerOptions o = guff::server::to_server_options(config, std::move(tokens));
+  // The server reads the token file (at start, and again on SIGHUP).
+  guff::server::ServerOptions o = guff::server::to_server_options(config, {});
   const std::string listen = o.listen;
   guff::server::GuffServer server(std::move(o));
   auto port = server.start();

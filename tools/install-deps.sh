@@ -10,6 +10,7 @@ packages=(
   libbenchmark-dev                    # bench/
   libprotobuf-dev protobuf-compiler   # proto/
   libgrpc++-dev protobuf-compiler-grpc
+  libssl-dev                          # guffd's token digests (libcrypto; gRPC's TLS links it too)
   libboost-dev libboost-system-dev    # Boost.Asio (server)
   libspdlog-dev libfmt-dev            # guffd logs (levelled, rate-limited)
   libcli11-dev                        # the guff and guffd command lines
