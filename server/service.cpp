@@ -29,6 +29,16 @@ std::optional<world::CharacterId> controlled_character(const guff::v1::CommandRe
   }
 }
 
+// The entity a move or a shot acts with (the caller must have added it); nullopt otherwise.
+// What a shot hits is the game's rule, not ownership: any character on the ray (docs/network.md).
+std::optional<world::EntityId> controlled_entity(const guff::v1::CommandRequest& req) {
+  switch (req.command_case()) {
+    case guff::v1::CommandRequest::kMoveEntity: return req.move_entity().entity();
+    case guff::v1::CommandRequest::kFire: return req.fire().shooter();
+    default: return std::nullopt;
+  }
+}
+
 }  // namespace
 
 void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
@@ -144,6 +154,8 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
   world::World& world = p_.world;
   if (const auto id = controlled_character(req))
     if (grpc::Status s = p_.owners.check_control(world, caller.token, *id); !s.ok()) return s;
+  if (const auto id = controlled_entity(req))
+    if (grpc::Status s = p_.owners.check_entity(world, caller.token, *id); !s.ok()) return s;
   switch (req.command_case()) {
     case guff::v1::CommandRequest::kEvent: {
       const auto& c = req.event();
@@ -184,8 +196,10 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
       if (world.entities().size() >= limits::kMaxEntities)
         return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                             "at most " + std::to_string(limits::kMaxEntities) + " entities");
-      reply.set_entity(
-          world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy, to_vec(c.position())));
+      const world::EntityId entity =
+          world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy, to_vec(c.position()));
+      p_.owners.set_entity(entity, caller.token);
+      reply.set_entity(entity);
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::COMMAND_NOT_SET: break;

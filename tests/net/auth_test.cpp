@@ -144,7 +144,8 @@ TEST(ServerTokens, SighupReloadsTheTokenFileWithoutDroppingStreams) {
   ASSERT_EQ(kill(server.pid(), SIGHUP), 0);
   ASSERT_TRUE(wait_until([&] { return contains(log, "the token file holds no token; the tokens in use stay"); }));
   for (int i = 0; i < 10; ++i) ASSERT_TRUE(stream->Read(&f));  // the server lives on, serving
-  EXPECT_EQ(info_code(server, ""), grpc::StatusCode::UNAUTHENTICATED);  EXPECT_EQ(info_code(server, new_token), grpc::StatusCode::OK);
+  EXPECT_EQ(info_code(server, ""), grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(info_code(server, new_token), grpc::StatusCode::OK);
   EXPECT_EQ(info_code(server, old_token), grpc::StatusCode::UNAUTHENTICATED);
 
   ctx->TryCancel();

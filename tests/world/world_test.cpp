@@ -390,5 +390,28 @@ TEST(WorldApi, IdsSpawnDespawnFramesAndErrors) {
   EXPECT_FALSE(w.move_entity(12345, Vec3(0.0f)));
 }
 
+// Issue 13 (2): fire() returned true for any shooter, so an unknown one still shot. Now it
+// queues nothing: the shot neither hits nor appears in shot_results().
+TEST(WorldApi, FireFromAnUnknownShooterQueuesNothing) {
+  world::World w;
+  ASSERT_TRUE(w.add_type(soldier_type()).ok());
+  const auto target = *w.spawn("soldier");
+  w.tick(kTick);
+  const Vec3 centre = transform_point(w.view(target).world, w.view(target).bounds.centre());
+  const Vec3 origin = centre - Vec3(500.0f, 0.0f, 0.0f);
+  EXPECT_FALSE(w.fire(world::Shot{4242, origin, Vec3(1, 0, 0)}));
+  EXPECT_EQ(w.tick(kTick).hits, 0);
+  EXPECT_TRUE(w.shot_results().empty());
+  const auto enemy = w.add_entity(world::EntityKind::kEnemy, origin);
+  EXPECT_TRUE(w.fire(world::Shot{enemy, origin, Vec3(1, 0, 0)}));
+  EXPECT_TRUE(w.fire(world::Shot{world::kNoId, origin, Vec3(1, 0, 0)}));  // by nobody: allowed in the runtime
+  EXPECT_EQ(w.tick(kTick).hits, 2);
+  ASSERT_EQ(w.shot_results().size(), 2u);
+  EXPECT_EQ(w.shot_results()[0].shooter, enemy);
+  EXPECT_EQ(w.shot_results()[0].hit, target);
+  ASSERT_TRUE(w.remove_entity(enemy));
+  EXPECT_FALSE(w.fire(world::Shot{enemy, origin, Vec3(1, 0, 0)}));
+}
+
 }  // namespace
 }  // namespace guff::test

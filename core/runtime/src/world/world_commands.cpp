@@ -59,6 +59,8 @@ bool World::move_entity(EntityId id, Vec3 position) {
 }
 
 bool World::fire(const Shot& shot) {
+  // A shot is by an entity of this world or by nobody (kNoId); an unknown shooter queues nothing.
+  if (shot.shooter != kNoId && !entity_in_use(entities_, shot.shooter)) return false;
   impl_->commands.push_back(
       {.kind = Command::Kind::kFire, .id = shot.shooter, .f = shot.range, .v = shot.origin, .dir = shot.direction});
   return true;

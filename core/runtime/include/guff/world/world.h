@@ -230,6 +230,7 @@ class World {
   // ---- commands (queued; applied in order at the start of the next tick) -------------------
   // Each returns false, queueing nothing, when an id or name is unknown.
   bool move_entity(EntityId id, Vec3 position);
+  // False for a shooter that is neither kNoId nor one of entities() (checked when queued).
   bool fire(const Shot& shot);
   // `hits` shots' worth of damage (fsm.damage_per_shot each) and the "shot" event, without a ray.
   bool damage(CharacterId id, int hits = 1);
