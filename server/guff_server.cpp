@@ -3,6 +3,8 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/impl/server_builder_plugin.h>
 
 #include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
@@ -71,6 +73,15 @@ Result<bool> check_options(const ServerOptions& o) {
   if (!level.ok()) return Error{"", 0, 0, "--log-level " + level.error().message};
   return true;
 }
+
+// Takes gRPC's reflection plugin off a builder (it registers itself with every builder once
+// linked, and answers without a token).
+struct WithoutReflection final : grpc::ServerBuilderOption {
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    std::erase_if(*plugins, [](const auto& p) { return p->name() == "proto_server_reflection"; });
+  }
+};
 
 }  // namespace
 
@@ -224,6 +235,9 @@ Result<int> GuffServer::start() {
   }
   auto built = m.build_world();
   if (!built.ok()) return built.error();
+  // What GetServerInfo reports before the first tick: the loaded snapshot's (or demo's) world.
+  m.stats.tick.store(m.world.tick_count(), std::memory_order_relaxed);
+  m.stats.characters.store(static_cast<uint32_t>(m.world.num_characters()), std::memory_order_relaxed);
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!o.tls_cert.empty() || !o.tls_key.empty()) {
@@ -238,9 +252,12 @@ Result<int> GuffServer::start() {
     creds = grpc::InsecureServerCredentials();
   }
 
+  // Health answers anyone (probes carry no token). Reflection cannot check tokens, so only an
+  // open server (no tokens) offers it; with tokens, clients use proto/guff/v1/guff.proto.
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
+  if (m.auth.required()) builder.SetOption(std::make_unique<WithoutReflection>());
   int port = 0;
   builder.AddListeningPort(o.listen, creds, &port);
   builder.RegisterService(&m.service);

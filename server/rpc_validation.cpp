@@ -12,7 +12,10 @@ bool finite_coordinate(float v) { return std::isfinite(v) && std::fabs(v) <= lim
 
 bool valid_name(const std::string& name) { return !name.empty() && name.size() <= limits::kMaxNameLength; }
 
-const std::string kPositionMessage = "position must be finite (|x| <= 1e7)";
+// The limits as the messages quote them (server_limits.h).
+const std::string kMaxCoordinateText = "1e7";
+static_assert(limits::kMaxCoordinate == 1e7f, "update kMaxCoordinateText");
+const std::string kPositionMessage = "position must be finite with |x|, |y|, |z| <= " + kMaxCoordinateText;
 
 }  // namespace
 
@@ -55,10 +58,12 @@ void set_vec(guff::v1::Vec3* out, const Vec3& v) {
 grpc::Status check_spawn(const guff::v1::SpawnRequest& req) {
   if (!valid_name(req.type()))
     return invalid("type must be 1.." + std::to_string(limits::kMaxNameLength) + " characters");
-  if (req.state().size() > limits::kMaxNameLength) return invalid("state name too long");
+  if (req.state().size() > limits::kMaxNameLength)
+    return invalid("state must be at most " + std::to_string(limits::kMaxNameLength) + " characters");
   if (!valid_vec(req.position())) return invalid(kPositionMessage);
   if (!std::isfinite(req.heading()) || std::fabs(req.heading()) > limits::kMaxHeading)
-    return invalid("heading must be a finite angle in radians");
+    return invalid("heading must be a finite angle in radians with |heading| <= " +
+                   std::to_string(static_cast<int>(limits::kMaxHeading)));
   return grpc::Status::OK;
 }
 
@@ -80,7 +85,8 @@ grpc::Status check_command(const guff::v1::CommandRequest& req) {
       return grpc::Status::OK;
     case guff::v1::CommandRequest::kFire: {
       const auto& c = req.fire();
-      if (!valid_vec(c.origin()) || !valid_vec(c.direction())) return invalid("origin and direction must be finite");
+      if (!valid_vec(c.origin()) || !valid_vec(c.direction()))
+        return invalid("origin and direction must be finite with |x|, |y|, |z| <= " + kMaxCoordinateText);
       if (!std::isfinite(c.range()) || c.range() < 0.0f) return invalid("range must be finite and >= 0 (0: unlimited)");
       return grpc::Status::OK;
     }
@@ -127,9 +133,10 @@ grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, 
         interest.ids.erase(std::unique(interest.ids.begin(), interest.ids.end()), interest.ids.end());
         break;
       case guff::v1::Interest::kRadius:
-        if (!valid_vec(in.radius().centre())) return invalid("interest.radius.centre must be finite");
+        if (!valid_vec(in.radius().centre()))
+          return invalid("interest.radius.centre must be finite with |x|, |y|, |z| <= " + kMaxCoordinateText);
         if (!finite_coordinate(in.radius().radius()) || in.radius().radius() <= 0.0f)
-          return invalid("interest.radius.radius must be finite and > 0");
+          return invalid("interest.radius.radius must be in (0, " + kMaxCoordinateText + "]");
         interest.kind = Interest::Kind::kRadius;
         interest.centre = to_vec(in.radius().centre());
         interest.radius = in.radius().radius();

@@ -5,8 +5,10 @@
 #include <optional>
 #include <string>
 
+#include "guff/base/assert.h"
 #include "rpc_validation.h"
 #include "server_limits.h"
+#include "strict_parsing.h"
 
 #ifndef GUFF_VERSION
 #error "GUFF_VERSION (the project's version) is set by server/CMakeLists.txt"
@@ -39,7 +41,52 @@ std::optional<world::EntityId> controlled_entity(const guff::v1::CommandRequest&
   }
 }
 
+// The index of `method` in guff.v1.Guff, the order the generated code marks its methods by.
+int method_index(const char* method) {
+  const auto* service = guff::v1::GetServerInfoRequest::descriptor()->file()->FindServiceByName("Guff");
+  const auto* m = service == nullptr ? nullptr : service->FindMethodByName(method);
+  GUFF_ASSERT(m != nullptr);  // a name of guff.proto's service
+  return m->index();
+}
+
 }  // namespace
+
+Service::Service(ServiceParts parts) : p_(parts) {
+  parse_strictly("GetServerInfo", &Service::GetServerInfo);
+  parse_strictly("ListTypes", &Service::ListTypes);
+  parse_strictly("Spawn", &Service::Spawn);
+  parse_strictly("Despawn", &Service::Despawn);
+  parse_strictly("Command", &Service::Command);
+  parse_strictly("GetSnapshot", &Service::GetSnapshot);
+  MarkMethodRawCallback(method_index("Stream"),
+                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, guff::v1::Frame>(
+                            [this](grpc::CallbackServerContext* ctx) { return stream(ctx); }));
+}
+
+template <class Request, class Reply>
+void Service::parse_strictly(const char* method, grpc::ServerUnaryReactor* (Service::*fn)(grpc::CallbackServerContext*,
+                                                                                          const Request*, Reply*)) {
+  MarkMethodCallback(method_index(method),
+                     new ParsingUnaryHandler<Request, Reply>(
+                         [this, fn](grpc::CallbackServerContext* ctx, const Request* request, Reply* reply) {
+                           return (this->*fn)(ctx, request, reply);
+                         },
+                         [this, method](grpc::CallbackServerContext* ctx, const grpc::Status& status) {
+                           return refuse(ctx, method, status);
+                         }));
+}
+
+grpc::ServerUnaryReactor* Service::refuse(grpc::CallbackServerContext* ctx, std::string_view method,
+                                          const grpc::Status& status) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  if (grpc::Status auth = p_.auth.check(ctx, method, &caller); !auth.ok()) {
+    reactor->Finish(auth);  // logged by the authenticator
+    return reactor;
+  }
+  finish(reactor, method, ctx->peer(), status);
+  return reactor;
+}
 
 void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
                      const grpc::Status& status) {
@@ -240,7 +287,7 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
   });
 }
 
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Service::Stream(grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* Service::stream(grpc::CallbackServerContext* ctx) {
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
   if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator

@@ -45,7 +45,9 @@ struct ServiceParts {
 
 class Service final : public guff::v1::Guff::CallbackService {
  public:
-  explicit Service(ServiceParts parts) : p_(parts) {}
+  // Installs the handlers of strict_parsing.h: unary requests and stream reports that do not
+  // parse get INVALID_ARGUMENT (after authentication).
+  explicit Service(ServiceParts parts);
 
   grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* ctx, const guff::v1::GetServerInfoRequest*,
                                           guff::v1::ServerInfo* reply) override;
@@ -59,9 +61,17 @@ class Service final : public guff::v1::Guff::CallbackService {
                                     guff::v1::CommandReply* reply) override;
   grpc::ServerUnaryReactor* GetSnapshot(grpc::CallbackServerContext* ctx, const guff::v1::GetSnapshotRequest* req,
                                         guff::v1::Snapshot* reply) override;
-  grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Stream(grpc::CallbackServerContext* ctx) override;
 
  private:
+  // Stream, with its reports read as bytes (stream_registry.h parses them).
+  grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* stream(grpc::CallbackServerContext* ctx);
+  // Serves `method` through ParsingUnaryHandler (strict_parsing.h), calling `fn`.
+  template <class Request, class Reply>
+  void parse_strictly(const char* method,
+                      grpc::ServerUnaryReactor* (Service::*fn)(grpc::CallbackServerContext*, const Request*, Reply*));
+  // A request that did not parse: UNAUTHENTICATED without a valid token, else `status`, logged.
+  grpc::ServerUnaryReactor* refuse(grpc::CallbackServerContext* ctx, std::string_view method,
+                                   const grpc::Status& status);
   // Authenticates, then runs fn(caller) on the io thread and finishes the call with its status.
   template <typename Fn>
   grpc::ServerUnaryReactor* on_io(grpc::CallbackServerContext* ctx, std::string_view method, Fn fn);

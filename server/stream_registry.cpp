@@ -15,7 +15,7 @@ StreamReactor::StreamReactor(StreamRegistry* registry, uint64_t number, Caller c
 void StreamReactor::begin(std::shared_ptr<StreamReactor> self) {
   self_ = std::move(self);
   StartSendInitialMetadata();
-  StartRead(&report_);
+  StartRead(&report_bytes_);
 }
 
 void StreamReactor::finish(grpc::Status status) {
@@ -61,6 +61,10 @@ void StreamReactor::OnReadDone(bool ok) {
     finish(grpc::Status::OK);
     return;
   }
+  if (!grpc::SerializationTraits<guff::v1::ClientReport>::Deserialize(&report_bytes_, &report_).ok()) {
+    finish(invalid("a report does not parse as guff.v1.ClientReport (protobuf wire format)"));
+    return;
+  }
   StreamSettings next;
   grpc::Status s;
   {
@@ -75,7 +79,7 @@ void StreamReactor::OnReadDone(bool ok) {
     finish(s);
     return;
   }
-  StartRead(&report_);
+  StartRead(&report_bytes_);
 }
 
 void StreamReactor::OnWriteDone(bool ok) {
@@ -128,8 +132,8 @@ void StreamReactor::OnDone() {
   self_.reset();  // may delete this; nothing may follow
 }
 
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* refused_stream(const grpc::Status& status) {
-  struct Refused : grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame> {
+grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* refused_stream(const grpc::Status& status) {
+  struct Refused : grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame> {
     explicit Refused(const grpc::Status& s) { Finish(s); }
     void OnDone() override { delete this; }
   };
@@ -141,8 +145,8 @@ StreamRegistry::StreamRegistry(asio::io_context& io, const std::atomic<bool>& st
                                Log& log)
     : io_(io), stopping_(stopping), max_streams_(max_streams), max_fps_(max_fps), log_(log) {}
 
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* StreamRegistry::open(grpc::CallbackServerContext* ctx,
-                                                                                       Caller caller) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* StreamRegistry::open(grpc::CallbackServerContext* ctx,
+                                                                                 Caller caller) {
   grpc::Status refused;
   if (stopping_.load()) {
     refused = grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down");

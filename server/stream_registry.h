@@ -30,7 +30,7 @@ class StreamRegistry;
 
 // One Stream call. gRPC owns it until OnDone; `self_` keeps it alive until then and the
 // registry holds another reference, so the io thread never touches a deleted reactor.
-class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame> {
+class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame> {
  public:
   StreamReactor(StreamRegistry* registry, uint64_t number, Caller caller, std::string peer);
 
@@ -63,7 +63,10 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
   const uint64_t number_;  // for the log
   const Caller caller_;
   const std::string peer_;
-  guff::v1::ClientReport report_;  // only the read chain touches it (one read in flight)
+  // Only the read chain touches these (one read in flight). Reports arrive as bytes and are
+  // parsed here, so one that does not parse ends the stream INVALID_ARGUMENT (strict_parsing.h).
+  grpc::ByteBuffer report_bytes_;
+  guff::v1::ClientReport report_;
   std::shared_ptr<StreamReactor> self_;
 
   std::mutex mu_;
@@ -81,7 +84,7 @@ class StreamReactor : public grpc::ServerBidiReactor<guff::v1::ClientReport, guf
 };
 
 // A Stream reactor that only finishes with `status` (gRPC still needs one to deliver it).
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* refused_stream(const grpc::Status& status);
+grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* refused_stream(const grpc::Status& status);
 
 class StreamRegistry final : public FrameSink {
  public:
@@ -90,8 +93,7 @@ class StreamRegistry final : public FrameSink {
 
   // gRPC thread (Service::Stream, after authentication): a new stream, or a reactor that only
   // finishes with RESOURCE_EXHAUSTED / UNAVAILABLE.
-  grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* open(grpc::CallbackServerContext* ctx,
-                                                                         Caller caller);
+  grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* open(grpc::CallbackServerContext* ctx, Caller caller);
 
   // io thread: the publisher's view of every stream (settings copied when changed, drops).
   std::span<StreamDesc> refresh();
