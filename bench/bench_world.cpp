@@ -108,9 +108,52 @@ void component_fsm(benchmark::State& state) {
   }
 }
 
+// Snapshots of N soldiers: what the tick thread pays for a periodic snapshot (copy_snapshot into a
+// reused copy) and what it would pay without the snapshot thread (save_snapshot_bytes: a fresh
+// buffer, encoding, checksums); encode is the snapshot thread's share (into a reused buffer).
+// bytes_per_second is over the encoded snapshot.
+void world_snapshot(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int which = static_cast<int>(state.range(1));  // 0 copy, 1 encode a copy, 2 save_snapshot_bytes
+  world::World w;
+  (void)w.add_type(soldier());
+  for (int i = 0; i < n; ++i) {
+    world::SpawnParams p;
+    p.position = Vec3(float(i % 100) * 120.0f, float(i / 100) * 120.0f, 0.0f);
+    p.state = i % 2 ? "idle" : "patrol";
+    (void)w.spawn("soldier", p);
+  }
+  for (int i = 0; i < 10; ++i) w.tick(1.0 / 60.0);
+  // As guffd does it: one copy and one output buffer, reused (so no fresh pages after the first).
+  std::shared_ptr<world::World::SnapshotCopy> copy;
+  w.copy_snapshot(copy);
+  std::vector<uint8_t> out;
+  world::World::encode_snapshot(*copy, out);
+  const size_t bytes = out.size();
+  for (auto _ : state) {
+    if (which == 0) w.copy_snapshot(copy);
+    else if (which == 1) world::World::encode_snapshot(*copy, out);
+    else benchmark::DoNotOptimize(w.save_snapshot_bytes());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetBytesProcessed(static_cast<int64_t>(bytes) * static_cast<int64_t>(state.iterations()));
+  state.counters["snapshot_MB"] = double(bytes) / 1e6;
+}
+
 }  // namespace
 
 void register_world_benchmarks() {
+  for (int n : {1000, 10000})
+    for (int which = 0; which < 3; ++which)
+      benchmark::RegisterBenchmark(("World/snapshot/" + std::to_string(n) + "/" +
+                                    (which == 0   ? "copy"
+                                     : which == 1 ? "encode"
+                                                  : "save_bytes"))
+                                       .c_str(),
+                                   world_snapshot)
+          ->Args({n, which})
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
   for (int n : {1000, 10000})
     for (int t : {1, 2})
       benchmark::RegisterBenchmark(("World/tick/" + std::to_string(n) + "/threads:" + std::to_string(t)).c_str(),

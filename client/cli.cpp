@@ -10,6 +10,8 @@
 #include <map>
 #include <memory>
 
+#include "guff/base/atomic_file.h"
+
 namespace guff::cli {
 namespace {
 
@@ -331,11 +333,9 @@ int fail(const std::string& command, const std::string& message) {
 }
 
 bool write_file(const std::string& command, const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (f) f.close();
-  if (!f) {
-    std::fprintf(stderr, "%s: cannot write %s\n", command.c_str(), path.c_str());
+  // Replaced whole or not at all: a crash never leaves a cut file (guff/base/atomic_file.h).
+  if (auto written = write_file_atomic(path, text); !written.ok()) {
+    std::fprintf(stderr, "%s: %s\n", command.c_str(), written.error().to_string().c_str());
     return false;
   }
   return true;

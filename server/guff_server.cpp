@@ -30,6 +30,7 @@
 #include "publisher.h"
 #include "server_limits.h"
 #include "service.h"
+#include "snapshot_writer.h"
 #include "stream_registry.h"
 #include "type_catalogue.h"
 
@@ -69,6 +70,9 @@ Result<bool> check_options(const ServerOptions& o) {
   if (!std::isfinite(o.max_fps) || !limits::kMaxFps.contains(o.max_fps))
     return Error{"", 0, 0, "--max-fps must be in " + range_text(limits::kMaxFps)};
   if (o.max_streams < limits::kMaxStreams.min) return Error{"", 0, 0, "--max-streams must be >= 1"};
+  if (!std::isfinite(o.snapshot_every) || !limits::kSnapshotEvery.contains(o.snapshot_every))
+    return Error{"", 0, 0, "--snapshot-every must be in " + range_text(limits::kSnapshotEvery)};
+  if (o.snapshot_every > 0.0 && o.snapshot_out.empty()) return Error{"", 0, 0, "--snapshot-every needs --snapshot-out"};
   auto level = parse_log_level(o.log_level);
   if (!level.ok()) return Error{"", 0, 0, "--log-level " + level.error().message};
   return true;
@@ -90,6 +94,7 @@ struct GuffServer::Impl {
       : options(std::move(o)),
         log(parse_log_level(options.log_level).ok() ? *parse_log_level(options.log_level) : spdlog::level::info),
         timer(io),
+        snapshot_timer(io),
         signals(io, SIGINT, SIGTERM),
         hangup(io, SIGHUP),
         pool(options.world_threads),
@@ -105,6 +110,10 @@ struct GuffServer::Impl {
   Log log;
   asio::io_context io;
   asio::steady_timer timer;
+  asio::steady_timer snapshot_timer;  // --snapshot-every
+  std::unique_ptr<SnapshotWriter> snapshots;
+  std::shared_ptr<world::World::SnapshotCopy> snapshot_copy;  // reused; the writer's while it writes
+  uint64_t snapshots_skipped = 0;
   asio::signal_set signals;
   asio::signal_set hangup;  // SIGHUP: reload the token file
   std::unique_ptr<grpc::Server> server;
@@ -173,6 +182,28 @@ struct GuffServer::Impl {
       if (!populated.ok()) return populated.error();
     }
     return true;
+  }
+
+  // Every --snapshot-every seconds, between two ticks: copy the world (the tick thread's only
+  // cost, logged with the write) and let the writer thread encode and write it.
+  void schedule_snapshot() {
+    snapshot_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(options.snapshot_every)));
+    snapshot_timer.async_wait([this](const boost::system::error_code& ec) {
+      if (ec || stopping.load()) return;
+      if (snapshots->idle()) {
+        const auto t0 = std::chrono::steady_clock::now();
+        world.copy_snapshot(snapshot_copy);
+        const double copy_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        snapshots->submit(snapshot_copy, world.tick_count(), copy_ms);
+      } else {
+        ++snapshots_skipped;
+        log.write(LogCategory::kServer, spdlog::level::warn,
+                  "periodic snapshot skipped: the previous one is still being written ({} skipped so far)",
+                  snapshots_skipped);
+      }
+      schedule_snapshot();
+    });
   }
 
   void schedule_tick() {
@@ -291,6 +322,10 @@ Result<int> GuffServer::start() {
     request_shutdown();
   });
   m.wait_for_hangup();
+  if (o.snapshot_every > 0.0) {
+    m.snapshots = std::make_unique<SnapshotWriter>(o.snapshot_out, m.log);
+    m.schedule_snapshot();
+  }
   m.next_tick = std::chrono::steady_clock::now();
   m.schedule_tick();
   m.io_thread = std::thread([&m] {
@@ -320,6 +355,8 @@ void GuffServer::run() {
     m.timer.cancel();
     m.signals.cancel();
     m.hangup.cancel();
+    m.snapshot_timer.cancel();
+    if (m.snapshots) m.snapshots->stop();  // a periodic snapshot being written finishes first
     if (auto* health = m.server->GetHealthCheckService()) health->SetServingStatus(false);
     m.streams.finish_all(grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
     if (!m.options.snapshot_out.empty()) {

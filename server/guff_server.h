@@ -40,6 +40,7 @@ struct ServerOptions {
   std::string token_file;
   std::string tls_cert, tls_key;        // PEM files; both or neither
   std::string snapshot_out;             // written at shutdown when not empty
+  double snapshot_every = 0.0;          // > 0: snapshot_out also every this many seconds (snapshot_writer.h)
   std::string snapshot_in;              // loaded at start when not empty
   std::vector<std::string> type_files;  // character configurations (JSON) to load besides the soldier
   std::string log_level = "info";       // trace|debug|info|warn|error|off (stderr; log.h)

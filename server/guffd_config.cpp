@@ -66,6 +66,7 @@ const std::vector<Setting>& settings() {
       text_setting("tls_key", "tls-key", Kind::kPath, &C::tls_key),
       text_setting("snapshot_in", "snapshot-in", Kind::kPath, &C::snapshot_in),
       text_setting("snapshot_out", "snapshot-out", Kind::kPath, &C::snapshot_out),
+      number_setting("snapshot_every", "snapshot-every", limits::kSnapshotEvery, &C::snapshot_every),
       paths_setting("types", "types", &C::types),
   };
   return table;
@@ -203,6 +204,8 @@ Result<bool> check_guffd_config(const GuffdConfig& config, const std::string& so
     return Error{source, 0, 0,
                  std::string("tls_cert and tls_key (--tls-cert, --tls-key) go together: ") +
                      (config.tls_cert.empty() ? "tls_key" : "tls_cert") + " is set, the other is not"};
+  if (config.snapshot_every > 0.0 && config.snapshot_out.empty())
+    return Error{source, 0, 0, "snapshot_every (--snapshot-every) needs snapshot_out (--snapshot-out): where to write"};
   return true;
 }
 
@@ -288,6 +291,7 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.tls_key = config.tls_key;
   o.snapshot_in = config.snapshot_in;
   o.snapshot_out = config.snapshot_out;
+  o.snapshot_every = config.snapshot_every;
   o.type_files = config.types;
   return o;
 }

@@ -9,7 +9,8 @@
 //   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
 //     "max_streams": 256, "threads": 1, "log_level": "info", "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
-//     "snapshot_in": null, "snapshot_out": null, "types": ["trooper/trooper.character.json"] }
+//     "snapshot_in": null, "snapshot_out": null, "snapshot_every": 0,
+//     "types": ["trooper/trooper.character.json"] }
 //
 // "types" (flag: --types A.json,B.json) lists character configurations (guff.config.v1 JSON, the
 // format `guff tune plan` writes) loaded as character types besides the built-in soldier.
@@ -43,7 +44,8 @@ struct GuffdConfig {
   std::string token_file;  // one token per line; empty: no authentication
   std::string tls_cert, tls_key;
   std::string snapshot_in, snapshot_out;
-  std::vector<std::string> types;  // character configuration files
+  double snapshot_every = ServerOptions{}.snapshot_every;  // seconds; 0: only at shutdown
+  std::vector<std::string> types;                          // character configuration files
 
   bool operator==(const GuffdConfig&) const = default;
 };
@@ -55,8 +57,8 @@ Result<GuffdConfig> parse_guffd_config(std::string_view text, const std::string&
 // Reads and parses FILE (relative paths against its directory).
 Result<GuffdConfig> load_guffd_config(const std::string& path, GuffdConfig config = {});
 
-// Checks across settings (tls_cert and tls_key go together). `source` names where the settings
-// came from in the message (the config file, or empty).
+// Checks across settings (tls_cert and tls_key go together; snapshot_every needs snapshot_out). `source` names where
+// the settings came from in the message (the config file, or empty).
 Result<bool> check_guffd_config(const GuffdConfig& config, const std::string& source);
 
 // The configuration as a config file ("format" first, then every setting; unset paths as null).

@@ -27,7 +27,9 @@ const std::vector<GuffdFlag>& guffd_flags() {
       {"tls-cert", K::kText, "PEM", "serve TLS with this certificate chain (with --tls-key)"},
       {"tls-key", K::kText, "PEM", "the certificate's private key"},
       {"snapshot-in", K::kText, "FILE", "load a world snapshot at start"},
-      {"snapshot-out", K::kText, "FILE", "write a world snapshot at shutdown"},
+      {"snapshot-out", K::kText, "FILE", "write a world snapshot at shutdown (replaced atomically)"},
+      {"snapshot-every", K::kNumber, "SECONDS",
+       "also write --snapshot-out every SECONDS while serving, off the tick thread (default 0: only at shutdown)"},
       {"types", K::kList, "A.json,...",
        "character configurations (as `guff tune plan` writes them) to serve besides the built-in soldier"},
   };

@@ -37,5 +37,6 @@ inline constexpr Range kMaxFps{1.0, kMaxReportedFps};  // max_fps, --max-fps
 inline constexpr Range kMaxStreams{1.0, 100000.0};     // max_streams, --max-streams
 inline constexpr Range kThreads{1.0, 64.0};            // world_threads, --threads
 inline constexpr Range kDemoSoldiers{0.0, 10000.0};    // demo_soldiers, --demo-soldiers
+inline constexpr Range kSnapshotEvery{0.0, 86400.0};   // snapshot_every, --snapshot-every (s; 0: off)
 
 }  // namespace guff::server::limits

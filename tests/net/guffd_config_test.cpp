@@ -180,7 +180,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   // Every setting has a flag: each key the printed config holds, with '-' for '_'.
   const auto values = server::guffd_value_flags();
   const auto bools = server::guffd_bool_flags();
-  EXPECT_EQ(values.size() + bools.size(), 15u);  // 13 with values, --demo and --no-demo
+  EXPECT_EQ(values.size() + bools.size(), 16u);  // 14 with values, --demo and --no-demo
   const std::string printed = server::guffd_config_json(GuffdConfig{});
   int keys = 0;
   for (size_t at = printed.find("\n  \""); at != std::string::npos; at = printed.find("\n  \"", at + 1)) {
@@ -192,7 +192,14 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
                 std::find(bools.begin(), bools.end(), key) != bools.end())
         << key;
   }
-  EXPECT_EQ(keys, 14);
+  EXPECT_EQ(keys, 15);
+  // snapshot_every: seconds, 0 (off) .. 86400, and it needs snapshot_out.
+  EXPECT_EQ(bad("snapshot-every", "-1"), "--snapshot-every: must be in [0, 86400], got -1");
+  ASSERT_TRUE(server::apply_guffd_flag(c, "snapshot-every", "2.5").ok());
+  EXPECT_EQ(server::to_server_options(c, {}).snapshot_every, 2.5);
+  GuffdConfig without_out;
+  without_out.snapshot_every = 5;
+  EXPECT_FALSE(server::check_guffd_config(without_out, "").ok());
 }
 
 TEST(GuffdConfig, FlagsApplyInCommandLineOrder) {

@@ -13,6 +13,7 @@
 #include "runtime/src/world/slot_table.h"
 #include "support/alloc_counter.h"
 #include "world/fixtures.h"
+#include "world/snapshot_bytes.h"
 #include "world/soldier.h"
 
 namespace guff::test {
@@ -250,7 +251,8 @@ struct Churned {
 };
 
 // The slot table occupies bytes 28.. of a version 3 snapshot: u64 count + u16 generations of slots
-// 1..n, u64 count + u32 free slots (oldest first).
+// 1..n, u64 count + u32 free slots (oldest first). Saved snapshots are version 4 (the same records
+// in checksummed sections); the tests below read and edit their version 3 form (snapshot_bytes.h).
 constexpr size_t kSlotTableAt = 8 + 4 + 8 + 8;
 
 uint64_t read_u64(const std::vector<uint8_t>& b, size_t at) {
@@ -262,11 +264,12 @@ uint64_t read_u64(const std::vector<uint8_t>& b, size_t at) {
 TEST(SnapshotIds, SlotTableIsStoredAndTheRestoredWorldHandsOutTheSameIds) {
   Churned a;
   const auto bytes = a.w.save_snapshot_bytes();
-  ASSERT_EQ(read_u64(bytes, kSlotTableAt), 8u);  // slots 1..8
+  const auto v3 = as_version3(bytes);
+  ASSERT_EQ(read_u64(v3, kSlotTableAt), 8u);  // slots 1..8
   const size_t free_at = kSlotTableAt + 8 + 2 * 8;
-  ASSERT_EQ(read_u64(bytes, free_at), 4u);
+  ASSERT_EQ(read_u64(v3, free_at), 4u);
   uint32_t free_slots[4];
-  std::memcpy(free_slots, bytes.data() + free_at + 8, sizeof free_slots);  // little-endian host
+  std::memcpy(free_slots, v3.data() + free_at + 8, sizeof free_slots);  // little-endian host
   EXPECT_EQ(free_slots[0], 2u);
   EXPECT_EQ(free_slots[1], 7u);
   EXPECT_EQ(free_slots[2], 1u);
@@ -314,14 +317,17 @@ TEST(SnapshotIds, SlotTableIsStoredAndTheRestoredWorldHandsOutTheSameIds) {
 // valid world, and the world stays usable.
 TEST(SnapshotIds, EveryTruncationAndDamageOfTheSlotTableIsRejectedCleanly) {
   Churned a(10);
-  const auto bytes = a.w.save_snapshot_bytes();
+  const auto v4 = a.w.save_snapshot_bytes();
   world::World w;
   ASSERT_TRUE(w.add_type(soldier_type()).ok());
-  for (size_t n = 0; n < bytes.size(); n += (n < 256 ? 1 : 97)) {
-    const auto r = w.load_snapshot_bytes(std::span(bytes.data(), n));
-    ASSERT_FALSE(r.ok()) << n;
-    EXPECT_FALSE(r.error().message.empty());
-  }
+  for (const auto& form : {v4, as_version3(v4)})
+    for (size_t n = 0; n < form.size(); n += (n < 256 ? 1 : 97)) {
+      const auto r = w.load_snapshot_bytes(std::span(form.data(), n));
+      ASSERT_FALSE(r.ok()) << n;
+      EXPECT_FALSE(r.error().message.empty());
+    }
+  // The record checks, on the version 3 form (no checksum to stop an edit first).
+  const auto bytes = as_version3(v4);
   int rejected = 0;
   const size_t table_end = kSlotTableAt + 8 + 2 * 8 + 8 + 4 * 4;
   for (size_t i = 0; i < std::min<size_t>(bytes.size(), 1200); ++i) {
@@ -341,11 +347,12 @@ TEST(SnapshotIds, EveryTruncationAndDamageOfTheSlotTableIsRejectedCleanly) {
   }
   EXPECT_GT(rejected, 100);
   EXPECT_TRUE(w.load_snapshot_bytes(bytes).ok());
+  EXPECT_TRUE(w.load_snapshot_bytes(v4).ok());
 }
 
 TEST(SnapshotIds, InconsistentSlotTablesAreRejected) {
   Churned a(2);
-  const auto bytes = a.w.save_snapshot_bytes();
+  const auto bytes = as_version3(a.w.save_snapshot_bytes());
   world::World w;
   ASSERT_TRUE(w.add_type(soldier_type()).ok());
   const size_t gen_at = kSlotTableAt + 8, free_at = gen_at + 2 * 8 + 8;
@@ -390,7 +397,7 @@ TEST(SnapshotIds, Version2SnapshotsLoadWithTheirIdsUnchanged) {
   ASSERT_TRUE(a.despawn(2));
   ASSERT_TRUE(a.despawn(5));
   for (int t = 0; t < 20; ++t) a.tick(kTick);
-  const auto v2 = as_version2(a.save_snapshot_bytes(), 7);
+  const auto v2 = as_version2(as_version3(a.save_snapshot_bytes()), 7);
 
   world::World b;
   ASSERT_TRUE(b.add_type(soldier_type()).ok());
@@ -410,18 +417,18 @@ TEST(SnapshotIds, Version2SnapshotsLoadWithTheirIdsUnchanged) {
   EXPECT_EQ(*b.spawn("soldier"), world::SlotTable::make_id(5, 1));
   EXPECT_EQ(*b.spawn("soldier"), 7u);
   expect_unknown(b, 2);
-  // Saved again, it is a version 3 snapshot.
-  const auto v3 = b.save_snapshot_bytes();
-  EXPECT_EQ(v3[8], 3);
+  // Saved again, it is a version 4 snapshot.
+  const auto v4 = b.save_snapshot_bytes();
+  EXPECT_EQ(v4[8], 4);
   world::World c;
   ASSERT_TRUE(c.add_type(soldier_type()).ok());
-  EXPECT_TRUE(c.load_snapshot_bytes(v3).ok());
+  EXPECT_TRUE(c.load_snapshot_bytes(v4).ok());
 }
 
 TEST(SnapshotIds, Version2IdsBeyondTheSlotRangeAreRejectedClearly) {
   world::World a;
   ASSERT_TRUE(a.add_type(soldier_type()).ok());
-  const auto v2 = as_version2(a.save_snapshot_bytes(), (1u << 20) + 5);
+  const auto v2 = as_version2(as_version3(a.save_snapshot_bytes()), (1u << 20) + 5);
   world::World b;
   ASSERT_TRUE(b.add_type(soldier_type()).ok());
   const auto r = b.load_snapshot_bytes(v2);
@@ -429,7 +436,7 @@ TEST(SnapshotIds, Version2IdsBeyondTheSlotRangeAreRejectedClearly) {
   EXPECT_NE(r.error().message.find("version 2 snapshot whose character ids reach 1048580"), std::string::npos)
       << r.error().message;
   // Just inside the range it loads (every slot free).
-  EXPECT_TRUE(b.load_snapshot_bytes(as_version2(a.save_snapshot_bytes(), 1u << 20)).ok());
+  EXPECT_TRUE(b.load_snapshot_bytes(as_version2(as_version3(a.save_snapshot_bytes()), 1u << 20)).ok());
   EXPECT_EQ(*b.spawn("soldier"), world::SlotTable::make_id(1, 1));
 }
 
@@ -440,7 +447,7 @@ TEST(SnapshotIds, EntityIdsSkipZeroAndLiveIdsWhenTheCounterWraps) {
   ASSERT_TRUE(a.add_type(soldier_type()).ok());
   ASSERT_EQ(a.add_entity(world::EntityKind::kEnemy, Vec3(0.0f)), 1u);
   ASSERT_EQ(a.add_entity(world::EntityKind::kPlayer, Vec3(0.0f)), 2u);
-  auto bytes = a.save_snapshot_bytes();
+  auto bytes = as_version3(a.save_snapshot_bytes());
   const size_t next_entity_at = kSlotTableAt + 8 + 8;  // no slots, no free list
   ASSERT_EQ(bytes[next_entity_at], 3);
   for (size_t i = 0; i < 4; ++i) bytes[next_entity_at + i] = 0xFF;  // next: 2^32 - 1
@@ -462,14 +469,14 @@ TEST(SnapshotIds, EntityIdsSkipZeroAndLiveIdsWhenTheCounterWraps) {
   EXPECT_FALSE(b.load_snapshot_bytes(twice).ok());
 }
 
-TEST(SnapshotIds, UnknownVersionsNameBothReadableOnes) {
+TEST(SnapshotIds, UnknownVersionsNameEveryReadableOne) {
   world::World a;
   ASSERT_TRUE(a.add_type(soldier_type()).ok());
   auto bytes = a.save_snapshot_bytes();
-  bytes[8] = 4;
+  bytes[8] = 5;
   const auto r = a.load_snapshot_bytes(bytes);
   ASSERT_FALSE(r.ok());
-  EXPECT_NE(r.error().message.find("unsupported snapshot version 4 (this build reads 2 and 3)"), std::string::npos)
+  EXPECT_NE(r.error().message.find("unsupported snapshot version 5 (this build reads 2, 3 and 4)"), std::string::npos)
       << r.error().message;
 }
 

@@ -11,6 +11,7 @@
 #include "support/alloc_counter.h"
 #include "support/test_support.h"
 #include "world/fixtures.h"
+#include "world/snapshot_bytes.h"
 #include "world/soldier.h"
 
 namespace guff::test {
@@ -184,17 +185,25 @@ TEST(SnapshotWorld, EveryTruncationAndDamageIsRejectedCleanly) {
     EXPECT_FALSE(r.error().message.empty());
   }
   // Flip each byte of the header and the first records: either a valid world (the byte was a
-  // free value such as a position) or an error; the world stays usable either way.
-  int rejected = 0;
-  for (size_t i = 0; i < std::min<size_t>(bytes.size(), 1200); ++i) {
-    auto damaged = bytes;
+  // free value such as a position) or an error; the world stays usable either way. On the version
+  // 3 form (no checksum) this exercises the record checks; version 4's checksums reject every flip.
+  const auto v3 = as_version3(bytes);
+  int rejected = 0, rejected_v4 = 0;
+  const size_t flips = std::min<size_t>(bytes.size(), 1200);
+  for (size_t i = 0; i < flips; ++i) {
+    auto damaged = v3;
     damaged[i] ^= 0xFF;
     if (!w.load_snapshot_bytes(damaged).ok()) ++rejected;
+    auto damaged_v4 = bytes;
+    damaged_v4[i] ^= 0xFF;
+    if (!w.load_snapshot_bytes(damaged_v4).ok()) ++rejected_v4;
     w.tick(kTick);
   }
   EXPECT_GT(rejected, 100);
-  // The world is still usable and the original still loads.
+  EXPECT_EQ(rejected_v4, static_cast<int>(flips));
+  // The world is still usable and the original still loads, in either form.
   EXPECT_TRUE(w.load_snapshot_bytes(bytes).ok());
+  EXPECT_TRUE(w.load_snapshot_bytes(v3).ok());
 }
 
 TEST(SnapshotWorld, RejectsDamagedFiles) {

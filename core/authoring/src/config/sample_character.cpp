@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 
+#include "guff/base/atomic_file.h"
 #include "guff/config/assets.h"
 #include "guff/config/character.h"
 #include "guff/config/planner.h"
@@ -172,10 +173,7 @@ Result<std::string> write_sample_character(const sample::SampleCharacter& soldie
   if (!c) return c.error();
   const std::string path = (std::filesystem::path(dir) / "soldier.character.json").string();
   const std::string text = character_to_json(*c);
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (f) f.close();
-  if (!f) return Error{path, 0, 0, "cannot write file"};
+  if (auto written = write_file_atomic(path, text); !written.ok()) return written.error();
   return path;
 }
 

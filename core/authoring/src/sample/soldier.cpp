@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "guff/base/atomic_file.h"
 #include "soldier_internal.h"
 
 namespace guff::sample {
@@ -23,13 +24,8 @@ SampleCharacter make_soldier() {
 
 namespace {
 
-Result<bool> write_text(const std::string& path, const std::string& text) {
-  std::ofstream f(path, std::ios::binary | std::ios::trunc);
-  if (f) f.write(text.data(), static_cast<std::streamsize>(text.size()));
-  if (f) f.close();
-  if (!f) return Error{path, 0, 0, "cannot write file"};
-  return true;
-}
+// Replaced whole or not at all (guff/base/atomic_file.h).
+Result<bool> write_text(const std::string& path, const std::string& text) { return write_file_atomic(path, text); }
 
 }  // namespace
 

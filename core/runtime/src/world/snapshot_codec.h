@@ -1,5 +1,5 @@
 #pragma once
-// The canonical byte codec of world snapshots (version 3, docs/processing.md "Snapshot format"): every
+// The canonical byte codec of world snapshots (versions 3 and 4, docs/processing.md "Snapshot format"): every
 // record is written field by field, integers and IEEE-754 bit patterns in little-endian order, a
 // bool as one byte 0/1, no padding. So a state has exactly one byte string (two snapshots of the
 // same state are byte-identical, whatever the compiler's layout or the heap's old contents), and
@@ -142,6 +142,11 @@ class Reader {
       fields(*this, v);
     }
     return *this;
+  }
+  // Moves on n bytes (already checked by the caller, e.g. a verified section header).
+  void skip(size_t n) {
+    if (!ok || left() < n) ok = false;
+    else at_ += n;
   }
   bool raw(void* p, size_t n) {
     if (!ok || left() < n) return ok = false;

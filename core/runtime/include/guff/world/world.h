@@ -281,12 +281,26 @@ class World {
   // clocks, blend, FSM, life, transform and poses; queued commands too) to a binary file; restoring it into a
   // World with the same types registered gives bit-identical poses on every later tick.
   // Restored, the world also hands out the same ids as the original would. The format is in
-  // docs/processing.md ("Snapshot format", version 3; version 2 files still load).
+  // docs/processing.md ("Snapshot format", version 4: sections with CRC-32C checksums, each and
+  // the whole file verified on load; versions 2 and 3 still load). save_snapshot replaces the
+  // file atomically (guff/base/atomic_file.h): a crash leaves the previous file or the new one.
+  // Load errors name the file and the byte offset.
   Result<bool> save_snapshot(const std::string& path) const;
   Result<bool> load_snapshot(const std::string& path);
   // The same in memory.
   std::vector<uint8_t> save_snapshot_bytes() const;
   Result<bool> load_snapshot_bytes(std::span<const uint8_t> bytes);
+
+  // Snapshots without stalling the owner: copy_snapshot() copies what a snapshot holds (arrays
+  // copied whole, nothing encoded; the owner's only cost) and encode_snapshot() turns the copy
+  // into the bytes save_snapshot_bytes() would have given then, on any thread, while the world
+  // ticks on. The copy shares the (immutable) types and nothing else with the world.
+  // copy_snapshot fills `copy` (null: a new one), reusing its storage, and encode_snapshot reuses
+  // out's: a periodic snapshot that keeps both touches no new memory once they have grown (fresh
+  // pages are what a large copy mostly costs). Neither may run while another thread uses `copy`.
+  struct SnapshotCopy;
+  void copy_snapshot(std::shared_ptr<SnapshotCopy>& copy) const;
+  static void encode_snapshot(const SnapshotCopy& copy, std::vector<uint8_t>& out);
 
   // ---- threads -----------------------------------------------------------------------------------
   // Threads tick() runs on: the pool's size, or 1 without a pool.
