@@ -1,7 +1,7 @@
 # The libraries, one folder and one target per layer; a layer links only those below it
 # (docs/design.md has the diagram; tools/check-layers.sh enforces the includes):
 #
-#   guff::base       math, Result/Error, JSON reader and writer, thread pool, GUFF_ASSERT
+#   guff::base       math, Result/Error, JSON reader and writer, thread pool, GUFF_ASSERT, CRC-32C, atomic files
 #   guff::md5        tokenizer, md5mesh/md5anim parsers, writer                     -> base
 #   guff::runtime    rig, jobs, playback, behaviour, world (no Protobuf, no gRPC)   -> md5
 #   guff::authoring  configuration schema <-> runtime types, tuning, sample soldier -> runtime, proto_config
