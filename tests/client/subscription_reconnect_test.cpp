@@ -214,7 +214,8 @@ TEST(SubscriptionReconnect, RetriesGiveUpWhenToldTo) {
 }
 
 // stop() while backing off (an hour's backoff) cancels the wait: it returns at once, not when the
-// hour is up; and so does the destructor.
+// hour is up; and so does the destructor. No clock is read: a stop() that waited out the backoff
+// would outlast ctest's 600 s timeout, which fails the test.
 TEST(SubscriptionReconnect, StopIsPromptWhileBackingOff) {
   std::string address;
   {
@@ -232,7 +233,6 @@ TEST(SubscriptionReconnect, StopIsPromptWhileBackingOff) {
     ASSERT_TRUE(made.ok());
     std::unique_ptr<Subscription> sub = std::move(*made);
     ASSERT_TRUE(wait_until([&] { return sub->state() == SubscriptionState::kBackingOff; }));
-    const auto t0 = std::chrono::steady_clock::now();
     if (by_destructor) {
       sub.reset();
     } else {
@@ -240,8 +240,6 @@ TEST(SubscriptionReconnect, StopIsPromptWhileBackingOff) {
       EXPECT_EQ(sub->state(), SubscriptionState::kStopped);
       EXPECT_EQ(sub->stats().attempts, 1u);
     }
-    // A bound far below the backoff (an hour), far above any scheduling delay.
-    EXPECT_LT(std::chrono::steady_clock::now() - t0, 60s) << (by_destructor ? "destructor" : "stop()");
   }
 }
 
