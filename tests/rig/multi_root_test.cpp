@@ -263,9 +263,9 @@ TEST(MultiRootBounds, VerticesOutsideTheFilesBoxesAreAWarningAtTheBoundsLine) {
             "box (Doom culls with these boxes)");
   // An edited clip: frame 0's box left where the root was before re-basing (baseframe x = 5):
   // two keyframes out, the worst still frame 2.
-  const Rig edited = load(mr::kMesh, replace_once(replace_once(mr::kAnim, "( 2 0 5 ) ( 30 7 20 )",
-                                                               "( 17 0 5 ) ( 17 7 20 )"),
-                                                  "( 0 0 5 ) ( 30 5 20 )", "( 5 0 8 ) ( 35 5 23 )"));
+  const Rig edited =
+      load(mr::kMesh, replace_once(replace_once(mr::kAnim, "( 2 0 5 ) ( 30 7 20 )", "( 17 0 5 ) ( 17 7 20 )"),
+                                   "( 0 0 5 ) ( 30 5 20 )", "( 5 0 8 ) ( 35 5 23 )"));
   ASSERT_TRUE(edited.clip);
   const KeyframeBoundsCheck e = check_keyframe_bounds(edited.model, *edited.clip);
   EXPECT_EQ(e.frames_outside, 2);

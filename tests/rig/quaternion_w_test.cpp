@@ -63,18 +63,20 @@ Case make_case(double excess) {
   const std::string z = num(std::sqrt(1.0 - 0.72 + excess));
   const std::string q = "( 0.6 0.6 " + z + " )";
   Case c;
-  c.mesh = "MD5Version 10\ncommandline \"\"\nnumJoints 2\nnumMeshes 1\njoints {\n"
-           "\"origin\" -1 ( 0 0 0 ) ( 0 0 0 )\n\"hip\" 0 ( 0 0 40 ) " +
-           q +
-           "\n}\nmesh {\nshader \"s\"\nnumverts 3\nvert 0 ( 0 0 ) 0 1\nvert 1 ( 0 0 ) 1 1\nvert 2 ( 0 0 ) 2 1\n"
-           "numtris 1\ntri 0 0 1 2\nnumweights 3\nweight 0 1 1 ( 50 0 0 )\nweight 1 1 1 ( 0 50 0 )\n"
-           "weight 2 1 1 ( 0 0 50 )\n}\n";
-  c.anim = "MD5Version 10\ncommandline \"\"\nnumFrames 2\nnumJoints 2\nframeRate 24\nnumAnimatedComponents 3\n"
-           "hierarchy {\n\"origin\" -1 0 0\n\"hip\" 0 56 0\n}\n"
-           "bounds {\n( -100 -100 -100 ) ( 100 100 100 )\n( -100 -100 -100 ) ( 100 100 100 )\n}\n"
-           "baseframe {\n( 0 0 0 ) ( 0 0 0 )\n( 0 0 40 ) ( 0 0 0 )\n}\n"
-           "frame 0 {\n0.6 0.6 " +
-           z + "\n}\nframe 1 {\n0.1 0.2 0.3\n}\n";
+  c.mesh =
+      "MD5Version 10\ncommandline \"\"\nnumJoints 2\nnumMeshes 1\njoints {\n"
+      "\"origin\" -1 ( 0 0 0 ) ( 0 0 0 )\n\"hip\" 0 ( 0 0 40 ) " +
+      q +
+      "\n}\nmesh {\nshader \"s\"\nnumverts 3\nvert 0 ( 0 0 ) 0 1\nvert 1 ( 0 0 ) 1 1\nvert 2 ( 0 0 ) 2 1\n"
+      "numtris 1\ntri 0 0 1 2\nnumweights 3\nweight 0 1 1 ( 50 0 0 )\nweight 1 1 1 ( 0 50 0 )\n"
+      "weight 2 1 1 ( 0 0 50 )\n}\n";
+  c.anim =
+      "MD5Version 10\ncommandline \"\"\nnumFrames 2\nnumJoints 2\nframeRate 24\nnumAnimatedComponents 3\n"
+      "hierarchy {\n\"origin\" -1 0 0\n\"hip\" 0 56 0\n}\n"
+      "bounds {\n( -100 -100 -100 ) ( 100 100 100 )\n( -100 -100 -100 ) ( 100 100 100 )\n}\n"
+      "baseframe {\n( 0 0 0 ) ( 0 0 0 )\n( 0 0 40 ) ( 0 0 0 )\n}\n"
+      "frame 0 {\n0.6 0.6 " +
+      z + "\n}\nframe 1 {\n0.1 0.2 0.3\n}\n";
   return c;
 }
 
@@ -150,8 +152,8 @@ TEST(QuaternionW, QuatFromMd5IsUnitAndKeepsXyzWhenTheSumIsAtMostOne) {
   EXPECT_EQ(quat_from_md5(Vec3(0.0f, 0.0f, -1.0f)).w, 0.0f);
   // Above 1: unit, same direction as (x, y, z).
   const Quat over = quat_from_md5(Vec3(0.8f, 0.6f, 0.1f));  // sum 1.01
-  const double n2 = double(over.x) * over.x + double(over.y) * over.y + double(over.z) * over.z +
-                    double(over.w) * over.w;
+  const double n2 =
+      double(over.x) * over.x + double(over.y) * over.y + double(over.z) * over.z + double(over.w) * over.w;
   EXPECT_NEAR(n2, 1.0, 2e-7);
   EXPECT_NEAR(over.x / over.y, 0.8f / 0.6f, 1e-6f);
   EXPECT_NEAR(over.w, -std::sqrt(0.01 / 1.02), 1e-6);

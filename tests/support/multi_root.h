@@ -28,67 +28,67 @@ inline constexpr int kVertices = 4;
 inline constexpr int kFrames = 3;
 
 inline const std::string kMesh =
-    "MD5Version 10\n"                                       // 1
-    "commandline \"multi-root test rig\"\n"                 // 2
-    "numJoints 6\n"                                         // 3
-    "numMeshes 1\n"                                         // 4
-    "joints {\n"                                            // 5
-    "\t\"origin\" -1 ( 0 0 0 ) ( 0 0 0 )\n"                 // 6
-    "\t\"body\" 0 ( 0 0 10 ) ( 0 0 0 )\n"                   // 7
-    "\t\"arm\" 1 ( 0 0 20 ) ( 0 0 -0.707106781 )\n"         // 8
-    "\t\"prop\" -1 ( 30 0 0 ) ( 0 0 0 )\n"                  // 9
-    "\t\"tip\" 3 ( 30 0 5 ) ( 0 0 0 )\n"                    // 10
-    "\t\"tag\" -1 ( 0 -8 0 ) ( 0 0 0 )\n"                   // 11
-    "}\n"                                                   // 12
-    "mesh {\n"                                              // 13
-    "\tshader \"twin\"\n"                                   // 14
-    "\tnumverts 4\n"                                        // 15
-    "\tvert 0 ( 0 0 ) 0 1\n"                                // 16
-    "\tvert 1 ( 1 0 ) 1 1\n"                                // 17
-    "\tvert 2 ( 0 1 ) 2 1\n"                                // 18
-    "\tvert 3 ( 1 1 ) 3 2\n"                                // 19
-    "\tnumtris 2\n"                                         // 20
-    "\ttri 0 0 1 2\n"                                       // 21
-    "\ttri 1 0 2 3\n"                                       // 22
-    "\tnumweights 5\n"                                      // 23
-    "\tweight 0 1 1 ( 1 0 0 )\n"                            // 24
-    "\tweight 1 2 1 ( 2 0 0 )\n"                            // 25
-    "\tweight 2 4 1 ( 0 1 0 )\n"                            // 26
-    "\tweight 3 2 0.5 ( 0 0 1 )\n"                          // 27
-    "\tweight 4 3 0.5 ( 0 0 -1 )\n"                         // 28
-    "}\n";                                                  // 29
+    "MD5Version 10\n"                                // 1
+    "commandline \"multi-root test rig\"\n"          // 2
+    "numJoints 6\n"                                  // 3
+    "numMeshes 1\n"                                  // 4
+    "joints {\n"                                     // 5
+    "\t\"origin\" -1 ( 0 0 0 ) ( 0 0 0 )\n"          // 6
+    "\t\"body\" 0 ( 0 0 10 ) ( 0 0 0 )\n"            // 7
+    "\t\"arm\" 1 ( 0 0 20 ) ( 0 0 -0.707106781 )\n"  // 8
+    "\t\"prop\" -1 ( 30 0 0 ) ( 0 0 0 )\n"           // 9
+    "\t\"tip\" 3 ( 30 0 5 ) ( 0 0 0 )\n"             // 10
+    "\t\"tag\" -1 ( 0 -8 0 ) ( 0 0 0 )\n"            // 11
+    "}\n"                                            // 12
+    "mesh {\n"                                       // 13
+    "\tshader \"twin\"\n"                            // 14
+    "\tnumverts 4\n"                                 // 15
+    "\tvert 0 ( 0 0 ) 0 1\n"                         // 16
+    "\tvert 1 ( 1 0 ) 1 1\n"                         // 17
+    "\tvert 2 ( 0 1 ) 2 1\n"                         // 18
+    "\tvert 3 ( 1 1 ) 3 2\n"                         // 19
+    "\tnumtris 2\n"                                  // 20
+    "\ttri 0 0 1 2\n"                                // 21
+    "\ttri 1 0 2 3\n"                                // 22
+    "\tnumweights 5\n"                               // 23
+    "\tweight 0 1 1 ( 1 0 0 )\n"                     // 24
+    "\tweight 1 2 1 ( 2 0 0 )\n"                     // 25
+    "\tweight 2 4 1 ( 0 1 0 )\n"                     // 26
+    "\tweight 3 2 0.5 ( 0 0 1 )\n"                   // 27
+    "\tweight 4 3 0.5 ( 0 0 -1 )\n"                  // 28
+    "}\n";                                           // 29
 
 inline const std::string kAnim =
-    "MD5Version 10\n"                                       // 1
-    "commandline \"multi-root test rig\"\n"                 // 2
-    "numFrames 3\n"                                         // 3
-    "numJoints 6\n"                                         // 4
-    "frameRate 24\n"                                        // 5
-    "numAnimatedComponents 4\n"                             // 6
-    "hierarchy {\n"                                         // 7
-    "\t\"origin\" -1 1 0\n"                                 // 8   Tx
-    "\t\"body\" 0 0 0\n"                                    // 9
-    "\t\"arm\" 1 32 1\n"                                    // 10  Qz
-    "\t\"prop\" -1 34 2\n"                                  // 11  Ty Qz
-    "\t\"tip\" 3 0 0\n"                                     // 12
-    "\t\"tag\" -1 0 0\n"                                    // 13
-    "}\n"                                                   // 14
-    "bounds {\n"                                            // 15
-    "\t( 0 0 5 ) ( 30 5 20 )\n"                             // 16
-    "\t( 3 0 5 ) ( 29 6 20 )\n"                             // 17
-    "\t( 2 0 5 ) ( 30 7 20 )\n"                             // 18
-    "}\n"                                                   // 19
-    "baseframe {\n"                                         // 20
-    "\t( 5 0 3 ) ( 0 0 0 )\n"                               // 21
-    "\t( 0 0 10 ) ( 0 0 0 )\n"                              // 22
-    "\t( 0 0 10 ) ( 0 0 -0.707106781 )\n"                   // 23
-    "\t( 30 4 0 ) ( 0 0 0 )\n"                              // 24
-    "\t( 0 0 5 ) ( 0 0 0 )\n"                               // 25
-    "\t( 0 -8 2 ) ( 0 0 0 )\n"                              // 26
-    "}\n"                                                   // 27
-    "frame 0 {\n\t5 -0.707106781 4 0\n}\n"                  // 28-30
-    "frame 1 {\n\t7 0 6 -0.707106781\n}\n"                  // 31-33
-    "frame 2 {\n\t9 -1 8 -1\n}\n";                          // 34-36
+    "MD5Version 10\n"                        // 1
+    "commandline \"multi-root test rig\"\n"  // 2
+    "numFrames 3\n"                          // 3
+    "numJoints 6\n"                          // 4
+    "frameRate 24\n"                         // 5
+    "numAnimatedComponents 4\n"              // 6
+    "hierarchy {\n"                          // 7
+    "\t\"origin\" -1 1 0\n"                  // 8   Tx
+    "\t\"body\" 0 0 0\n"                     // 9
+    "\t\"arm\" 1 32 1\n"                     // 10  Qz
+    "\t\"prop\" -1 34 2\n"                   // 11  Ty Qz
+    "\t\"tip\" 3 0 0\n"                      // 12
+    "\t\"tag\" -1 0 0\n"                     // 13
+    "}\n"                                    // 14
+    "bounds {\n"                             // 15
+    "\t( 0 0 5 ) ( 30 5 20 )\n"              // 16
+    "\t( 3 0 5 ) ( 29 6 20 )\n"              // 17
+    "\t( 2 0 5 ) ( 30 7 20 )\n"              // 18
+    "}\n"                                    // 19
+    "baseframe {\n"                          // 20
+    "\t( 5 0 3 ) ( 0 0 0 )\n"                // 21
+    "\t( 0 0 10 ) ( 0 0 0 )\n"               // 22
+    "\t( 0 0 10 ) ( 0 0 -0.707106781 )\n"    // 23
+    "\t( 30 4 0 ) ( 0 0 0 )\n"               // 24
+    "\t( 0 0 5 ) ( 0 0 0 )\n"                // 25
+    "\t( 0 -8 2 ) ( 0 0 0 )\n"               // 26
+    "}\n"                                    // 27
+    "frame 0 {\n\t5 -0.707106781 4 0\n}\n"   // 28-30
+    "frame 1 {\n\t7 0 6 -0.707106781\n}\n"   // 31-33
+    "frame 2 {\n\t9 -1 8 -1\n}\n";           // 34-36
 
 inline constexpr std::array<int, kJoints> kParents = {-1, 0, 1, -1, 3, -1};
 
