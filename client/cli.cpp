@@ -332,6 +332,12 @@ int fail(const std::string& command, const std::string& message) {
   return 1;
 }
 
+std::string does_not_fit(const Error& clip_error, const std::string& mesh_path) {
+  Error e = clip_error;
+  e.message = "does not fit " + mesh_path + ": " + e.message;
+  return e.to_string();
+}
+
 bool write_file(const std::string& command, const std::string& path, const std::string& text) {
   // Replaced whole or not at all: a crash never leaves a cut file (guff/base/atomic_file.h).
   if (auto written = write_file_atomic(path, text); !written.ok()) {

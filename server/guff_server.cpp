@@ -269,6 +269,12 @@ Result<int> GuffServer::start() {
   // What GetServerInfo reports before the first tick: the loaded snapshot's (or demo's) world.
   m.stats.tick.store(m.world.tick_count(), std::memory_order_relaxed);
   m.stats.characters.store(static_cast<uint32_t>(m.world.num_characters()), std::memory_order_relaxed);
+  for (uint32_t i = 0; i < static_cast<uint32_t>(m.types.list_types().types_size()); ++i) {
+    const auto& name = m.types.list_types().types(static_cast<int>(i)).name();
+    m.log.write(LogCategory::kServer, spdlog::level::info,
+                "type {}: assets {} bytes, conversion error {:.3g}, built and measured in {:.1f} ms", name,
+                m.types.assets_bytes(i), m.types.assets(name)->max_conversion_error(), m.types.assets_build_ms(i));
+  }
 
   std::shared_ptr<grpc::ServerCredentials> creds;
   if (!o.tls_cert.empty() || !o.tls_key.empty()) {

@@ -132,7 +132,14 @@ const std::vector<Row>& rows() {
          return s.stub->ListTypes(context(5, t).get(), {}, &r);
        },
        OK, OK, UNAUTH, UNAUTH},
-      // GetTypeAssets (being added): one row like ListTypes.
+      {"GetTypeAssets",
+       [](Server& s, const std::string& t) {
+         guff::v1::GetTypeAssetsRequest req;
+         req.set_type("soldier");
+         guff::v1::TypeAssets r;
+         return s.stub->GetTypeAssets(context(5, t).get(), req, &r);
+       },
+       OK, OK, UNAUTH, UNAUTH},
       {"Spawn",
        [](Server& s, const std::string& t) {
          guff::v1::SpawnRequest req;

@@ -92,10 +92,11 @@ RawStream raw_bidi(const Guffd& server, const std::string& method, const std::ve
 std::string serialized(const google::protobuf::Message& m) { return m.SerializeAsString(); }
 
 const std::vector<std::pair<std::string, std::string>>& unary_methods() {
-  // (method, its request type). GetTypeAssets (being added) is one more row.
+  // (method, its request type).
   static const std::vector<std::pair<std::string, std::string>> methods = {
       {"GetServerInfo", "guff.v1.GetServerInfoRequest"},
       {"ListTypes", "guff.v1.ListTypesRequest"},
+      {"GetTypeAssets", "guff.v1.GetTypeAssetsRequest"},
       {"Spawn", "guff.v1.SpawnRequest"},
       {"Despawn", "guff.v1.DespawnRequest"},
       {"Command", "guff.v1.CommandRequest"},
