@@ -3,6 +3,8 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/impl/server_builder_plugin.h>
 
 #include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
@@ -23,11 +25,13 @@
 #include "director.h"
 #include "guff/base/thread_pool.h"
 #include "guff/world/world.h"
+#include "guffd_config.h"
 #include "http_server.h"
 #include "log.h"
 #include "publisher.h"
 #include "server_limits.h"
 #include "service.h"
+#include "snapshot_writer.h"
 #include "stream_registry.h"
 #include "type_catalogue.h"
 
@@ -74,10 +78,22 @@ Result<bool> check_options(const ServerOptions& o) {
         std::stoi(port) > 65535)
       return Error{"", 0, 0, "--http must be HOST:PORT (port 0 picks one) or off, got '" + o.http + "'"};
   }
+  if (!std::isfinite(o.snapshot_every) || !limits::kSnapshotEvery.contains(o.snapshot_every))
+    return Error{"", 0, 0, "--snapshot-every must be in " + range_text(limits::kSnapshotEvery)};
+  if (o.snapshot_every > 0.0 && o.snapshot_out.empty()) return Error{"", 0, 0, "--snapshot-every needs --snapshot-out"};
   auto level = parse_log_level(o.log_level);
   if (!level.ok()) return Error{"", 0, 0, "--log-level " + level.error().message};
   return true;
 }
+
+// Takes gRPC's reflection plugin off a builder (it registers itself with every builder once
+// linked, and answers without a token).
+struct WithoutReflection final : grpc::ServerBuilderOption {
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins) override {
+    std::erase_if(*plugins, [](const auto& p) { return p->name() == "proto_server_reflection"; });
+  }
+};
 
 }  // namespace
 
@@ -86,7 +102,9 @@ struct GuffServer::Impl {
       : options(std::move(o)),
         log(parse_log_level(options.log_level).ok() ? *parse_log_level(options.log_level) : spdlog::level::info),
         timer(io),
+        snapshot_timer(io),
         signals(io, SIGINT, SIGTERM),
+        hangup(io, SIGHUP),
         pool(options.world_threads),
         world({}, &pool),
         auth(options.tokens, &log),
@@ -100,7 +118,12 @@ struct GuffServer::Impl {
   Log log;
   asio::io_context io;
   asio::steady_timer timer;
+  asio::steady_timer snapshot_timer;  // --snapshot-every
+  std::unique_ptr<SnapshotWriter> snapshots;
+  std::shared_ptr<world::World::SnapshotCopy> snapshot_copy;  // reused; the writer's while it writes
+  uint64_t snapshots_skipped = 0;
   asio::signal_set signals;
+  asio::signal_set hangup;  // SIGHUP: reload the token file
   std::unique_ptr<grpc::Server> server;
   std::unique_ptr<HttpServer> http;  // the browsers' way in (after `server`: it calls it)
   std::thread io_thread;
@@ -150,6 +173,32 @@ struct GuffServer::Impl {
     return true;
   }
 
+  // Reads options.token_file into the authenticator, logging what looks wrong in it. At start a
+  // bad file is an error; on SIGHUP the tokens in use stay.
+  Result<bool> load_tokens() {
+    std::vector<std::string> warnings;
+    auto read = read_token_file(options.token_file, &warnings);
+    for (const std::string& w : warnings) log.write(LogCategory::kServer, spdlog::level::warn, "tokens: {}", w);
+    if (!read.ok()) return read.error();
+    auth.replace(*read);
+    return true;
+  }
+
+  void wait_for_hangup() {
+    hangup.async_wait([this](const boost::system::error_code& ec, int) {
+      if (ec) return;
+      if (options.token_file.empty()) {
+        log.write(LogCategory::kServer, spdlog::level::info, "SIGHUP: no token file to reload");
+      } else if (auto loaded = load_tokens(); !loaded.ok()) {
+        log.write(LogCategory::kServer, spdlog::level::err, "SIGHUP: {}; the tokens in use stay",
+                  loaded.error().to_string());
+      } else {
+        log.write(LogCategory::kServer, spdlog::level::info, "SIGHUP: tokens reloaded from {}", options.token_file);
+      }
+      wait_for_hangup();
+    });
+  }
+
   Result<bool> build_world() {
     auto loaded_types = types.load(world, options.type_files);
     if (!loaded_types.ok()) return loaded_types.error();
@@ -165,6 +214,28 @@ struct GuffServer::Impl {
       if (!populated.ok()) return populated.error();
     }
     return true;
+  }
+
+  // Every --snapshot-every seconds, between two ticks: copy the world (the tick thread's only
+  // cost, logged with the write) and let the writer thread encode and write it.
+  void schedule_snapshot() {
+    snapshot_timer.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(options.snapshot_every)));
+    snapshot_timer.async_wait([this](const boost::system::error_code& ec) {
+      if (ec || stopping.load()) return;
+      if (snapshots->idle()) {
+        const auto t0 = std::chrono::steady_clock::now();
+        world.copy_snapshot(snapshot_copy);
+        const double copy_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        snapshots->submit(snapshot_copy, world.tick_count(), copy_ms);
+      } else {
+        ++snapshots_skipped;
+        log.write(LogCategory::kServer, spdlog::level::warn,
+                  "periodic snapshot skipped: the previous one is still being written ({} skipped so far)",
+                  snapshots_skipped);
+      }
+      schedule_snapshot();
+    });
   }
 
   void schedule_tick() {
@@ -222,8 +293,15 @@ Result<int> GuffServer::start() {
   Impl& m = *impl_;
   const ServerOptions& o = m.options;
   if (auto checked = check_options(o); !checked.ok()) return checked.error();
+  if (!o.token_file.empty()) {
+    if (auto loaded = m.load_tokens(); !loaded.ok()) return loaded.error();
+    m.owners.set_enforced(true);
+  }
   auto built = m.build_world();
   if (!built.ok()) return built.error();
+  // What GetServerInfo reports before the first tick: the loaded snapshot's (or demo's) world.
+  m.stats.tick.store(m.world.tick_count(), std::memory_order_relaxed);
+  m.stats.characters.store(static_cast<uint32_t>(m.world.num_characters()), std::memory_order_relaxed);
   for (uint32_t i = 0; i < static_cast<uint32_t>(m.types.list_types().types_size()); ++i) {
     const auto& name = m.types.list_types().types(static_cast<int>(i)).name();
     m.log.write(LogCategory::kServer, spdlog::level::info,
@@ -244,9 +322,12 @@ Result<int> GuffServer::start() {
     creds = grpc::InsecureServerCredentials();
   }
 
+  // Health answers anyone (probes carry no token). Reflection cannot check tokens, so only an
+  // open server (no tokens) offers it; with tokens, clients use proto/guff/v1/guff.proto.
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
+  if (m.auth.required()) builder.SetOption(std::make_unique<WithoutReflection>());
   int port = 0;
   builder.AddListeningPort(o.listen, creds, &port);
   builder.RegisterService(&m.service);
@@ -286,6 +367,11 @@ Result<int> GuffServer::start() {
     impl_->log.write(LogCategory::kServer, spdlog::level::info, "signal {}: shutting down", signal);
     request_shutdown();
   });
+  m.wait_for_hangup();
+  if (o.snapshot_every > 0.0) {
+    m.snapshots = std::make_unique<SnapshotWriter>(o.snapshot_out, m.log);
+    m.schedule_snapshot();
+  }
   m.next_tick = std::chrono::steady_clock::now();
   m.schedule_tick();
   m.io_thread = std::thread([&m] {
@@ -316,6 +402,9 @@ void GuffServer::run() {
     m.stopping.store(true);
     m.timer.cancel();
     m.signals.cancel();
+    m.hangup.cancel();
+    m.snapshot_timer.cancel();
+    if (m.snapshots) m.snapshots->stop();  // a periodic snapshot being written finishes first
     if (auto* health = m.server->GetHealthCheckService()) health->SetServingStatus(false);
     m.streams.finish_all(grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
     if (!m.options.snapshot_out.empty()) {

@@ -9,8 +9,8 @@
 //   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
 //     "max_streams": 256, "threads": 1, "log_level": "info", "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
-//     "snapshot_in": null, "snapshot_out": null, "types": ["trooper/trooper.character.json"],
-//     "http": "127.0.0.1:7778" }
+//     "snapshot_in": null, "snapshot_out": null, "snapshot_every": 0,
+//     "types": ["trooper/trooper.character.json"], "http": "127.0.0.1:7778" }
 //
 // "http" (flag: --http HOST:PORT) serves the browser viewer there (docs/viewer.md); "off" turns it off; null or
 // "" is the default: on with "demo", at the gRPC port + 1.
@@ -46,8 +46,9 @@ struct GuffdConfig {
   std::string token_file;  // one token per line; empty: no authentication
   std::string tls_cert, tls_key;
   std::string snapshot_in, snapshot_out;
-  std::vector<std::string> types;  // character configuration files
-  std::string http;                // the viewer: "HOST:PORT", "off", or "" (default: on with demo, ServerOptions::http)
+  double snapshot_every = ServerOptions{}.snapshot_every;  // seconds; 0: only at shutdown
+  std::vector<std::string> types;                          // character configuration files
+  std::string http;  // the viewer: "HOST:PORT", "off", or "" (default: on with demo, ServerOptions::http)
 
   bool operator==(const GuffdConfig&) const = default;
 };
@@ -59,18 +60,22 @@ Result<GuffdConfig> parse_guffd_config(std::string_view text, const std::string&
 // Reads and parses FILE (relative paths against its directory).
 Result<GuffdConfig> load_guffd_config(const std::string& path, GuffdConfig config = {});
 
-// Checks across settings (tls_cert and tls_key go together). `source` names where the settings
-// came from in the message (the config file, or empty).
+// Checks across settings (tls_cert and tls_key go together; snapshot_every needs snapshot_out). `source` names where
+// the settings came from in the message (the config file, or empty).
 Result<bool> check_guffd_config(const GuffdConfig& config, const std::string& source);
 
 // The configuration as a config file ("format" first, then every setting; unset paths as null).
 std::string guffd_config_json(const GuffdConfig& config);
 
-// Reads a token file: one token per line, '#' comments, trailing blanks dropped; an error when it
-// cannot be read or holds no token.
-Result<std::vector<std::string>> read_token_file(const std::string& path);
+// Reads a token file: one token per line, blanks (space, tab, CR, FF, VT) trimmed on both sides,
+// empty lines ignored, a line whose first non-blank character is '#' a comment. An error when it
+// cannot be read or holds no token. `warnings` (when given) receives "FILE:LINE: ..." for a token
+// repeated (kept once) and for one shorter than kMinTokenBytes; no message holds a token.
+inline constexpr size_t kMinTokenBytes = 16;
+Result<std::vector<std::string>> read_token_file(const std::string& path, std::vector<std::string>* warnings = nullptr);
 
-// The server options of a configuration (and its tokens, read by the caller).
+// The server options of a configuration: its token file (ServerOptions::token_file, which the
+// server reads at start and again on SIGHUP) and, for servers built in code, `tokens`.
 ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::string> tokens);
 
 }  // namespace guff::server

@@ -5,9 +5,11 @@
 #include <optional>
 #include <string>
 
+#include "guff/base/assert.h"
 #include "guff/base/suggest.h"
 #include "rpc_validation.h"
 #include "server_limits.h"
+#include "strict_parsing.h"
 
 #ifndef GUFF_VERSION
 #error "GUFF_VERSION (the project's version) is set by server/CMakeLists.txt"
@@ -30,7 +32,63 @@ std::optional<world::CharacterId> controlled_character(const guff::v1::CommandRe
   }
 }
 
+// The entity a move or a shot acts with (the caller must have added it); nullopt otherwise.
+// What a shot hits is the game's rule, not ownership: any character on the ray (docs/network.md).
+std::optional<world::EntityId> controlled_entity(const guff::v1::CommandRequest& req) {
+  switch (req.command_case()) {
+    case guff::v1::CommandRequest::kMoveEntity: return req.move_entity().entity();
+    case guff::v1::CommandRequest::kFire: return req.fire().shooter();
+    default: return std::nullopt;
+  }
+}
+
+// The index of `method` in guff.v1.Guff, the order the generated code marks its methods by.
+int method_index(const char* method) {
+  const auto* service = guff::v1::GetServerInfoRequest::descriptor()->file()->FindServiceByName("Guff");
+  const auto* m = service == nullptr ? nullptr : service->FindMethodByName(method);
+  GUFF_ASSERT(m != nullptr);  // a name of guff.proto's service
+  return m->index();
+}
+
 }  // namespace
+
+Service::Service(ServiceParts parts) : p_(parts) {
+  parse_strictly("GetServerInfo", &Service::GetServerInfo);
+  parse_strictly("ListTypes", &Service::ListTypes);
+  parse_strictly("GetTypeAssets", &Service::GetTypeAssets);
+  parse_strictly("Spawn", &Service::Spawn);
+  parse_strictly("Despawn", &Service::Despawn);
+  parse_strictly("Command", &Service::Command);
+  parse_strictly("GetSnapshot", &Service::GetSnapshot);
+  MarkMethodRawCallback(method_index("Stream"),
+                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, guff::v1::Frame>(
+                            [this](grpc::CallbackServerContext* ctx) { return stream(ctx); }));
+}
+
+template <class Request, class Reply>
+void Service::parse_strictly(const char* method, grpc::ServerUnaryReactor* (Service::*fn)(grpc::CallbackServerContext*,
+                                                                                          const Request*, Reply*)) {
+  MarkMethodCallback(method_index(method),
+                     new ParsingUnaryHandler<Request, Reply>(
+                         [this, fn](grpc::CallbackServerContext* ctx, const Request* request, Reply* reply) {
+                           return (this->*fn)(ctx, request, reply);
+                         },
+                         [this, method](grpc::CallbackServerContext* ctx, const grpc::Status& status) {
+                           return refuse(ctx, method, status);
+                         }));
+}
+
+grpc::ServerUnaryReactor* Service::refuse(grpc::CallbackServerContext* ctx, std::string_view method,
+                                          const grpc::Status& status) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  if (grpc::Status auth = p_.auth.check(ctx, method, &caller); !auth.ok()) {
+    reactor->Finish(auth);  // logged by the authenticator
+    return reactor;
+  }
+  finish(reactor, method, ctx->peer(), status);
+  return reactor;
+}
 
 void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method, const std::string& peer,
                      const grpc::Status& status) {
@@ -174,6 +232,8 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
   world::World& world = p_.world;
   if (const auto id = controlled_character(req))
     if (grpc::Status s = p_.owners.check_control(world, caller.token, *id); !s.ok()) return s;
+  if (const auto id = controlled_entity(req))
+    if (grpc::Status s = p_.owners.check_entity(world, caller.token, *id); !s.ok()) return s;
   switch (req.command_case()) {
     case guff::v1::CommandRequest::kEvent: {
       const auto& c = req.event();
@@ -214,8 +274,10 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
       if (world.entities().size() >= limits::kMaxEntities)
         return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                             "at most " + std::to_string(limits::kMaxEntities) + " entities");
-      reply.set_entity(
-          world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy, to_vec(c.position())));
+      const world::EntityId entity =
+          world.add_entity(c.player() ? world::EntityKind::kPlayer : world::EntityKind::kEnemy, to_vec(c.position()));
+      p_.owners.set_entity(entity, caller.token);
+      reply.set_entity(entity);
       return grpc::Status::OK;
     }
     case guff::v1::CommandRequest::COMMAND_NOT_SET: break;
@@ -257,7 +319,7 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
   });
 }
 
-grpc::ServerBidiReactor<guff::v1::ClientReport, guff::v1::Frame>* Service::Stream(grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* Service::stream(grpc::CallbackServerContext* ctx) {
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
   if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator

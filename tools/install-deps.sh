@@ -10,8 +10,8 @@ packages=(
   libbenchmark-dev                    # bench/
   libprotobuf-dev protobuf-compiler   # proto/
   libgrpc++-dev protobuf-compiler-grpc
+  libssl-dev                          # the viewer's https/wss (Asio over OpenSSL); guffd's token digests
   libboost-dev libboost-system-dev    # Boost.Asio and Beast (server)
-  libssl-dev                          # the viewer's https/wss (Asio over OpenSSL)
   libspdlog-dev libfmt-dev            # guffd logs (levelled, rate-limited)
   libcli11-dev                        # the guff and guffd command lines
   clang-format                        # the format check

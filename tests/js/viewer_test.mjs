@@ -112,6 +112,16 @@ function boxOf(capture, chars) {
   return box[2] - box[0] >= 4 && box[3] - box[1] >= 4 ? box : null;
 }
 
+// Whether a soldier shows in `box`: at least 2 % of the box's pixels (and 12) differ from the same view
+// without the characters. A fraction, not a count: the camera frames all soldiers, so as they wander
+// apart each one covers fewer pixels (a soldier fills 5-10 % of its upright box at any size).
+function shows(bg, fg, box) {
+  if (!box) return { ok: false, n: 0, area: 0 };
+  const n = differing(bg, fg, box);
+  const area = (box[2] - box[0]) * (box[3] - box[1]);
+  return { ok: n >= Math.max(12, 0.02 * area), n, area };
+}
+
 // Pixels inside `box` (y down) where two captures differ by more than `threshold` in a channel.
 function differing(a, b, box, threshold = 24) {
   const pa = Buffer.from(a.rgba, 'base64');
@@ -170,8 +180,8 @@ try {
       window.guffViewer.capture(), window.guffViewer.characters()].slice(1));
     for (const c of now) {
       const box = boxOf(fg, [c]);
-      const n = box ? differing(bg, fg, box) : 0;
-      check(box && n >= 50, `soldier ${c.id} (${c.state}) shows in its box ${box}: ${n} pixels differ from the background`);
+      const { ok, n, area } = shows(bg, fg, box);
+      check(ok, `soldier ${c.id} (${c.state}) shows in its box ${box}: ${n} of ${area} pixels differ from the background`);
     }
   }
 
@@ -236,11 +246,10 @@ try {
     const ok = await until(page, (k) => window.guffViewer.characters().every((c) => k.includes(c.drawn)), kinds, `format ${format}`);
     const [bg, fg, now] = await page.evaluate(() => [window.guffViewer.fit(), window.guffViewer.capture({ hideCharacters: true }),
       window.guffViewer.capture(), window.guffViewer.characters()].slice(1));
-    const shown = now.filter((c) => {
-      const box = boxOf(fg, [c]);
-      return box && differing(bg, fg, box) >= 50;
-    });
-    check(ok && shown.length === now.length, `format ${format}: all ${now.length} drawn as ${now[0]?.drawn}, ${shown.length} visible`);
+    const seen = now.map((c) => ({ c, ...shows(bg, fg, boxOf(fg, [c])) }));
+    const shown = seen.filter((s) => s.ok);
+    const detail = seen.map((s) => `#${s.c.id} ${s.c.drawn} ${s.n}/${s.area} px`);
+    check(ok && shown.length === now.length, `format ${format}: all ${now.length} drawn as ${now[0]?.drawn}, ${shown.length} visible (${detail.join(', ')})`);
   }
 
   const stats = await page.evaluate(() => window.guffViewer.stats());

@@ -11,6 +11,7 @@
 #include "support/alloc_counter.h"
 #include "support/test_support.h"
 #include "world/fixtures.h"
+#include "world/snapshot_bytes.h"
 #include "world/soldier.h"
 
 namespace guff::test {
@@ -184,17 +185,25 @@ TEST(SnapshotWorld, EveryTruncationAndDamageIsRejectedCleanly) {
     EXPECT_FALSE(r.error().message.empty());
   }
   // Flip each byte of the header and the first records: either a valid world (the byte was a
-  // free value such as a position) or an error; the world stays usable either way.
-  int rejected = 0;
-  for (size_t i = 0; i < std::min<size_t>(bytes.size(), 1200); ++i) {
-    auto damaged = bytes;
+  // free value such as a position) or an error; the world stays usable either way. On the version
+  // 3 form (no checksum) this exercises the record checks; version 4's checksums reject every flip.
+  const auto v3 = as_version3(bytes);
+  int rejected = 0, rejected_v4 = 0;
+  const size_t flips = std::min<size_t>(bytes.size(), 1200);
+  for (size_t i = 0; i < flips; ++i) {
+    auto damaged = v3;
     damaged[i] ^= 0xFF;
     if (!w.load_snapshot_bytes(damaged).ok()) ++rejected;
+    auto damaged_v4 = bytes;
+    damaged_v4[i] ^= 0xFF;
+    if (!w.load_snapshot_bytes(damaged_v4).ok()) ++rejected_v4;
     w.tick(kTick);
   }
   EXPECT_GT(rejected, 100);
-  // The world is still usable and the original still loads.
+  EXPECT_EQ(rejected_v4, static_cast<int>(flips));
+  // The world is still usable and the original still loads, in either form.
   EXPECT_TRUE(w.load_snapshot_bytes(bytes).ok());
+  EXPECT_TRUE(w.load_snapshot_bytes(v3).ok());
 }
 
 TEST(SnapshotWorld, RejectsDamagedFiles) {
@@ -388,6 +397,29 @@ TEST(WorldApi, IdsSpawnDespawnFramesAndErrors) {
   EXPECT_TRUE(w.contains(b));
   EXPECT_FALSE(w.damage(a));
   EXPECT_FALSE(w.move_entity(12345, Vec3(0.0f)));
+}
+
+// Issue 13 (2): fire() returned true for any shooter, so an unknown one still shot. Now it
+// queues nothing: the shot neither hits nor appears in shot_results().
+TEST(WorldApi, FireFromAnUnknownShooterQueuesNothing) {
+  world::World w;
+  ASSERT_TRUE(w.add_type(soldier_type()).ok());
+  const auto target = *w.spawn("soldier");
+  w.tick(kTick);
+  const Vec3 centre = transform_point(w.view(target).world, w.view(target).bounds.centre());
+  const Vec3 origin = centre - Vec3(500.0f, 0.0f, 0.0f);
+  EXPECT_FALSE(w.fire(world::Shot{4242, origin, Vec3(1, 0, 0)}));
+  EXPECT_EQ(w.tick(kTick).hits, 0);
+  EXPECT_TRUE(w.shot_results().empty());
+  const auto enemy = w.add_entity(world::EntityKind::kEnemy, origin);
+  EXPECT_TRUE(w.fire(world::Shot{enemy, origin, Vec3(1, 0, 0)}));
+  EXPECT_TRUE(w.fire(world::Shot{world::kNoId, origin, Vec3(1, 0, 0)}));  // by nobody: allowed in the runtime
+  EXPECT_EQ(w.tick(kTick).hits, 2);
+  ASSERT_EQ(w.shot_results().size(), 2u);
+  EXPECT_EQ(w.shot_results()[0].shooter, enemy);
+  EXPECT_EQ(w.shot_results()[0].hit, target);
+  ASSERT_TRUE(w.remove_entity(enemy));
+  EXPECT_FALSE(w.fire(world::Shot{enemy, origin, Vec3(1, 0, 0)}));
 }
 
 }  // namespace
