@@ -88,8 +88,11 @@ else()
   endforeach()
 endif()
 
-# GCC 12 reports a false -Wmaybe-uninitialized inside libstdc++'s <regex> (std::function in its
-# NFA states) when ASan + UBSan are on; the log tests match log lines with std::regex.
+# GCC 12 reports false -Wmaybe-uninitialized warnings when ASan + UBSan are on: inside libstdc++'s
+# <regex> (std::function in its NFA states; the log tests match log lines with std::regex) and inside
+# Boost.Beast's HTTP response parser (a boost::optional<size_t> it returns; the web and TLS tests read
+# guffd's HTTP replies with Beast, tests/net/web_support.h).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/server/log_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/server/log_test.cpp ${CMAKE_CURRENT_SOURCE_DIR}/net/tls_test.cpp
+                              ${CMAKE_CURRENT_SOURCE_DIR}/net/web_test.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 endif()
