@@ -97,6 +97,8 @@ class WebPeer : public std::enable_shared_from_this<WebPeer> {
   void frame_arrived(WebStreamBridge* bridge);
   void stream_done(WebStreamBridge* bridge, const grpc::Status& status);
 
+  uint64_t number() const { return number_; }  // the session's number in guffd's log
+
  private:
   void start_call(uint32_t id, std::string_view method, std::string_view request);
   void send_report(std::string_view report);
