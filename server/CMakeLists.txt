@@ -21,3 +21,9 @@ install(TARGETS guffd RUNTIME DESTINATION bin)
 # callback ones hides those on purpose (never called on a callback service), which GCC reports in
 # the generated header, out of reach of a #pragma.
 set_source_files_properties(${GUFF_SERVER_SOURCES} PROPERTIES COMPILE_OPTIONS -Wno-overloaded-virtual)
+# Under ASan + UBSan, GCC 12 takes ~10 minutes (13 GB) to optimise the viewer's Boost.Beast server
+# at -O1 or -O2 (instrumented template code; 3 minutes at -O0). It is compiled without optimisation
+# in that build only; it stays fully instrumented.
+if(GUFF_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/http_server.cpp APPEND PROPERTY COMPILE_OPTIONS -O0)
+endif()

@@ -14,6 +14,11 @@ target_compile_definitions(guff_tests PRIVATE
   GUFF_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
   GUFF_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}")
 add_dependencies(guff_tests guff)
+# Under the sanitizers the tests' own code is compiled without optimisation (3x faster to build,
+# e.g. net/tls_test.cpp 89 s -> 34 s): what they check, the libraries, keeps the preset's -O2.
+if(GUFF_SANITIZE)
+  target_compile_options(guff_tests PRIVATE -O0)
+endif()
 gtest_discover_tests(guff_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # sdk_consumer: an installed Guff works for a project outside the tree (tests/consumer). Installs

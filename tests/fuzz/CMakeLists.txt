@@ -42,3 +42,6 @@ guff_fuzz_target(fuzz_character_config LINK guff::authoring)
 guff_fuzz_target(fuzz_recording LINK guff::wire)
 guff_fuzz_target(fuzz_snapshot LINK guff::authoring)
 guff_fuzz_target(fuzz_pose LINK guff::wire)
+# `cmake --build --preset fuzz` builds these alone (the preset's target), not guffd and the CLI.
+add_custom_target(guff_fuzzers DEPENDS fuzz_md5mesh fuzz_md5anim fuzz_guffd_config fuzz_character_config
+  fuzz_recording fuzz_snapshot fuzz_pose)
