@@ -279,7 +279,11 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
     }
   }
   EXPECT_GE(compared, kFrames / 2) << "the live stream overlapped too few of the recorded ticks";
-  EXPECT_EQ(states.front(), "patrol");
+  // Spawned in patrol, which ends after one walk cycle (then idle), so the first recorded state
+  // depends on how many ticks passed before the recording began; the attack was forced after its
+  // fifth frame, so the recording starts in another state and then shows the attack.
+  const std::string first = states.front();
+  EXPECT_TRUE(first == "patrol" || first == "idle") << first;
   EXPECT_NE(std::find(states.begin(), states.end(), "attack"), states.end());
 
   // replay --json: one watch-shaped line per frame, the same ticks and states.
@@ -310,10 +314,10 @@ TEST(RecordE2e, QuantizedRecordingReplaysAndDecodesLikeTheLiveStream) {
   EXPECT_TRUE(json_is(out, "ticks_increasing", "true")) << out;
   EXPECT_TRUE(json_is(out, "truncated", "false")) << out;
   EXPECT_TRUE(json_is(out, "truncated_at", "null")) << out;
-  const auto patrol = out.find("\"state\":\"patrol\""), attack = out.find("\"state\":\"attack\"");
-  ASSERT_NE(patrol, std::string::npos) << out;
+  const auto before = out.find("\"state\":\"" + first + "\""), attack = out.find("\"state\":\"attack\"");
+  ASSERT_NE(before, std::string::npos) << out;
   ASSERT_NE(attack, std::string::npos) << out;
-  EXPECT_LT(patrol, attack);
+  EXPECT_LT(before, attack);
   // The human summary names the server, the type and the change.
   ASSERT_EQ(run_command(guff + " replay " + file, &out, &err), 0) << err;
   for (const std::string& key :

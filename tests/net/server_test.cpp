@@ -98,7 +98,10 @@ TEST(ServerE2e, InfoTypesSpawnWatchEventsSnapshot) {
   ASSERT_TRUE(stream->Read(&f));
   const auto* c = find(f, id);
   ASSERT_NE(c, nullptr);
-  EXPECT_EQ(soldier.states(static_cast<int>(c->state_index())), "idle");
+  // Spawned idle, which turns to patrol when its clip ends: a first frame that a loaded machine
+  // delays past that shows patrol.
+  const std::string first = soldier.states(static_cast<int>(c->state_index()));
+  EXPECT_TRUE(first == "idle" || first == "patrol") << first;
   EXPECT_FLOAT_EQ(c->position().x(), 10.0f);
   // Forced states and damage change the FSM state the frames carry.
   ASSERT_TRUE(force_state(*stub, id, "attack").ok());

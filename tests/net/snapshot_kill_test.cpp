@@ -7,6 +7,7 @@
 #include <signal.h>
 #include <stdlib.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -55,73 +56,76 @@ std::unique_ptr<Guffd> guffd_killing_at(const std::string& point, std::vector<st
   return server;
 }
 
-// The good snapshot every kill starts from: a world of 20 soldiers, written at shutdown.
+// The good snapshot every kill starts from: a world of 20 soldiers, written by the World that
+// guffd runs (made in process: each kill point is its own test, and a guffd per point is enough).
 std::vector<uint8_t> good_snapshot(const std::string& dir) {
   const std::string path = dir + "/good.snap";
-  Guffd writer({"--snapshot-out", path});
-  EXPECT_GT(writer.port(), 0);
-  auto stub = writer.stub();
+  world::World w;
+  EXPECT_TRUE(w.add_type(soldier_type()).ok());
   for (int i = 0; i < 20; ++i) {
-    guff::v1::SpawnRequest req;
-    req.set_type("soldier");
-    req.mutable_position()->set_x(static_cast<float>(i) * 150.0f);
-    req.set_state(i % 2 == 0 ? "patrol" : "idle");
-    guff::v1::SpawnReply reply;
-    EXPECT_TRUE(stub->Spawn(context().get(), req, &reply).ok());
+    world::SpawnParams p;
+    p.position = Vec3(static_cast<float>(i) * 150.0f, 0.0f, 0.0f);
+    p.state = i % 2 == 0 ? "patrol" : "idle";
+    EXPECT_TRUE(w.spawn("soldier", p).ok());
   }
-  EXPECT_EQ(writer.stop(), 0);
+  for (int t = 0; t < 30; ++t) w.tick(1.0 / 60.0);
+  EXPECT_TRUE(w.save_snapshot(path).ok());
   EXPECT_EQ(load_error(path), "");
   return bytes_of(path);
 }
 
-TEST(SnapshotKill, SigkillAtFiftyPointsOfTheWriteAlwaysLeavesALoadableSnapshot) {
-  const std::string root = temp_dir("snapshot-kill");
-  const std::vector<uint8_t> good = good_snapshot(root);
-  ASSERT_GT(good.size(), 100000u);
-  // Kill points: 50 byte counts spread over the whole new file (0 and its full size included:
-  // nothing written yet, everything written but not synced), the first bytes one by one, then
-  // after the fsync and after the rename.
+// Kill points: 50 byte counts spread over the whole new file (0 and its full size included:
+// nothing written yet, everything written but not synced), the first bytes one by one, then after
+// the fsync and after the rename. A byte count is a fraction k/49 of the file, which the test
+// turns into bytes once it knows the file's size.
+std::vector<std::string> kill_points() {
   std::vector<std::string> points;
-  for (size_t k = 0; k < 50; ++k) points.push_back(std::to_string(k * good.size() / 49));
-  for (size_t n : {1u, 7u, 12u, 16u, 31u, 32u}) points.push_back(std::to_string(n));
+  for (int k = 0; k < 50; ++k) points.push_back("of49:" + std::to_string(k));
+  for (int n : {1, 7, 12, 16, 31, 32}) points.push_back(std::to_string(n));
   points.push_back("synced");
   points.push_back("renamed");
-  int killed = 0, old_kept = 0, new_whole = 0;
-  for (size_t k = 0; k < points.size(); ++k) {
-    const std::string& point = points[k];
-    const std::string dir = root + "/" + std::to_string(k);
-    fs::create_directory(dir);
-    const std::string snap = dir + "/world.snap";
-    write_bytes(snap, good);
-    // The server loads the good snapshot, gets one more soldier and writes the world back at SIGTERM.
-    auto server = guffd_killing_at(point, {"--snapshot-in", snap, "--snapshot-out", snap});
-    ASSERT_GT(server->port(), 0) << point;
-    guff::v1::SpawnRequest req;
-    req.set_type("soldier");
-    guff::v1::SpawnReply reply;
-    ASSERT_TRUE(server->stub()->Spawn(context().get(), req, &reply).ok());
-    const int status = server->stop(SIGTERM, 60.0);
-    ASSERT_EQ(status, 128 + SIGKILL) << "kill point " << point << ": guffd did not die in the write";
-    ++killed;
-    const std::string error = load_error(snap);
-    ASSERT_EQ(error, "") << "kill point " << point;
-    const std::vector<uint8_t> now = bytes_of(snap);
-    if (point == "renamed") {
-      EXPECT_NE(now, good) << "after the rename the file is the new snapshot";
-      EXPECT_EQ(temporaries(dir), 0u);
-      ++new_whole;
-    } else {
-      EXPECT_EQ(now, good) << "kill point " << point << ": before the rename the old snapshot is untouched";
-      EXPECT_EQ(temporaries(dir), 1u) << "the cut temporary is beside it, not in its place";
-      ++old_kept;
-    }
-  }
-  EXPECT_GE(killed, 50);
-  std::printf(
-      "[ snapshot kill test: %d SIGKILLs during the write (%zu-byte snapshot): old snapshot intact %d, new "
-      "one complete %d, every file loaded with valid checksums ]\n",
-      killed, good.size(), old_kept, new_whole);
+  return points;
 }
+
+// One test per kill point (58 in all, run in parallel by ctest), each with a guffd of its own.
+class SnapshotKillPoint : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SnapshotKillPoint, SigkillInTheWriteLeavesALoadableSnapshot) {
+  const std::string dir = temp_dir("snapshot-kill");
+  const std::vector<uint8_t> good = good_snapshot(dir);
+  ASSERT_GT(good.size(), 100000u);
+  std::string point = GetParam();
+  if (point.rfind("of49:", 0) == 0) point = std::to_string(std::stoul(point.substr(5)) * good.size() / 49);
+  const std::string snap = dir + "/world.snap";
+  write_bytes(snap, good);
+  // The server loads the good snapshot, gets one more soldier and writes the world back at SIGTERM.
+  auto server = guffd_killing_at(point, {"--snapshot-in", snap, "--snapshot-out", snap});
+  ASSERT_GT(server->port(), 0) << point;
+  guff::v1::SpawnRequest req;
+  req.set_type("soldier");
+  guff::v1::SpawnReply reply;
+  ASSERT_TRUE(server->stub()->Spawn(context().get(), req, &reply).ok());
+  const int status = server->stop(SIGTERM, 60.0);
+  ASSERT_EQ(status, 128 + SIGKILL) << "kill point " << point << ": guffd did not die in the write";
+  const std::string error = load_error(snap);
+  ASSERT_EQ(error, "") << "kill point " << point;
+  const std::vector<uint8_t> now = bytes_of(snap);
+  if (point == "renamed") {
+    EXPECT_NE(now, good) << "after the rename the file is the new snapshot";
+    EXPECT_EQ(temporaries(dir), 0u);
+  } else {
+    EXPECT_EQ(now, good) << "kill point " << point << ": before the rename the old snapshot is untouched";
+    EXPECT_EQ(temporaries(dir), 1u) << "the cut temporary is beside it, not in its place";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(SnapshotKill, SnapshotKillPoint, ::testing::ValuesIn(kill_points()),
+                         [](const ::testing::TestParamInfo<std::string>& point_info) {
+                           std::string name;
+                           for (char c : point_info.param)
+                             name += std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
+                           return name;
+                         });
 
 // --snapshot-every writes while serving (off the tick thread), and a kill in one of those writes
 // leaves the last good snapshot too.

@@ -75,7 +75,10 @@ TEST(GuffdTypes, ServerLoadsListsSpawnsAndStreamsAFileType) {
   ASSERT_EQ(f.characters_size(), 1);
   const auto& ch = f.characters(0);
   EXPECT_EQ(ch.type_index(), 1u);
-  EXPECT_EQ(types.types(1).states(static_cast<int>(ch.state_index())), "patrol");
+  // Spawned in patrol, which ends after one walk cycle (then idle): a first frame that a loaded
+  // machine delays past the cycle shows idle. Either way the index names a state of the type.
+  const std::string state = types.types(1).states(static_cast<int>(ch.state_index()));
+  EXPECT_TRUE(state == "patrol" || state == "idle") << state;
   const auto& bind = types.types(1).bind_local();
   std::vector<Transform> bind_local(77), pose(77);
   for (size_t j = 0; j < 77; ++j) {
