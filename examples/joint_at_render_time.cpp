@@ -3,10 +3,16 @@
 // interpolated between the frames received.
 //
 //   joint_at_render_time [--server HOST:PORT] [--token T] [--joint NAME] [--frames N] [--hz RATE]
+//                        [--delay-frames D]
+//
+// --delay-frames: how many stream intervals the render time trails the server (default 2, the SDK's
+// default; more rides out longer network or scheduling stalls at the cost of latency).
 //
 // Prints one line per rendered frame: "frame N id ID joint NAME at X Y Z (state S)" plus
 // " extrapolated" or " held" when the render time ran past the newest frame received.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -26,6 +32,7 @@ int main(int argc, char** argv) {
   std::string joint_name = "head";
   int frames = 120;
   double hz = 60.0;
+  double delay_frames = 2.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i], value = argv[i + 1];
     if (flag == "--server") connect.address = value;
@@ -33,6 +40,7 @@ int main(int argc, char** argv) {
     else if (flag == "--joint") joint_name = value;
     else if (flag == "--frames") frames = std::atoi(value.c_str());
     else if (flag == "--hz") hz = std::atof(value.c_str());
+    else if (flag == "--delay-frames") delay_frames = std::atof(value.c_str());
     else return std::fprintf(stderr, "unknown flag %s\n", flag.c_str()), 2;
   }
   auto connection = guff::client::Connection::open(connect);
@@ -47,7 +55,13 @@ int main(int argc, char** argv) {
   auto types = std::make_shared<const guff::client::TypeTable>(std::move(*table));
 
   // Frames arrive on the SDK's thread and go straight into the interpolator.
-  guff::client::Interpolator interpolator(types);
+  // The ring must hold the delay's frames and a few more, or the render time falls before the oldest.
+  if (!(delay_frames >= 0.0 && delay_frames <= 60.0))
+    return std::fprintf(stderr, "--delay-frames must be in [0, 60]\n"), 2;
+  guff::client::InterpolatorOptions interpolation;
+  interpolation.delay_frames = delay_frames;
+  interpolation.ring_frames = std::max(8, static_cast<int>(std::ceil(delay_frames)) + 4);
+  guff::client::Interpolator interpolator(types, interpolation);
   guff::client::SubscribeOptions options;
   options.fps = 60;
   options.format = guff::v1::POSE_JOINTS_QUANTIZED;

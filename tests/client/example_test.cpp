@@ -49,10 +49,11 @@ TEST(Examples, JointAtRenderTimePrintsInterpolatedJointPositions) {
   Guffd server({"--demo"});
   ASSERT_GT(server.port(), 0);
   const std::string out = testing::TempDir() + "/joint_at_render_time.out";
-  constexpr int kFrames = 90;
+  constexpr int kFrames = 120;
   const int code = run_to_file(bin_path("joint_at_render_time"),
                                {"--server", "127.0.0.1:" + std::to_string(server.port()), "--frames",
-                                std::to_string(kFrames), "--hz", "60", "--joint", "head"},
+                                std::to_string(kFrames), "--hz", "60", "--joint", "head",
+                                "--delay-frames", "12"},
                                out);
   ASSERT_EQ(code, 0);
   std::ifstream in(out);
@@ -98,8 +99,12 @@ TEST(Examples, JointAtRenderTimePrintsInterpolatedJointPositions) {
     ++lines;
   }
   EXPECT_EQ(lines, kFrames) << text;
-  // The render loop runs at 60 Hz against a 60 fps stream delayed by two intervals: most render
-  // times fall between two received frames (a loaded machine may starve a few).
+  // The render loop runs at 60 Hz against a 60 fps stream it trails by 12 intervals (200 ms): after
+  // the first 200 ms (held before the oldest frame) the render times fall between two received
+  // frames. The long delay is what makes this hold on a loaded machine: at the SDK's default of two
+  // intervals a single 130 ms stall of the server or of this process (seen at load 14 on 2 cores)
+  // leaves every later frame late by more than the delay until the clock estimate's 1 s window
+  // lowers it, and half the run is held.
   EXPECT_GT(interpolated, kFrames / 2) << text;
   EXPECT_TRUE(summary) << text;
   EXPECT_EQ(server.stop(), 0);
