@@ -1,13 +1,13 @@
 #include "type_assets.h"
 
 #include <bit>
-#include <string_view>
 #include <vector>
 
 #include "guff/rig/clip.h"
 #include "guff/rig/linear_skin.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
+#include "guff/wire/content_hash.h"
 
 namespace guff::server {
 namespace {
@@ -20,31 +20,6 @@ void put_u32(std::string& out, uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<char>((v >> (8 * i)) & 0xffu));
 }
 void put_f32(std::string& out, float v) { put_u32(out, std::bit_cast<uint32_t>(v)); }
-
-// FNV-1a 64 (offset basis 0xcbf29ce484222325, prime 0x100000001b3), fed the canonical stream.
-class Fnv1a64 {
- public:
-  void bytes(std::string_view b) {
-    for (const char c : b) {
-      h_ ^= static_cast<uint8_t>(c);
-      h_ *= 0x100000001b3ull;
-    }
-  }
-  void u32(uint32_t v) {
-    char b[4];
-    for (int i = 0; i < 4; ++i) b[i] = static_cast<char>((v >> (8 * i)) & 0xffu);
-    bytes(std::string_view(b, 4));
-  }
-  void f32(float v) { u32(std::bit_cast<uint32_t>(v)); }
-  void blob(std::string_view b) {  // u32 length, then the bytes
-    u32(static_cast<uint32_t>(b.size()));
-    bytes(b);
-  }
-  uint64_t value() const { return h_; }
-
- private:
-  uint64_t h_ = 0xcbf29ce484222325ull;
-};
 
 // The distinct clips of the type's sequences, in sequence order.
 std::vector<const Clip*> clips_of(const world::CharacterType& type) {
@@ -59,29 +34,6 @@ std::vector<const Clip*> clips_of(const world::CharacterType& type) {
 }
 
 }  // namespace
-
-uint64_t type_assets_hash(const guff::v1::TypeAssets& a) {
-  Fnv1a64 h;
-  h.bytes("guff.type-assets.v1");
-  h.blob(a.type());
-  h.u32(a.num_joints());
-  h.u32(a.num_vertices());
-  h.u32(static_cast<uint32_t>(a.inverse_bind_size()));
-  for (const float f : a.inverse_bind()) h.f32(f);
-  h.f32(a.max_conversion_error());
-  h.blob(a.error_measured_over());
-  h.u32(static_cast<uint32_t>(a.sections_size()));
-  for (const guff::v1::TypeAssetsSection& s : a.sections()) {
-    h.blob(s.shader());
-    h.blob(s.name());
-    h.u32(s.first_vertex());
-    h.u32(s.num_vertices());
-    h.u32(s.num_triangles());
-    for (const std::string* b : {&s.positions(), &s.normals(), &s.uvs(), &s.triangles(), &s.joints(), &s.weights()})
-      h.blob(*b);
-  }
-  return h.value();
-}
 
 guff::v1::TypeAssets build_type_assets(const world::CharacterType& type) {
   guff::v1::TypeAssets out;
@@ -99,7 +51,7 @@ guff::v1::TypeAssets build_type_assets(const world::CharacterType& type) {
         for (int c = 0; c < 4; ++c) out.add_inverse_bind(m.m[r][c]);
     }
     out.set_error_measured_over(skin.error().message);
-    out.set_content_hash(type_assets_hash(out));
+    out.set_content_hash(wire::type_assets_hash(out));
     return out;
   }
   for (const Mat3x4& m : skin->inverse_bind)
@@ -152,7 +104,7 @@ guff::v1::TypeAssets build_type_assets(const world::CharacterType& type) {
       (skin->truncated_vertices > 0
            ? "; " + std::to_string(skin->truncated_vertices) + " vertices had more than 4 weights"
            : std::string()));
-  out.set_content_hash(type_assets_hash(out));
+  out.set_content_hash(wire::type_assets_hash(out));
   return out;
 }
 

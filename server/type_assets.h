@@ -19,8 +19,4 @@ namespace guff::server {
 // every distinct clip of the type's sequences (the costly part: 22-35 ms measured for the soldier).
 guff::v1::TypeAssets build_type_assets(const world::CharacterType& type);
 
-// FNV-1a 64 of the reply's canonical bytes (every field but content_hash and unchanged, in the
-// order docs/wire-format.md gives). Clients recompute it to check what they received.
-uint64_t type_assets_hash(const guff::v1::TypeAssets& assets);
-
 }  // namespace guff::server

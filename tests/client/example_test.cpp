@@ -52,8 +52,7 @@ TEST(Examples, JointAtRenderTimePrintsInterpolatedJointPositions) {
   constexpr int kFrames = 120;
   const int code = run_to_file(bin_path("joint_at_render_time"),
                                {"--server", "127.0.0.1:" + std::to_string(server.port()), "--frames",
-                                std::to_string(kFrames), "--hz", "60", "--joint", "head",
-                                "--delay-frames", "12"},
+                                std::to_string(kFrames), "--hz", "60", "--joint", "head", "--delay-frames", "12"},
                                out);
   ASSERT_EQ(code, 0);
   std::ifstream in(out);

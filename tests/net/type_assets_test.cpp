@@ -24,6 +24,48 @@
 namespace guff::test {
 namespace {
 
+// docs/wire-format.md "Content hash" as a reader of the specification implements it: the canonical
+// stream written out as bytes first, then FNV-1a 64 over them (independent of guff::wire's hasher).
+uint64_t spec_hash(const guff::v1::TypeAssets& a) {
+  std::string bytes = "guff.type-assets.v1";
+  auto u32 = [&](uint32_t v) {
+    for (int i = 0; i < 4; ++i) bytes.push_back(static_cast<char>(v >> (8 * i)));
+  };
+  auto f32 = [&](float f) {
+    uint32_t v;
+    std::memcpy(&v, &f, 4);
+    u32(v);
+  };
+  auto str = [&](const std::string& s) {
+    u32(static_cast<uint32_t>(s.size()));
+    bytes += s;
+  };
+  str(a.type());
+  u32(a.num_joints());
+  u32(a.num_vertices());
+  u32(static_cast<uint32_t>(a.inverse_bind_size()));
+  for (float f : a.inverse_bind()) f32(f);
+  f32(a.max_conversion_error());
+  str(a.error_measured_over());
+  u32(static_cast<uint32_t>(a.sections_size()));
+  for (const auto& s : a.sections()) {
+    str(s.shader());
+    str(s.name());
+    u32(s.first_vertex());
+    u32(s.num_vertices());
+    u32(s.num_triangles());
+    str(s.positions());
+    str(s.normals());
+    str(s.uvs());
+    str(s.triangles());
+    str(s.joints());
+    str(s.weights());
+  }
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (const unsigned char b : bytes) h = (h ^ b) * 0x100000001b3ull;
+  return h;
+}
+
 client::Connection connect(const Guffd& server, const std::string& token = "") {
   client::ConnectOptions o;
   o.address = server.address();
@@ -86,8 +128,8 @@ TEST(TypeAssets, SoldierReplyCountsLengthsAndBytesMatchALocalConversion) {
   // The same bytes as this process converts (deterministic), hence the same hash.
   const guff::v1::TypeAssets local = server::build_type_assets(*soldier_type());
   EXPECT_EQ(local.SerializeAsString(), reply.SerializeAsString());
-  EXPECT_EQ(server::type_assets_hash(reply), reply.content_hash());
-  EXPECT_EQ(client::type_assets_hash(reply), reply.content_hash());  // the SDK's own implementation
+  EXPECT_EQ(wire::type_assets_hash(reply), reply.content_hash());
+  EXPECT_EQ(spec_hash(reply), reply.content_hash());  // the specification, read independently below
 
   // Decoded by the SDK: the conversion's arrays, exactly.
   auto assets = fetch_type_assets(connect(server), "soldier");

@@ -16,25 +16,6 @@ uint16_t load_u16(const char* p) {
 }
 float load_f32(const char* p) { return std::bit_cast<float>(load_u32(p)); }
 
-// The canonical stream of docs/wire-format.md, hashed as it goes.
-struct Fnv1a64 {
-  uint64_t h = 0xcbf29ce484222325ull;
-  void byte(uint8_t b) {
-    h ^= b;
-    h *= 0x100000001b3ull;
-  }
-  void bytes(std::string_view s) {
-    for (const char c : s) byte(static_cast<uint8_t>(c));
-  }
-  void u32(uint32_t v) {
-    for (int i = 0; i < 4; ++i) byte(static_cast<uint8_t>(v >> (8 * i)));
-  }
-  void blob(std::string_view s) {
-    u32(static_cast<uint32_t>(s.size()));
-    bytes(s);
-  }
-};
-
 Error fail(const guff::v1::TypeAssets& reply, const std::string& what) {
   return Error{"", 0, 0, "GetTypeAssets \"" + reply.type() + "\": " + what};
 }
@@ -76,33 +57,6 @@ Result<guff::v1::TypeAssets> call(const Connection& connection, std::string_view
 }
 
 }  // namespace
-
-uint64_t type_assets_hash(const guff::v1::TypeAssets& a) {
-  Fnv1a64 h;
-  h.bytes("guff.type-assets.v1");
-  h.blob(a.type());
-  h.u32(a.num_joints());
-  h.u32(a.num_vertices());
-  h.u32(static_cast<uint32_t>(a.inverse_bind_size()));
-  for (const float f : a.inverse_bind()) h.u32(std::bit_cast<uint32_t>(f));
-  h.u32(std::bit_cast<uint32_t>(a.max_conversion_error()));
-  h.blob(a.error_measured_over());
-  h.u32(static_cast<uint32_t>(a.sections_size()));
-  for (const guff::v1::TypeAssetsSection& s : a.sections()) {
-    h.blob(s.shader());
-    h.blob(s.name());
-    h.u32(s.first_vertex());
-    h.u32(s.num_vertices());
-    h.u32(s.num_triangles());
-    h.blob(s.positions());
-    h.blob(s.normals());
-    h.blob(s.uvs());
-    h.blob(s.triangles());
-    h.blob(s.joints());
-    h.blob(s.weights());
-  }
-  return h.h;
-}
 
 Result<TypeAssets> decode_type_assets(const guff::v1::TypeAssets& reply) {
   if (reply.unchanged()) return fail(reply, "the reply says unchanged: it carries no assets");

@@ -111,15 +111,13 @@ Mat3x4 to_mat3x4(const Transform& x) {
 }
 
 Mat4 to_mat4(const Transform& x) {
-  float r[3][3];
-  rotation_matrix(x.rotation, r);
+  // The same numbers as the 3x4 (row-major, translation in column 3), transposed into column-major.
+  const Mat3x4 a = to_mat3x4(x);
   Mat4 out;
-  for (int c = 0; c < 3; ++c) {
-    for (int row = 0; row < 3; ++row) out.m[4 * c + row] = r[row][c];
-    out.m[4 * c + 3] = 0.0f;
+  for (int c = 0; c < 4; ++c) {
+    for (int row = 0; row < 3; ++row) out.m[4 * c + row] = a.m[4 * row + c];
+    out.m[4 * c + 3] = c == 3 ? 1.0f : 0.0f;
   }
-  for (int row = 0; row < 3; ++row) out.m[12 + row] = x.translation[row];
-  out.m[15] = 1.0f;
   return out;
 }
 

@@ -2,12 +2,8 @@
 // binary message per envelope, a kind byte first. The token goes in the first message (HELLO),
 // never in the URL: a URL's query lands in server and proxy logs and in the browser's history.
 
-const HELLO = 0x01;
-const CALL = 0x02;
-const REPORT = 0x03;
-const REPLY = 0x82;
-const FRAME = 0x83;
-const STREAM_END = 0x84;
+// The envelope kinds: client to server below 0x80, server to client above.
+const Kind = Object.freeze({ HELLO: 0x01, CALL: 0x02, REPORT: 0x03, REPLY: 0x82, FRAME: 0x83, STREAM_END: 0x84 });
 
 export const STATUS_NAMES = [
   'OK', 'CANCELLED', 'UNKNOWN', 'INVALID_ARGUMENT', 'DEADLINE_EXCEEDED', 'NOT_FOUND', 'ALREADY_EXISTS',
@@ -51,7 +47,7 @@ export class Connection {
         opened = true;
         const token = utf8Encoder.encode(this.token);
         const hello = new Uint8Array(1 + token.length);
-        hello[0] = HELLO;
+        hello[0] = Kind.HELLO;
         hello.set(token, 1);
         ws.send(hello);
         resolve();
@@ -75,7 +71,7 @@ export class Connection {
     const id = this.nextId++;
     const name = utf8Encoder.encode(method);
     const msg = new Uint8Array(6 + name.length + request.length);
-    msg[0] = CALL;
+    msg[0] = Kind.CALL;
     new DataView(msg.buffer).setUint32(1, id, true);
     msg[5] = name.length;
     msg.set(name, 6);
@@ -89,7 +85,7 @@ export class Connection {
   // A ClientReport's bytes: the first opens the stream.
   report(bytes) {
     const msg = new Uint8Array(1 + bytes.length);
-    msg[0] = REPORT;
+    msg[0] = Kind.REPORT;
     msg.set(bytes, 1);
     this.ws.send(msg);
   }
@@ -98,10 +94,10 @@ export class Connection {
     this.bytesReceived += data.length;
     const view = new DataView(data.buffer, data.byteOffset, data.byteLength);
     switch (data[0]) {
-      case FRAME:
+      case Kind.FRAME:
         this.handlers.onFrame(data.subarray(1), data.length);
         return;
-      case REPLY: {
+      case Kind.REPLY: {
         const id = view.getUint32(1, true);
         const code = view.getUint32(5, true);
         const n = view.getUint16(9, true);
@@ -113,7 +109,7 @@ export class Connection {
         else p.reject(new CallError(p.method, code, message));
         return;
       }
-      case STREAM_END:
+      case Kind.STREAM_END:
         this.handlers.onStreamEnd?.(view.getUint32(1, true), utf8.decode(data.subarray(5)));
         return;
       default:

@@ -17,6 +17,7 @@
 #include "guff/base/result.h"
 #include "guff/client/connection.h"
 #include "guff/v1/guff.pb.h"
+#include "guff/wire/content_hash.h"
 
 namespace guff::client {
 
@@ -52,8 +53,8 @@ struct TypeAssets {
 };
 
 // FNV-1a 64 of a reply's canonical bytes (docs/wire-format.md "Content hash"): what the server
-// puts in content_hash.
-uint64_t type_assets_hash(const guff::v1::TypeAssets& reply);
+// puts in content_hash (the one implementation, in guff::wire).
+using guff::wire::type_assets_hash;
 
 // Checks and decodes a full reply: every count against every byte length, sections contiguous
 // from vertex 0, triangle and joint indices in range, finite values, the content hash. Fails,
