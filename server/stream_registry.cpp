@@ -81,6 +81,9 @@ void StreamReactor::frame_ready(FrameBuffer* frame) {
 void StreamReactor::start_write_locked(FrameBuffer* buffer) {
   in_flight_ = buffer;
   ++written_;
+  // The count as this frame leaves, not as it was built: a frame that waited in the queue while an
+  // older one was dropped is the first the client sees after the gap, and must already count it.
+  buffer->frame.set_drops(drops_.load(std::memory_order_relaxed));
   StartWrite(&buffer->frame);
 }
 
