@@ -19,6 +19,12 @@ add_dependencies(guff_tests guff)
 if(GUFF_SANITIZE)
   target_compile_options(guff_tests PRIVATE -O0)
 endif()
+# ctest runs every test in its own process. A position-independent guff_tests has 4.3 million
+# relative relocations under ASan, which copy-on-write most of its 117 MB .data at every start:
+# 0.9-1.0 s per process against 0.35-0.4 s linked -no-pie (measured), i.e. ~5 CPU-minutes of a
+# 558-test ASan run. The libraries stay PIC; only the test executable is fixed-address.
+set_target_properties(guff_tests PROPERTIES POSITION_INDEPENDENT_CODE OFF)
+target_link_options(guff_tests PRIVATE -no-pie)
 gtest_discover_tests(guff_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # sdk_consumer: an installed Guff works for a project outside the tree (tests/consumer). Installs
