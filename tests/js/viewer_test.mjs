@@ -241,16 +241,26 @@ try {
   check((await page.evaluate(() => window.guffViewer.geometry())).every(Boolean), 'every type has its GetTypeAssets geometry');
   check((await page.evaluate(() => window.guffViewer.characters())).every((c) => c.drawn === 'skinned'),
         'quantized joints are drawn GPU-skinned');
+  // Each character framed on its own: two of them patrol, and over a slow run (minutes on a loaded
+  // machine) they walk far enough apart that a view of all four leaves each a few pixels.
   for (const [format, kinds] of [['4', ['vertices-mesh']], ['5', ['vertices-mesh']], ['1', ['skinned']], ['3', ['skinned']]]) {
     await page.select('#format', format);
     const ok = await until(page, (k) => window.guffViewer.characters().every((c) => k.includes(c.drawn)), kinds, `format ${format}`);
-    const [bg, fg, now] = await page.evaluate(() => [window.guffViewer.fit(), window.guffViewer.capture({ hideCharacters: true }),
-      window.guffViewer.capture(), window.guffViewer.characters()].slice(1));
-    const seen = now.map((c) => ({ c, ...shows(bg, fg, boxOf(fg, [c])) }));
-    const shown = seen.filter((s) => s.ok);
-    const detail = seen.map((s) => `#${s.c.id} ${s.c.drawn} ${s.n}/${s.area} px`);
-    check(ok && shown.length === now.length, `format ${format}: all ${now.length} drawn as ${now[0]?.drawn}, ${shown.length} visible (${detail.join(', ')})`);
+    if (!ok) console.log(`  at the timeout: ${JSON.stringify(await page.evaluate(() => [window.guffViewer.stats(),
+      window.guffViewer.characters().map((c) => `#${c.id} ${c.drawn}`)]))}`);
+    const detail = [];
+    let shown = 0;
+    const now = await page.evaluate(() => window.guffViewer.characters());
+    for (const c of now) {
+      const [bg, fg, [d]] = await page.evaluate((id) => [window.guffViewer.fit([id]), window.guffViewer.capture({ hideCharacters: true }),
+        window.guffViewer.capture(), window.guffViewer.characters().filter((x) => x.id === id)].slice(1), c.id);
+      const s = shows(bg, fg, d && boxOf(fg, [d]));
+      if (s.ok) ++shown;
+      detail.push(`#${c.id} ${d?.drawn} ${s.n}/${s.area} px`);
+    }
+    check(ok && shown === now.length, `format ${format}: all ${now.length} drawn as ${now[0]?.drawn}, ${shown} visible (${detail.join(', ')})`);
   }
+  await page.evaluate(() => window.guffViewer.fit());
 
   const stats = await page.evaluate(() => window.guffViewer.stats());
   console.log(`frame time in headless Chromium (SwiftShader, 960x540): draw ${stats.renderMs.toFixed(2)} ms, ` +

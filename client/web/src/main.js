@@ -262,7 +262,8 @@ window.guffViewer = {
       label: v.labelElement.textContent, drawn: v.drawnKind,
     })),
   capture: (options) => app.scene.capture(options),
-  fit: () => app.scene.fit([...app.views.values()], true),
+  // Frames every character, or only those whose ids are given.
+  fit: (ids) => app.scene.fit([...app.views.values()].filter((v) => !ids || ids.includes(v.id)), true),
   selected: () => app.selected,
   entities: () => [...app.scene.entities.values()].map((m) => ({ name: m.name, x: m.position.x, y: m.position.y })),
   get shotsDrawn() {
