@@ -153,7 +153,7 @@ bool wait_until(Pred done, double seconds = 60.0) {
 }
 
 // What a stream's frame says about its place in the stream: the server tick it was sampled
-// after and the frames the stream had lost to a slow reader when it was built.
+// after and the frames the stream had lost to a slow reader when it was sent.
 struct FrameMark {
   uint64_t tick = 0;
   uint64_t drops = 0;
@@ -163,9 +163,10 @@ struct FrameMark {
 // `step` ticks per frame (tick rate / fps, an integer here) gets its first frame on the first tick
 // after its report and then one on every tick that is a multiple of `step`, each sampled after
 // that tick. A frame is lost only when a newer one replaces it while it waits for a slow reader;
-// the lost frames show as gaps of whole grid steps, and a frame's drops count every loss before
-// it except the one its own arrival caused (that is counted after it was built). So the ticks
-// alone say which frames were lost, and the drops field must agree with them frame by frame.
+// the lost frames show as gaps of whole grid steps. A queue drops only its oldest pending frame,
+// so when a frame is sent every older frame not sent has been dropped and no newer one has: its
+// drops (the count as it is sent) are exactly the frames lost before it. So the ticks alone say
+// which frames were lost, and the drops field must agree with them frame by frame.
 // `lost` (when given) receives the number of frames lost between the first and the last.
 inline ::testing::AssertionResult on_frame_grid(const std::vector<FrameMark>& got, uint64_t step,
                                                 uint64_t* lost = nullptr) {
@@ -182,11 +183,9 @@ inline ::testing::AssertionResult on_frame_grid(const std::vector<FrameMark>& go
     if (index <= prev_index)
       return ::testing::AssertionFailure() << "frame " << k << " at tick " << f.tick << " does not advance";
     const uint64_t lost_before = index - k;
-    const uint64_t own = index - 1 > prev_index ? 1 : 0;  // the frame just before it was replaced by it
-    if (f.drops != lost_before - own)
-      return ::testing::AssertionFailure()
-             << "frame " << k << " at tick " << f.tick << " reports " << f.drops << " drops; the ticks say "
-             << lost_before << " frames were lost before it" << (own ? " (one of them replaced by this frame)" : "");
+    if (f.drops != lost_before)
+      return ::testing::AssertionFailure() << "frame " << k << " at tick " << f.tick << " reports " << f.drops
+                                           << " drops; the ticks say " << lost_before << " frames were lost before it";
     prev_index = index;
   }
   if (lost) *lost = prev_index + 1 - got.size();
