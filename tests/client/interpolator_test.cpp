@@ -303,20 +303,20 @@ TEST(ServerClock, LateBurstsAndStallsDoNotMoveIt) {
   EXPECT_EQ(clock.resets(), 0);
 }
 
-TEST(ServerClock, AGrownDelayIsFollowedWithinTwoWindows) {
+TEST(ServerClock, AGrownDelayIsFollowedAfterOneWindow) {
   ServerClock clock;
   Jitter jitter;
   int k = 0;
   for (; k < 300; ++k) clock.observe(k * kInterval, k * kInterval + 0.05 + jitter(0.004));
-  // The route changes: 100 ms more, for good. The estimate stays until a full window of slower
-  // frames proves it, then follows.
+  // The route changes: 100 ms more, for good. The estimate stays until a window (1 s) of slower
+  // frames proves it, then follows: at the 31st slower frame (30 intervals after the first).
   int followed_after = -1;
   for (int n = 0; n < 150; ++n, ++k) {
     clock.observe(k * kInterval, k * kInterval + 0.15 + jitter(0.004));
     if (followed_after < 0 && clock.offset() < -0.14) followed_after = n;
   }
-  EXPECT_GT(followed_after, 0);
-  EXPECT_LE(followed_after, 61);  // two 1 s windows of 30 frames
+  EXPECT_GE(followed_after, 29);  // not before a window (the jitter may shorten it by 4 ms)
+  EXPECT_LE(followed_after, 31);
   EXPECT_LE(clock.offset(), -0.15 + 1e-12);
   EXPECT_GE(clock.offset(), -0.15 - 0.004);
   EXPECT_EQ(clock.resets(), 0);

@@ -40,16 +40,23 @@ ServerClock::Update ServerClock::observe(double server_time, double local_time) 
   }
   const double elapsed = std::max(0.0, local_time - last_local_);
   offset_ = std::max(o, offset_ - options_.follow_rate * elapsed);
-  window_max_ = std::max(window_max_, o);
-  ++window_count_;
-  if (local_time - window_start_ >= options_.window) {
-    // Every frame of a full window slower than the estimate by the slack: the base delay grew.
-    // (A window closed by the first frame after a stall holds that frame and those before the
-    // stall; the frame count keeps a burst from lowering the estimate.)
-    if (window_count_ >= options_.window_frames && window_max_ < offset_ - options_.slack) offset_ = window_max_;
-    window_start_ = local_time;
-    window_max_ = -std::numeric_limits<double>::infinity();
+  // A run of frames every one of which is slower than the estimate by the slack. A frame within
+  // the slack ends it; a run that lasts `window` seconds and holds window_frames frames proves the
+  // base delay grew (a new route, a server whose ticks now run late), and the estimate drops to
+  // the run's fastest frame. A late burst after a stall is a run too short in local time.
+  if (o >= offset_ - options_.slack) {
     window_count_ = 0;
+  } else {
+    if (window_count_ == 0) {
+      window_start_ = local_time;
+      window_max_ = o;
+    }
+    window_max_ = std::max(window_max_, o);
+    ++window_count_;
+    if (window_count_ >= options_.window_frames && local_time - window_start_ >= options_.window) {
+      offset_ = window_max_;
+      window_count_ = 0;
+    }
   }
   last_local_ = local_time;
   last_server_ = server_time;

@@ -14,10 +14,10 @@
 // clock offset minus that frame's one-way delay, so the largest o seen belongs to the fastest
 // frame. The estimate follows that maximum: offset = max(o, offset - follow_rate * elapsed), i.e.
 // it jumps up at once to a faster frame and otherwise sinks slowly (follow_rate, default 0.5 ms per
-// second), so jitter and a late burst (frames that are only late: smaller o) do not move it. When a
-// whole window (default 1 s holding at least 8 frames) has every o below offset - slack, the base
-// delay has grown (a new route, a server whose ticks run late): the estimate drops to that window's
-// largest o. A server restart or a time jump resets it (and forgets every character): server_time
+// second), so jitter and a late burst (frames that are only late: smaller o) do not move it. When
+// every frame for a whole window (default 1 s, at least 8 frames, counted from the first of them)
+// has o below offset - slack, the base delay has grown (a new route, a server whose ticks run
+// late): the estimate drops to those frames' largest o, one window after the change. A server restart or a time jump resets it (and forgets every character): server_time
 // going back, or o jumping above the estimate by more than reset_seconds. The estimate therefore
 // tracks the minimum one-way delay; with frames delayed by L0 + j (j >= 0 jitter) it settles within
 // the smallest recent j of (true offset - L0), and the sampled time lags the server by L0 + delay.
@@ -85,9 +85,9 @@ namespace guff::client {
 
 struct ClockOptions {
   double follow_rate = 0.0005;  // seconds per second the estimate may sink between fast frames
-  double window = 1.0;          // seconds (local) of the window that detects a grown base delay
-  int window_frames = 8;        // a window needs at least this many frames to lower the estimate
-  double slack = 0.010;         // seconds below the estimate every frame of the window must be
+  double window = 1.0;          // seconds (local) of slower frames that prove a grown base delay
+  int window_frames = 8;        // and at least this many of them
+  double slack = 0.010;         // seconds below the estimate each of those frames must be
   double reset_seconds = 0.5;   // o above the estimate by more than this: a time jump (reset)
 };
 
