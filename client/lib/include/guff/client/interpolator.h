@@ -17,10 +17,10 @@
 // second), so jitter and a late burst (frames that are only late: smaller o) do not move it. When
 // every frame for a whole window (default 1 s, at least 8 frames, counted from the first of them)
 // has o below offset - slack, the base delay has grown (a new route, a server whose ticks run
-// late): the estimate drops to those frames' largest o, one window after the change. A server restart or a time jump resets it (and forgets every character): server_time
-// going back, or o jumping above the estimate by more than reset_seconds. The estimate therefore
-// tracks the minimum one-way delay; with frames delayed by L0 + j (j >= 0 jitter) it settles within
-// the smallest recent j of (true offset - L0), and the sampled time lags the server by L0 + delay.
+// late): the estimate drops to those frames' largest o, one window after the change. A server restart or a time jump
+// resets it (and forgets every character): server_time going back, or o jumping above the estimate by more than
+// reset_seconds. The estimate therefore tracks the minimum one-way delay; with frames delayed by L0 + j (j >= 0 jitter)
+// it settles within the smallest recent j of (true offset - L0), and the sampled time lags the server by L0 + delay.
 // Frame.sampled_unix_ns is not used: a server wall clock cannot be compared with a local steady
 // clock without a synchronised wall clock on both ends.
 //
