@@ -3,6 +3,7 @@
 #include "guff/world/world.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 
@@ -97,11 +98,16 @@ void run_task(void* context, int task, int thread) {
   Scratch& s = w.scratch[size_t(thread)];
   // Tasks enumerate chunks pool after pool.
   size_t first = size_t(task) * kChunk;
-  for (Pool& p : w.pools) {
+  for (size_t pi = 0; pi < w.pools.size(); ++pi) {
+    Pool& p = w.pools[pi];
     const size_t n = p.chars.size();
     if (first < n) {
+      // Two clock reads per chunk (~32 characters of ~1 us each): the measured cost of the type.
+      const auto t0 = std::chrono::steady_clock::now();
       const size_t end = std::min(n, first + kChunk);
       for (size_t i = first; i < end; ++i) update_character(w, p, i, s);
+      s.busy_ns[pi] +=
+          std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count();
       return;
     }
     first -= (n + kChunk - 1) / kChunk * kChunk;
@@ -131,7 +137,12 @@ Result<bool> World::add_type(std::shared_ptr<const CharacterType> type) {
   impl_->pools.push_back(std::move(p));
   types_.push_back(std::move(type));
   impl_->max_joints = std::max(impl_->max_joints, size_t(types_.back()->num_joints()));
-  for (Scratch& s : impl_->scratch) s.pose.resize(impl_->max_joints);
+  for (Scratch& s : impl_->scratch) {
+    s.pose.resize(impl_->max_joints);
+    s.busy_ns.resize(impl_->pools.size(), 0);
+  }
+  impl_->tick_costs.resize(impl_->pools.size());
+  impl_->cost.resize(impl_->pools.size());
   return true;
 }
 
@@ -198,6 +209,14 @@ bool World::despawn(CharacterId id) {
 
 bool World::contains(CharacterId id) const { return impl_->find(id) != nullptr; }
 
+size_t World::num_characters(size_t type) const {
+  return type < impl_->pools.size() ? impl_->pools[type].chars.size() : 0;
+}
+
+std::span<const TypeTickCost> World::last_tick_costs() const { return impl_->tick_costs; }
+
+const TickCostEstimator& World::cost_estimate() const { return impl_->cost; }
+
 size_t World::num_characters() const {
   size_t n = 0;
   for (const Pool& p : impl_->pools) n += p.chars.size();
@@ -242,6 +261,7 @@ CharacterView World::view(CharacterId id) const {
 }
 
 TickStats World::tick(double dt) {
+  const auto started = std::chrono::steady_clock::now();
   Impl& w = *impl_;
   TickStats stats;
   shot_results_.clear();
@@ -253,7 +273,10 @@ TickStats World::tick(double dt) {
   w.in.tick = tick_;
   w.in.entities = entities_;
   w.in.policy = options_.policy;
-  for (Scratch& s : w.scratch) s.transitions = 0;
+  for (Scratch& s : w.scratch) {
+    s.transitions = 0;
+    std::fill(s.busy_ns.begin(), s.busy_ns.end(), 0);
+  }
   int tasks = 0;
   for (const Pool& p : w.pools) tasks += static_cast<int>((p.chars.size() + kChunk - 1) / kChunk);
   TickTask task{&w};
@@ -262,6 +285,15 @@ TickStats World::tick(double dt) {
   stats.tick = tick_;
   stats.characters = static_cast<int>(num_characters());
   for (const Scratch& s : w.scratch) stats.transitions += s.transitions;
+  for (size_t pi = 0; pi < w.pools.size(); ++pi) {
+    TypeTickCost& c = w.tick_costs[pi];
+    c.characters = static_cast<uint32_t>(w.pools[pi].chars.size());
+    c.busy_ns = 0;
+    for (const Scratch& s : w.scratch) c.busy_ns += s.busy_ns[pi];
+  }
+  const int64_t wall =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - started).count();
+  w.cost.observe(wall, w.tick_costs);
   return stats;
 }
 

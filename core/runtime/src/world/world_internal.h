@@ -12,6 +12,7 @@
 
 #include "guff/base/assert.h"
 #include "guff/base/thread_pool.h"
+#include "guff/world/tick_cost.h"
 #include "guff/world/world.h"
 #include "world/slot_table.h"
 
@@ -70,6 +71,7 @@ struct Pool {
 struct alignas(64) Scratch {
   std::vector<Transform> pose;
   int transitions = 0;
+  std::vector<int64_t> busy_ns;  // per pool: this thread's update time in the tick (sized by add_type)
 };
 
 // Poses, bounds of a character from its animator (after spawn, a tick or a restore).
@@ -94,6 +96,10 @@ struct World::Impl {
   std::vector<detail::Command> commands;
   std::vector<detail::Scratch> scratch;
   size_t max_joints = 0;
+  // The last tick's measured cost per pool and the running estimate (guff/world/tick_cost.h);
+  // sized by add_type, so tick() only writes them.
+  std::vector<TypeTickCost> tick_costs;
+  TickCostEstimator cost;
   ThreadPool serial{1};  // no worker thread: used when the World is given no pool
   ThreadPool& pool;
 

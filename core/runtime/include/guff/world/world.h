@@ -38,6 +38,7 @@
 #include "guff/jobs/jobs.h"
 #include "guff/playback/transition.h"
 #include "guff/world/character_type.h"
+#include "guff/world/tick_cost.h"
 
 namespace guff::world {
 
@@ -217,6 +218,8 @@ class World {
   bool despawn(CharacterId id);
   bool contains(CharacterId id) const;
   size_t num_characters() const;
+  // Live characters of types()[type] (0 for an index out of range).
+  size_t num_characters(size_t type) const;
   // Every live character's id, in update order (stable between spawns/despawns).
   void character_ids(std::vector<CharacterId>& out) const;
   // The character after the last tick; type == nullptr when the id is unknown.
@@ -248,6 +251,11 @@ class World {
   TickStats tick(double dt);
   uint64_t tick_count() const { return tick_; }
   double time() const { return time_; }
+  // What the last tick cost, per type (index = types()), measured by tick() itself, and the
+  // running estimate of what one character of each type costs a tick (guff/world/tick_cost.h):
+  // what admission control reads. Measuring takes two clock reads per 32 characters.
+  std::span<const TypeTickCost> last_tick_costs() const;
+  const TickCostEstimator& cost_estimate() const;
   // The results of the last tick's shots, in the order they were fired.
   std::span<const ShotResult> shot_results() const { return shot_results_; }
 
