@@ -6,6 +6,7 @@
 #include <grpcpp/impl/server_builder_option.h>
 #include <grpcpp/impl/server_builder_plugin.h>
 
+#include <algorithm>
 #include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
@@ -70,6 +71,10 @@ Result<bool> check_options(const ServerOptions& o) {
   if (!std::isfinite(o.max_fps) || !limits::kMaxFps.contains(o.max_fps))
     return Error{"", 0, 0, "--max-fps must be in " + range_text(limits::kMaxFps)};
   if (o.max_streams < limits::kMaxStreams.min) return Error{"", 0, 0, "--max-streams must be >= 1"};
+  if (!limits::kMaxCharacters.contains(o.max_characters))
+    return Error{"", 0, 0, "--max-characters must be in " + range_text(limits::kMaxCharacters)};
+  if (!std::isfinite(o.tick_budget_share) || !limits::kTickBudgetShare.contains(o.tick_budget_share))
+    return Error{"", 0, 0, "--tick-budget-share must be in " + range_text(limits::kTickBudgetShare)};
   if (!std::isfinite(o.snapshot_every) || !limits::kSnapshotEvery.contains(o.snapshot_every))
     return Error{"", 0, 0, "--snapshot-every must be in " + range_text(limits::kSnapshotEvery)};
   if (o.snapshot_every > 0.0 && o.snapshot_out.empty()) return Error{"", 0, 0, "--snapshot-every needs --snapshot-out"};
@@ -138,6 +143,11 @@ struct GuffServer::Impl {
   // One-second windows of the io thread's work; GetServerInfo reads the last complete one.
   double window_world = 0.0, window_fan_out = 0.0;
   int window_ticks = 0;
+  // Late ticks are logged at most once per kLateLogSeconds, with the count since the last line.
+  static constexpr double kLateLogSeconds = 10.0;
+  uint64_t late_logged = 0;
+  double late_since = 0.0;  // the last late-tick line, or the start
+  bool late_reported = false;
 
   double dt() const { return 1.0 / options.tick_rate; }
 
@@ -222,6 +232,36 @@ struct GuffServer::Impl {
     });
   }
 
+  // The admission figures GetServerInfo reports (world/tick_cost.h): the costliest type's
+  // measured cost per character and what the estimate predicts for the characters now live.
+  void store_cost() {
+    const world::TickCostEstimator& cost = world.cost_estimate();
+    double highest = 0.0, predicted = 0.0;
+    for (size_t t = 0; t < world.types().size(); ++t) {
+      highest = std::max(highest, cost.per_character_ns(t));
+      predicted += static_cast<double>(world.num_characters(t)) * cost.estimate_ns(t);
+    }
+    stats.character_cost_us.store(highest * 1e-3, std::memory_order_relaxed);
+    stats.predicted_world_ms.store(predicted * 1e-6, std::memory_order_relaxed);
+  }
+
+  // Once a second: a warning when ticks were late since the last one, at most every
+  // kLateLogSeconds (the count covers the whole interval; GetServerInfo has the total).
+  void report_late() {
+    const uint64_t late = stats.late.load(std::memory_order_relaxed);
+    const double now = Log::steady_seconds();
+    if (late == late_logged || (late_reported && now - late_since < kLateLogSeconds)) return;
+    log.write(LogCategory::kServer, spdlog::level::warn,
+              "{} late ticks in the last {:.0f} s ({} since start): world {:.2f} ms + fan-out {:.2f} ms per tick of a "
+              "{:.2f} ms budget, {} characters, {} streams",
+              late - late_logged, now - late_since, late, stats.world_ms.load(std::memory_order_relaxed),
+              stats.fan_out_ms.load(std::memory_order_relaxed), 1000.0 / options.tick_rate, world.num_characters(),
+              streams.size());
+    late_logged = late;
+    late_since = now;
+    late_reported = true;
+  }
+
   void tick() {
     using C = std::chrono::steady_clock;
     const auto t0 = C::now();
@@ -230,6 +270,7 @@ struct GuffServer::Impl {
     // Before the frames go out: a client that has a frame of tick T then reads stats.tick >= T.
     stats.tick.store(world.tick_count(), std::memory_order_relaxed);
     stats.characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);
+    store_cost();
     const auto t1 = C::now();
     if (streams.size() > 0) publisher.publish(world, streams.refresh(), unix_ns_now(), streams);
     const auto t2 = C::now();
@@ -241,6 +282,7 @@ struct GuffServer::Impl {
       window_world = window_fan_out = 0.0;
       window_ticks = 0;
       log.report_suppressed();  // once a second
+      report_late();
     }
     stats.streams.store(static_cast<uint32_t>(streams.size()), std::memory_order_relaxed);
     stats.encodes.store(publisher.encodes(), std::memory_order_relaxed);
@@ -311,11 +353,11 @@ Result<int> GuffServer::start() {
     health->SetServingStatus("guff.v1.Guff", true);  // and the service by its full name
   }
   m.log.write(LogCategory::kServer, spdlog::level::info,
-              "serving {}:{} (tick {} Hz, max {} fps, {} streams, {} threads, {} types, {} characters, tls "
-              "{}, auth {})",
+              "serving {}:{} (tick {} Hz, max {} fps, {} streams, {} threads, {} types, {} characters of at most {}, "
+              "world share {} of the tick, tls {}, auth {})",
               o.listen.substr(0, o.listen.rfind(':')), port, o.tick_rate, o.max_fps, o.max_streams, m.pool.size(),
-              m.world.types().size(), m.world.num_characters(), creds && !o.tls_cert.empty() ? "on" : "off",
-              m.auth.required() ? "on" : "off");
+              m.world.types().size(), m.world.num_characters(), o.max_characters, o.tick_budget_share,
+              creds && !o.tls_cert.empty() ? "on" : "off", m.auth.required() ? "on" : "off");
 
   if (!m.auth.required())
     m.log.write(LogCategory::kServer, spdlog::level::warn,
@@ -333,6 +375,7 @@ Result<int> GuffServer::start() {
     m.schedule_snapshot();
   }
   m.next_tick = std::chrono::steady_clock::now();
+  m.late_since = Log::steady_seconds();
   m.schedule_tick();
   m.io_thread = std::thread([&m] {
     auto guard = asio::make_work_guard(m.io);

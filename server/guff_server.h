@@ -30,7 +30,12 @@ struct ServerOptions {
   double tick_rate = 60.0;                // world ticks per second
   double max_fps = 120.0;                 // streams reporting more are served at this rate
   int max_streams = 256;
-  int max_characters = 20000;
+  int max_characters = 20000;  // live characters; Spawn beyond is RESOURCE_EXHAUSTED
+  // Admission (docs/network.md "Admission"): Spawn is refused with RESOURCE_EXHAUSTED when the
+  // world's measured cost (world/tick_cost.h) with one more character of the type would exceed
+  // this share of the tick budget (1 / tick_rate); 0 turns the check off. The rest of the tick
+  // is for encoding and fan-out.
+  double tick_budget_share = 0.75;
   int world_threads = 1;
   bool demo = false;  // a dozen soldiers and a wandering, shooting enemy
   int demo_soldiers = 12;

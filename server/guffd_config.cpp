@@ -57,6 +57,8 @@ const std::vector<Setting>& settings() {
       number_setting("tick_rate", "tick-rate", limits::kTickRate, &C::tick_rate),
       number_setting("max_fps", "max-fps", limits::kMaxFps, &C::max_fps),
       integer_setting("max_streams", "max-streams", limits::kMaxStreams, &C::max_streams),
+      integer_setting("max_characters", "max-characters", limits::kMaxCharacters, &C::max_characters),
+      number_setting("tick_budget_share", "tick-budget-share", limits::kTickBudgetShare, &C::tick_budget_share),
       integer_setting("threads", "threads", limits::kThreads, &C::threads),
       text_setting("log_level", "log-level", Kind::kLogLevel, &C::log_level),
       bool_setting("demo", "demo", &C::demo),
@@ -281,6 +283,8 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.tick_rate = config.tick_rate;
   o.max_fps = config.max_fps;
   o.max_streams = config.max_streams;
+  o.max_characters = config.max_characters;
+  o.tick_budget_share = config.tick_budget_share;
   o.world_threads = config.threads;
   o.log_level = config.log_level;
   o.demo = config.demo;

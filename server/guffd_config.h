@@ -7,7 +7,8 @@
 // present, must be "guff.guffd.config.v1"):
 //
 //   { "format": "guff.guffd.config.v1", "listen": "0.0.0.0:7777", "tick_rate": 60, "max_fps": 120,
-//     "max_streams": 256, "threads": 1, "log_level": "info", "demo": false, "demo_soldiers": 12,
+//     "max_streams": 256, "max_characters": 20000, "tick_budget_share": 0.75, "threads": 1,
+//     "log_level": "info", "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
 //     "snapshot_in": null, "snapshot_out": null, "snapshot_every": 0,
 //     "types": ["trooper/trooper.character.json"] }
@@ -37,6 +38,8 @@ struct GuffdConfig {
   double tick_rate = ServerOptions{}.tick_rate;
   double max_fps = ServerOptions{}.max_fps;
   int max_streams = ServerOptions{}.max_streams;
+  int max_characters = ServerOptions{}.max_characters;
+  double tick_budget_share = ServerOptions{}.tick_budget_share;
   int threads = ServerOptions{}.world_threads;
   std::string log_level = ServerOptions{}.log_level;  // trace|debug|info|warn|error|off
   bool demo = ServerOptions{}.demo;

@@ -38,5 +38,11 @@ inline constexpr Range kMaxStreams{1.0, 100000.0};     // max_streams, --max-str
 inline constexpr Range kThreads{1.0, 64.0};            // world_threads, --threads
 inline constexpr Range kDemoSoldiers{0.0, 10000.0};    // demo_soldiers, --demo-soldiers
 inline constexpr Range kSnapshotEvery{0.0, 86400.0};   // snapshot_every, --snapshot-every (s; 0: off)
+// max_characters, --max-characters: live characters (Spawn beyond: RESOURCE_EXHAUSTED); at most
+// what a World can hold (world::kMaxCharacters, 2^20 - 1).
+inline constexpr Range kMaxCharacters{1.0, 1048575.0};
+// tick_budget_share, --tick-budget-share: the share of the tick (1 / tick rate) the world's own
+// update may take by the measured estimate before Spawn is refused (0: no such check).
+inline constexpr Range kTickBudgetShare{0.0, 1.0};
 
 }  // namespace guff::server::limits

@@ -1,5 +1,6 @@
 #include "service.h"
 
+#include <fmt/format.h>
 #include <boost/asio/post.hpp>
 #include <cmath>
 #include <optional>
@@ -40,6 +41,35 @@ std::optional<world::EntityId> controlled_entity(const guff::v1::CommandRequest&
     case guff::v1::CommandRequest::kFire: return req.fire().shooter();
     default: return std::nullopt;
   }
+}
+
+// Admission by measured cost (ServerOptions::tick_budget_share, guff/world/tick_cost.h): refuses
+// a spawn of `type` when the world's estimated update time with one more of it would pass the
+// share of the tick budget. Before any tick measured a character, everything is admitted (the
+// first ticks measure; max_characters still bounds the world).
+grpc::Status admit_by_cost(const world::World& world, const world::CharacterType& type, const ServerOptions& o,
+                           const ServerStats& stats) {
+  if (o.tick_budget_share <= 0.0) return grpc::Status::OK;
+  const world::TickCostEstimator& cost = world.cost_estimate();
+  size_t index = 0;
+  while (index < world.types().size() && world.types()[index].get() != &type) ++index;
+  const double each_ns = cost.estimate_ns(index);
+  if (each_ns <= 0.0) return grpc::Status::OK;
+  double now_ns = 0.0;
+  for (size_t t = 0; t < world.types().size(); ++t)
+    now_ns += static_cast<double>(world.num_characters(t)) * cost.estimate_ns(t);
+  const double tick_ms = 1000.0 / o.tick_rate, allowed_ms = o.tick_budget_share * tick_ms;
+  const double after_ms = (now_ns + each_ns) * 1e-6;
+  if (after_ms <= allowed_ms) return grpc::Status::OK;
+  return grpc::Status(
+      grpc::StatusCode::RESOURCE_EXHAUSTED,
+      fmt::format("admission: one more '{}' would take the world to about {:.3f} ms per tick, over its share {:g} "
+                  "of the {:.2f} ms tick ({:.3f} ms); measured {:.2f} us per '{}' per tick{}; {} characters now "
+                  "need about {:.3f} ms (world time over the last second {:.3f} ms); despawn some, or raise "
+                  "--tick-budget-share or lower --tick-rate",
+                  type.name(), after_ms, o.tick_budget_share, tick_ms, allowed_ms, each_ns * 1e-3, type.name(),
+                  cost.measured(index) ? "" : " (its type not measured yet: the costliest measured type's)",
+                  world.num_characters(), now_ns * 1e-6, stats.world_ms.load(std::memory_order_relaxed)));
 }
 
 // The index of `method` in guff.v1.Guff, the order the generated code marks its methods by.
@@ -138,6 +168,10 @@ grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ct
     st->set_fan_out_ms(s.fan_out_ms.load(std::memory_order_relaxed));
     st->set_late_ticks(s.late.load(std::memory_order_relaxed));
     st->set_encodes(s.encodes.load(std::memory_order_relaxed));
+    st->set_character_cost_us(s.character_cost_us.load(std::memory_order_relaxed));
+    st->set_predicted_world_ms(s.predicted_world_ms.load(std::memory_order_relaxed));
+    st->set_world_budget_ms(o.tick_budget_share * 1000.0 / o.tick_rate);
+    st->set_max_characters(static_cast<uint32_t>(o.max_characters));
   }
   reactor->Finish(auth);
   return reactor;
@@ -197,6 +231,7 @@ grpc::ServerUnaryReactor* Service::Spawn(grpc::CallbackServerContext* ctx, const
     if (world.num_characters() >= static_cast<size_t>(max_characters))
       return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                           "the world holds its maximum of " + std::to_string(max_characters) + " characters");
+    if (grpc::Status s = admit_by_cost(world, *type, p_.options, p_.stats); !s.ok()) return s;
     world::SpawnParams params;
     params.position = to_vec(req->position());
     params.heading = req->heading();

@@ -25,6 +25,7 @@ namespace guff::server {
 // one-second window), read by any thread.
 struct ServerStats {
   std::atomic<double> world_ms{0.0}, fan_out_ms{0.0};
+  std::atomic<double> character_cost_us{0.0}, predicted_world_ms{0.0};  // admission (world/tick_cost.h)
   std::atomic<uint64_t> tick{0}, late{0}, encodes{0};
   std::atomic<uint32_t> characters{0}, streams{0};
 };

@@ -180,7 +180,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   // Every setting has a flag: each key the printed config holds, with '-' for '_'.
   const auto values = server::guffd_value_flags();
   const auto bools = server::guffd_bool_flags();
-  EXPECT_EQ(values.size() + bools.size(), 16u);  // 14 with values, --demo and --no-demo
+  EXPECT_EQ(values.size() + bools.size(), 18u);  // 16 with values, --demo and --no-demo
   const std::string printed = server::guffd_config_json(GuffdConfig{});
   int keys = 0;
   for (size_t at = printed.find("\n  \""); at != std::string::npos; at = printed.find("\n  \"", at + 1)) {
@@ -192,7 +192,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
                 std::find(bools.begin(), bools.end(), key) != bools.end())
         << key;
   }
-  EXPECT_EQ(keys, 15);
+  EXPECT_EQ(keys, 17);
   // snapshot_every: seconds, 0 (off) .. 86400, and it needs snapshot_out.
   EXPECT_EQ(bad("snapshot-every", "-1"), "--snapshot-every: must be in [0, 86400], got -1");
   ASSERT_TRUE(server::apply_guffd_flag(c, "snapshot-every", "2.5").ok());
