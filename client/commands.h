@@ -12,8 +12,10 @@ void add_inspect(CLI::App& app, Command& chosen);
 void add_sample(CLI::App& app, Command& chosen);
 void add_tune(CLI::App& app, Command& chosen);
 
-// Online (guffd over gRPC; client/online.cpp): spawn, despawn, event, snapshot, watch, load.
+// Online (guffd over gRPC; client/online.cpp): spawn, despawn, event, snapshot, watch, and
+// (add_online calls it last) load, client/load.cpp.
 void add_online(CLI::App& app, Command& chosen);
+void add_load(CLI::App& app, Command& chosen);
 // guff record: one Stream written to a recording file; guff replay: a recording read back
 // (client/record.cpp; the file format is guff/wire/recording.h).
 void add_record(CLI::App& app, Command& chosen);

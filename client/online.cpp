@@ -1,5 +1,5 @@
-// guff spawn|despawn|event|snapshot|watch|load: the online subcommands, thin gRPC clients of guffd
-// on guff::client (Connection; watch and load stream through Subscription).
+// guff spawn|despawn|event|snapshot|watch: the online subcommands, thin gRPC clients of guffd on
+// guff::client (Connection; watch streams through Subscription). guff load: client/load.cpp.
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -243,152 +243,6 @@ int watch(const WatchFlags& o) {
   return 0;
 }
 
-struct LoadFlags {
-  ServerFlags server;
-  long long clients = 4, characters = 0, watch = 0;
-  double fps = 30, seconds = 5;
-  guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
-  bool json = false, any_host = false;
-};
-
-// One load client's figures, written on its subscription's thread, read after it stopped.
-struct LoadClient {
-  std::vector<double> latencies;  // ms, the measured window's frames
-  uint64_t drops_before = 0, drops_now = 0;
-  bool counted = false;
-};
-
-int load(const LoadFlags& o) {
-  auto conn = connect(o.server);
-  if (!conn) return 1;
-  const client::Connection& c = *conn;
-  const double clients = static_cast<double>(o.clients), characters = static_cast<double>(o.characters);
-  const double fps = o.fps, seconds = o.seconds, watch = static_cast<double>(o.watch);
-  const guff::v1::PoseFormat format = o.format;
-  const std::string host = o.server.server.substr(0, o.server.server.rfind(':'));
-  if (!o.any_host && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
-    return std::fprintf(stderr, "guff load: refusing a non-loopback server without --any-host\n"), 1;
-  const bool json = o.json;
-  std::vector<uint32_t> spawned;
-  for (int i = 0; i < static_cast<int>(characters); ++i) {
-    guff::v1::SpawnRequest req;
-    req.set_type("soldier");
-    req.mutable_position()->set_x(static_cast<float>((i % 100) * 150));
-    req.mutable_position()->set_y(static_cast<float>((i / 100) * 150));
-    req.set_state(i % 2 ? "idle" : "patrol");
-    guff::v1::SpawnReply reply;
-    const grpc::Status s = c.stub().Spawn(c.context().get(), req, &reply);
-    if (!s.ok()) return fail_status("load (spawn)", s);
-    spawned.push_back(reply.id());
-  }
-  // --watch K: client i watches K characters, i*K onwards (wrapping) in the list of ids — the
-  // ones spawned here, or, with --characters 0, every character the server has.
-  std::vector<uint32_t> pool = spawned;
-  if (watch > 0 && pool.empty()) {
-    guff::v1::Snapshot snap;
-    const grpc::Status s = c.stub().GetSnapshot(c.context(std::max(30.0, o.server.timeout)).get(), {}, &snap);
-    if (!s.ok()) return fail_status("load (snapshot)", s);
-    for (const auto& ch : snap.characters()) pool.push_back(ch.id());
-    if (pool.empty()) return std::fprintf(stderr, "guff load: --watch needs characters (the server has none)\n"), 1;
-  }
-  const auto interest_of = [&](int client) {
-    std::vector<uint32_t> ids;
-    if (watch <= 0) return ids;
-    const size_t k = static_cast<size_t>(watch);
-    for (size_t j = 0; j < std::min(k, pool.size()); ++j)
-      ids.push_back(pool[(static_cast<size_t>(client) * k + j) % pool.size()]);
-    return ids;
-  };
-  std::atomic<uint64_t> frames_seen{0}, bytes{0}, character_frames{0};
-  std::atomic<bool> measuring{false};
-  const auto n = static_cast<size_t>(clients);
-  std::vector<LoadClient> state(n);
-  std::vector<std::unique_ptr<client::Subscription>> subs;
-  for (size_t i = 0; i < n; ++i) {
-    // Each subscription opens a channel (a connection) of its own.
-    auto sub =
-        client::Subscription::start(c, stream_options(fps, format, interest_of(static_cast<int>(i))),
-                                    [&, i](const guff::v1::Frame& f, const client::FrameMeta& m) {
-                                      LoadClient& me = state[i];
-                                      if (!measuring.load()) {  // warm-up (the first second), or the window has closed
-                                        if (!me.counted) me.drops_before = f.drops();
-                                        return;
-                                      }
-                                      me.counted = true;
-                                      me.drops_now = f.drops();
-                                      bytes.fetch_add(m.wire_bytes);
-                                      frames_seen.fetch_add(1);
-                                      character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
-                                      me.latencies.push_back(
-                                          static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
-                                    });
-    if (!sub.ok()) return std::fprintf(stderr, "guff load: %s\n", sub.error().message.c_str()), 1;
-    subs.push_back(std::move(*sub));
-  }
-  std::this_thread::sleep_for(std::chrono::seconds(1));
-  measuring = true;
-  const auto t0 = Clock::now();
-  Progress progress("load", "frames", progress_wanted(stderr_is_tty(), json));
-  progress.set_time_limit(seconds);
-  while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(250L, static_cast<long>(seconds * 1000.0))));
-    progress.update(static_cast<double>(frames_seen.load()));
-  }
-  progress.finish();
-  measuring = false;
-  const double window = std::chrono::duration<double>(Clock::now() - t0).count();  // the measured window's length
-  guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
-  const bool have_info = c.stub().GetServerInfo(c.context().get(), {}, &info).ok();
-  const auto& st = info.stats();
-  uint64_t frames = 0, drops = 0, errors = 0;
-  std::vector<double> latencies;
-  std::vector<double> client_fps;
-  for (size_t i = 0; i < n; ++i) {
-    subs[i]->stop();
-    const grpc::Status s = subs[i]->last_status();  // CANCELLED: ours; anything else ended the stream before
-    if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED && errors++ < 5)
-      std::fprintf(stderr, "guff load: client %zu: %s (%d)\n", i, s.error_message().c_str(),
-                   static_cast<int>(s.error_code()));
-    const LoadClient& me = state[i];
-    if (me.counted) drops += me.drops_now - std::min(me.drops_now, me.drops_before);
-    frames += me.latencies.size();
-    latencies.insert(latencies.end(), me.latencies.begin(), me.latencies.end());
-    client_fps.push_back(static_cast<double>(me.latencies.size()));
-  }
-  for (uint32_t id : spawned) {
-    guff::v1::DespawnRequest req;
-    req.set_id(id);
-    guff::v1::DespawnReply reply;
-    (void)c.stub().Despawn(c.context().get(), req, &reply);
-  }
-  const double elapsed = window;
-  for (double& f : client_fps) f /= elapsed;
-  const double fps_total = static_cast<double>(frames) / elapsed;
-  const double mx = latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end());
-  const double p50 = percentile(latencies, 0.5), p90 = percentile(latencies, 0.9), p99 = percentile(latencies, 0.99);
-  const double fps_min = client_fps.empty() ? 0.0 : *std::min_element(client_fps.begin(), client_fps.end());
-  const double fps_median = percentile(client_fps, 0.5);
-  const double per_character =
-      character_frames.load() ? static_cast<double>(bytes.load()) / static_cast<double>(character_frames.load()) : 0.0;
-  char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "{\"clients\": %d, \"characters\": %d, \"watch\": %d, \"fps\": %g, \"format\": \"%s\", "
-                "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
-                "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
-                "\"bytes_per_second\": %.0f, \"bytes_per_character_frame\": %.1f, "
-                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, "
-                "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
-                "\"fan_out_ms\": %.2f, \"late_ticks\": %llu}}\n",
-                static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
-                format_name(format), elapsed, static_cast<unsigned long long>(frames), fps_total, fps_min, fps_median,
-                static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
-                static_cast<double>(bytes.load()) / elapsed, per_character, p50, p90, p99, mx,
-                have_info ? st.characters() : 0u, have_info ? st.streams() : 0u, st.tick_budget_ms(), st.world_ms(),
-                st.fan_out_ms(), static_cast<unsigned long long>(st.late_ticks()));
-  std::fputs(buf, stdout);
-  return errors == 0 ? 0 : 1;
-}
-
 }  // namespace
 
 void add_online(CLI::App& app, Command& chosen) {
@@ -446,26 +300,7 @@ void add_online(CLI::App& app, Command& chosen) {
     add_server_flags(*cmd, o->server);
     cmd->callback([&chosen, o] { chosen = [o] { return watch(*o); }; });
   }
-  {
-    auto o = std::make_shared<LoadFlags>();
-    CLI::App* cmd = add_command(app, "load",
-                                "load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max;\n"
-                                "--watch K: each client watches K characters (spawned, or the server's)",
-                                kOnline);
-    add_integer(*cmd, "clients", o->clients, {.lo = 1, .hi = 1000}, "concurrent streams (default 4)", "C");
-    add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000},
-                "characters spawned for the run (default 0)");
-    add_fps(*cmd, o->fps, "frames per second per client (default 30)");
-    add_number(*cmd, "seconds", o->seconds, {.lo = 0, .hi = 600, .lo_open = true}, "the measured window (default 5)",
-               "S");
-    add_integer(*cmd, "watch", o->watch, {.lo = 0, .hi = 10000, .needs = "a count of characters per client"},
-                "characters each client watches (0: all)", "K");
-    add_format(*cmd, o->format, "pose format (default quantized)");
-    add_json(*cmd, o->json, "the summary as JSON (and no progress line)");
-    cmd->add_flag("--any-host", o->any_host, "allow a server that is not on loopback");
-    add_server_flags(*cmd, o->server);
-    cmd->callback([&chosen, o] { chosen = [o] { return load(*o); }; });
-  }
+  add_load(app, chosen);  // client/load.cpp; last, as before
 }
 
 }  // namespace guff::cli

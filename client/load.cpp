@@ -1,0 +1,256 @@
+// guff load: the load generator. C clients, each a stream (and a channel) of its own at F fps in
+// one pose format, measured over a window after a second of warm-up: frames/s, drops, errors,
+// bytes/s and sample -> receipt latency, and the server's own figures (GetServerInfo). With
+// --event-latency, command -> frame latency too (load_probe.h). One JSON line on stdout.
+#include <grpcpp/grpcpp.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "commands.h"
+#include "guff/client/subscription.h"
+#include "guff/v1/guff.grpc.pb.h"
+#include "load_probe.h"
+#include "online_common.h"
+#include "progress.h"
+
+namespace guff::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
+  client::SubscribeOptions so;
+  so.fps = fps;
+  so.format = format;
+  if (!ids.empty()) so.interest = client::Interest::only(ids);
+  so.reconnect = false;
+  return so;
+}
+
+// "\"event_latency_ms\": {...}, ": every command's latency and each kind's; `text` also prints
+// a line for people on stderr.
+std::string event_latency_json(EventProbe::Result& r, bool text) {
+  std::vector<double> all;
+  uint64_t missed = 0;
+  std::string kinds;
+  const std::pair<const char*, EventProbe::Kind*> each[] = {{"spawn", &r.spawn},
+                                                            {"event", &r.event},
+                                                            {"damage", &r.damage},
+                                                            {"state", &r.state}};
+  for (const auto& [name, k] : each) {
+    all.insert(all.end(), k->ms.begin(), k->ms.end());
+    missed += k->missed;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, ", \"%s\": {\"samples\": %zu, \"missed\": %llu, \"p50\": %.3f, \"p99\": %.3f}", name,
+                  k->ms.size(), static_cast<unsigned long long>(k->missed), percentile(k->ms, 0.5),
+                  percentile(k->ms, 0.99));
+    kinds += buf;
+  }
+  const double mx = all.empty() ? 0.0 : *std::max_element(all.begin(), all.end());
+  const double p50 = percentile(all, 0.5), p99 = percentile(all, 0.99);
+  char buf[256];
+  std::snprintf(
+      buf, sizeof buf,
+      "\"event_latency_ms\": {\"samples\": %zu, \"missed\": %llu, \"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f",
+      all.size(), static_cast<unsigned long long>(missed), p50, p99, mx);
+  if (text)
+    std::fprintf(
+        stderr,
+        "guff load: command -> frame latency p50 %.2f ms, p99 %.2f ms, max %.2f ms (%zu commands, %llu missed)\n", p50,
+        p99, mx, all.size(), static_cast<unsigned long long>(missed));
+  return buf + kinds + "}, ";
+}
+
+struct LoadFlags {
+  ServerFlags server;
+  long long clients = 4, characters = 0, watch = 0;
+  double fps = 30, seconds = 5;
+  guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
+  bool json = false, any_host = false, event_latency = false;
+};
+
+// One load client's figures, written on its subscription's thread, read after it stopped.
+struct LoadClient {
+  std::vector<double> latencies;  // ms, the measured window's frames
+  uint64_t drops_before = 0, drops_now = 0;
+  bool counted = false;
+};
+
+int load(const LoadFlags& o) {
+  auto conn = connect(o.server);
+  if (!conn) return 1;
+  const client::Connection& c = *conn;
+  const double clients = static_cast<double>(o.clients), characters = static_cast<double>(o.characters);
+  const double fps = o.fps, seconds = o.seconds, watch = static_cast<double>(o.watch);
+  const guff::v1::PoseFormat format = o.format;
+  const std::string host = o.server.server.substr(0, o.server.server.rfind(':'));
+  if (!o.any_host && host != "127.0.0.1" && host != "localhost" && host != "[::1]")
+    return std::fprintf(stderr, "guff load: refusing a non-loopback server without --any-host\n"), 1;
+  const bool json = o.json;
+  std::vector<uint32_t> spawned;
+  for (int i = 0; i < static_cast<int>(characters); ++i) {
+    guff::v1::SpawnRequest req;
+    req.set_type("soldier");
+    req.mutable_position()->set_x(static_cast<float>((i % 100) * 150));
+    req.mutable_position()->set_y(static_cast<float>((i / 100) * 150));
+    req.set_state(i % 2 ? "idle" : "patrol");
+    guff::v1::SpawnReply reply;
+    const grpc::Status s = c.stub().Spawn(c.context().get(), req, &reply);
+    if (!s.ok()) return fail_status("load (spawn)", s);
+    spawned.push_back(reply.id());
+  }
+  // --watch K: client i watches K characters, i*K onwards (wrapping) in the list of ids — the
+  // ones spawned here, or, with --characters 0, every character the server has.
+  std::vector<uint32_t> pool = spawned;
+  if (watch > 0 && pool.empty()) {
+    guff::v1::Snapshot snap;
+    const grpc::Status s = c.stub().GetSnapshot(c.context(std::max(30.0, o.server.timeout)).get(), {}, &snap);
+    if (!s.ok()) return fail_status("load (snapshot)", s);
+    for (const auto& ch : snap.characters()) pool.push_back(ch.id());
+    if (pool.empty()) return std::fprintf(stderr, "guff load: --watch needs characters (the server has none)\n"), 1;
+  }
+  const auto interest_of = [&](int client) {
+    std::vector<uint32_t> ids;
+    if (watch <= 0) return ids;
+    const size_t k = static_cast<size_t>(watch);
+    for (size_t j = 0; j < std::min(k, pool.size()); ++j)
+      ids.push_back(pool[(static_cast<size_t>(client) * k + j) % pool.size()]);
+    return ids;
+  };
+  std::atomic<uint64_t> frames_seen{0}, bytes{0}, character_frames{0};
+  std::atomic<bool> measuring{false};
+  const auto n = static_cast<size_t>(clients);
+  std::vector<LoadClient> state(n);
+  std::vector<std::unique_ptr<client::Subscription>> subs;
+  for (size_t i = 0; i < n; ++i) {
+    // Each subscription opens a channel (a connection) of its own.
+    auto sub =
+        client::Subscription::start(c, stream_options(fps, format, interest_of(static_cast<int>(i))),
+                                    [&, i](const guff::v1::Frame& f, const client::FrameMeta& m) {
+                                      LoadClient& me = state[i];
+                                      if (!measuring.load()) {  // warm-up (the first second), or the window has closed
+                                        if (!me.counted) me.drops_before = f.drops();
+                                        return;
+                                      }
+                                      me.counted = true;
+                                      me.drops_now = f.drops();
+                                      bytes.fetch_add(m.wire_bytes);
+                                      frames_seen.fetch_add(1);
+                                      character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
+                                      me.latencies.push_back(
+                                          static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
+                                    });
+    if (!sub.ok()) return std::fprintf(stderr, "guff load: %s\n", sub.error().message.c_str()), 1;
+    subs.push_back(std::move(*sub));
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(1));
+  measuring = true;
+  const auto t0 = Clock::now();
+  EventProbe probe(c);  // --event-latency: one more stream and its commands, within the window
+  if (o.event_latency && !probe.start(fps, format))
+    return std::fprintf(stderr, "guff load: --event-latency: %s\n", probe.result().error.c_str()), 1;
+  Progress progress("load", "frames", progress_wanted(stderr_is_tty(), json));
+  progress.set_time_limit(seconds);
+  while (std::chrono::duration<double>(Clock::now() - t0).count() < seconds) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(250L, static_cast<long>(seconds * 1000.0))));
+    progress.update(static_cast<double>(frames_seen.load()));
+  }
+  progress.finish();
+  probe.finish();
+  measuring = false;
+  const double window = std::chrono::duration<double>(Clock::now() - t0).count();  // the measured window's length
+  guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
+  const bool have_info = c.stub().GetServerInfo(c.context().get(), {}, &info).ok();
+  const auto& st = info.stats();
+  uint64_t frames = 0, drops = 0, errors = 0;
+  std::vector<double> latencies;
+  std::vector<double> client_fps;
+  for (size_t i = 0; i < n; ++i) {
+    subs[i]->stop();
+    const grpc::Status s = subs[i]->last_status();  // CANCELLED: ours; anything else ended the stream before
+    if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED && errors++ < 5)
+      std::fprintf(stderr, "guff load: client %zu: %s (%d)\n", i, s.error_message().c_str(),
+                   static_cast<int>(s.error_code()));
+    const LoadClient& me = state[i];
+    if (me.counted) drops += me.drops_now - std::min(me.drops_now, me.drops_before);
+    frames += me.latencies.size();
+    latencies.insert(latencies.end(), me.latencies.begin(), me.latencies.end());
+    client_fps.push_back(static_cast<double>(me.latencies.size()));
+  }
+  for (uint32_t id : spawned) {
+    guff::v1::DespawnRequest req;
+    req.set_id(id);
+    guff::v1::DespawnReply reply;
+    (void)c.stub().Despawn(c.context().get(), req, &reply);
+  }
+  const double elapsed = window;
+  for (double& f : client_fps) f /= elapsed;
+  const double fps_total = static_cast<double>(frames) / elapsed;
+  const double mx = latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end());
+  const double p50 = percentile(latencies, 0.5), p90 = percentile(latencies, 0.9), p99 = percentile(latencies, 0.99);
+  const double fps_min = client_fps.empty() ? 0.0 : *std::min_element(client_fps.begin(), client_fps.end());
+  const double fps_median = percentile(client_fps, 0.5);
+  const double per_character =
+      character_frames.load() ? static_cast<double>(bytes.load()) / static_cast<double>(character_frames.load()) : 0.0;
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "{\"clients\": %d, \"characters\": %d, \"watch\": %d, \"fps\": %g, \"format\": \"%s\", "
+                "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
+                "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
+                "\"bytes_per_second\": %.0f, \"bytes_per_character_frame\": %.1f, "
+                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, ",
+                static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
+                format_name(format), elapsed, static_cast<unsigned long long>(frames), fps_total, fps_min, fps_median,
+                static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
+                static_cast<double>(bytes.load()) / elapsed, per_character, p50, p90, p99, mx);
+  std::string line = buf;
+  if (o.event_latency) line += event_latency_json(probe.result(), !json);
+  std::snprintf(buf, sizeof buf,
+                "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
+                "\"fan_out_ms\": %.2f, \"late_ticks\": %llu, \"character_cost_us\": %.3f, "
+                "\"world_budget_ms\": %.2f}}\n",
+                have_info ? st.characters() : 0u, have_info ? st.streams() : 0u, st.tick_budget_ms(), st.world_ms(),
+                st.fan_out_ms(), static_cast<unsigned long long>(st.late_ticks()), st.character_cost_us(),
+                st.world_budget_ms());
+  line += buf;
+  std::fputs(line.c_str(), stdout);
+  return errors == 0 ? 0 : 1;
+}
+
+}  // namespace
+
+void add_load(CLI::App& app, Command& chosen) {
+  {
+    auto o = std::make_shared<LoadFlags>();
+    CLI::App* cmd = add_command(app, "load",
+                                "load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max;\n"
+                                "--event-latency: command -> frame latency too;\n"
+                                "--watch K: each client watches K characters (spawned, or the server's)",
+                                kOnline);
+    add_integer(*cmd, "clients", o->clients, {.lo = 1, .hi = 1000}, "concurrent streams (default 4)", "C");
+    add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000},
+                "characters spawned for the run (default 0)");
+    add_fps(*cmd, o->fps, "frames per second per client (default 30)");
+    add_number(*cmd, "seconds", o->seconds, {.lo = 0, .hi = 600, .lo_open = true}, "the measured window (default 5)",
+               "S");
+    add_integer(*cmd, "watch", o->watch, {.lo = 0, .hi = 10000, .needs = "a count of characters per client"},
+                "characters each client watches (0: all)", "K");
+    add_format(*cmd, o->format, "pose format (default quantized)");
+    add_json(*cmd, o->json, "the summary as JSON (and no progress line)");
+    cmd->add_flag("--any-host", o->any_host, "allow a server that is not on loopback");
+    cmd->add_flag("--event-latency", o->event_latency,
+                  "also measure command -> frame latency (spawn, event, damage, forced state) with a probe\n"
+                  "stream of its own; p50/p99 in \"event_latency_ms\" (client/load_probe.h)");
+    add_server_flags(*cmd, o->server);
+    cmd->callback([&chosen, o] { chosen = [o] { return load(*o); }; });
+  }
+}
+
+}  // namespace guff::cli
