@@ -137,7 +137,48 @@ struct GuffServer::Impl {
   std::chrono::steady_clock::time_point next_tick;
   // One-second windows of the io thread's work; GetServerInfo reads the last complete one.
   double window_world = 0.0, window_fan_out = 0.0;
+  uint64_t window_character_frames = 0;
   int window_ticks = 0;
+  std::vector<guff::v1::StreamCost> costs;  // report_costs' scratch
+
+  // ServerStats' costliest streams (by bytes) and per-format encode times, once a second.
+  void report_costs() {
+    constexpr size_t kTop = 8;
+    const std::span<StreamDesc> descs = streams.refresh();
+    const auto& reactors = streams.reactors();
+    costs.clear();
+    for (size_t i = 0; i < descs.size(); ++i) {
+      const StreamSchedule& a = descs[i].schedule;
+      guff::v1::StreamCost c;
+      c.set_stream(reactors[i]->number());
+      c.set_client(reactors[i]->client());
+      c.set_format(descs[i].settings.format);
+      c.set_fps(descs[i].settings.fps);
+      c.set_characters(a.characters);
+      c.set_frames(a.frames);
+      c.set_skipped(a.skipped);
+      c.set_drops(descs[i].drops);
+      c.set_bytes(a.bytes);
+      c.set_encode_ms(static_cast<double>(a.encode_ns) / 1e6);
+      costs.push_back(std::move(c));
+    }
+    const size_t top = std::min(kTop, costs.size());
+    std::partial_sort(costs.begin(), costs.begin() + static_cast<std::ptrdiff_t>(top), costs.end(),
+                      [](const auto& a, const auto& b) { return a.bytes() > b.bytes(); });
+    costs.resize(top);
+    const FormatTimes t = publisher.format_times();
+    std::lock_guard lock(stats.costs_mu);
+    stats.costliest.swap(costs);
+    stats.formats.clear();
+    for (int f = 0; f < kPoseFormats; ++f) {
+      if (t.encodings[f] == 0) continue;
+      guff::v1::FormatCost c;
+      c.set_format(static_cast<guff::v1::PoseFormat>(f));
+      c.set_encodings(t.encodings[f]);
+      c.set_encode_ms(static_cast<double>(t.encode_ns[f]) / 1e6);
+      stats.formats.push_back(std::move(c));
+    }
+  }
 
   double dt() const { return 1.0 / options.tick_rate; }
 
@@ -231,14 +272,24 @@ struct GuffServer::Impl {
     stats.tick.store(world.tick_count(), std::memory_order_relaxed);
     stats.characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);
     const auto t1 = C::now();
-    if (streams.size() > 0) publisher.publish(world, streams.refresh(), unix_ns_now(), streams);
+    PublishStats published;
+    if (streams.size() > 0) published = publisher.publish(world, streams.refresh(), unix_ns_now(), streams);
     const auto t2 = C::now();
     window_world += std::chrono::duration<double, std::milli>(t1 - t0).count();
     window_fan_out += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    window_character_frames += published.character_frames;
+    stats.character_frames.fetch_add(published.character_frames, std::memory_order_relaxed);
+    stats.skips.fetch_add(published.skipped, std::memory_order_relaxed);
     if (++window_ticks >= static_cast<int>(options.tick_rate)) {
       stats.world_ms.store(window_world / window_ticks, std::memory_order_relaxed);
       stats.fan_out_ms.store(window_fan_out / window_ticks, std::memory_order_relaxed);
+      stats.us_per_character_frame.store(window_character_frames > 0
+                                             ? 1000.0 * window_fan_out / static_cast<double>(window_character_frames)
+                                             : 0.0,
+                                         std::memory_order_relaxed);
+      report_costs();
       window_world = window_fan_out = 0.0;
+      window_character_frames = 0;
       window_ticks = 0;
       log.report_suppressed();  // once a second
     }

@@ -2,11 +2,14 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <cstring>
+#include <mutex>
 
 #include "guff/playback/timing.h"
 #include "guff/rig/mesh.h"
 #include "guff/wire/pose_codec.h"
+#include "server_limits.h"
 
 namespace guff::server {
 namespace {
@@ -53,22 +56,68 @@ uint64_t mix(uint64_t x) {  // splitmix64's finaliser
 
 }  // namespace
 
-// ---- FrameBuffer -------------------------------------------------------------------------------
-FrameBuffer::~FrameBuffer() {
-  for (guff::v1::CharacterFrame* c : spare) delete c;
+// ---- SharedBytes and its pool ----------------------------------------------------------------
+// The publisher's SharedBytes, recycled. Blocks return from any thread (the last unref, often one
+// of gRPC's); the pool outlives the Publisher while blocks are out (~Publisher closes it, the last
+// block out deletes it).
+class BytesPool {
+ public:
+  SharedBytes* acquire() {
+    std::lock_guard lock(mu_);
+    if (free_.empty()) {
+      ++blocks_;
+      free_.reserve(blocks_);  // so recycle() never allocates
+      free_.push_back(new SharedBytes(this));
+    }
+    SharedBytes* b = free_.back();
+    free_.pop_back();
+    b->refs_.store(1, std::memory_order_relaxed);
+    return b;
+  }
+  void recycle(SharedBytes* b) {
+    bool last = false;
+    {
+      std::lock_guard lock(mu_);
+      if (!closed_) {
+        free_.push_back(b);
+        return;
+      }
+      delete b;
+      last = --blocks_ == 0;
+    }
+    if (last) delete this;
+  }
+  void close() {
+    bool last = false;
+    {
+      std::lock_guard lock(mu_);
+      closed_ = true;
+      for (SharedBytes* b : free_) delete b;
+      blocks_ -= free_.size();
+      free_.clear();
+      last = blocks_ == 0;
+    }
+    if (last) delete this;
+  }
+
+ private:
+  std::mutex mu_;
+  std::vector<SharedBytes*> free_;
+  size_t blocks_ = 0;
+  bool closed_ = false;
+};
+
+void SharedBytes::unref() const {
+  if (refs_.fetch_sub(1, std::memory_order_acq_rel) == 1) pool_->recycle(const_cast<SharedBytes*>(this));
 }
 
-void FrameBuffer::resize(int n) {
-  auto* characters = frame.mutable_characters();
-  while (characters->size() > n) spare.push_back(characters->ReleaseLast());
-  while (characters->size() < n) {
-    if (spare.empty()) {
-      characters->Add();
-    } else {
-      characters->AddAllocated(spare.back());
-      spare.pop_back();
-    }
-  }
+void append_bytes(const WireFrame& frame, std::string& out) {
+  for (const ByteRange& r : frame.ranges)
+    out.append(reinterpret_cast<const char*>(frame.bytes->data() + r.offset), r.length);
+}
+
+PublisherLimits PublisherLimits::defaults() {
+  return {limits::kFanOutBytesPerTick, static_cast<size_t>(limits::kMaxFrameBytes), limits::kMaxVertexCharacters};
 }
 
 void copy_character_frame(const guff::v1::CharacterFrame& from, guff::v1::CharacterFrame& to) {
@@ -134,22 +183,93 @@ void Publisher::JobIndex::grow() {
 }
 
 // ---- Publisher -----------------------------------------------------------------------------------
-Publisher::Publisher(const TypeCatalogue& types, double tick_rate, ThreadPool* pool)
-    : types_(types), tick_rate_(tick_rate), pool_(pool), scratch_(static_cast<size_t>(pool ? pool->size() : 1)) {}
+namespace {
 
-void Publisher::plan(const world::World& world, std::span<StreamDesc> streams) {
+bool vertex_format(PoseFormat f) { return f == guff::v1::POSE_VERTICES_F32 || f == guff::v1::POSE_VERTICES_Q16; }
+
+size_t varint_size(uint64_t v) {
+  size_t n = 1;
+  while (v >= 0x80) {
+    v >>= 7;
+    ++n;
+  }
+  return n;
+}
+
+uint8_t* put_varint(uint64_t v, uint8_t* p) {
+  while (v >= 0x80) {
+    *p++ = static_cast<uint8_t>(v | 0x80);
+    v >>= 7;
+  }
+  *p++ = static_cast<uint8_t>(v);
+  return p;
+}
+
+constexpr uint8_t kCharactersTag = (5 << 3) | 2;  // Frame.characters, length-delimited
+constexpr size_t kHeadArea = 64;                  // a frame's head (fields 1-4, <= 42 bytes) and tail (field 6, 9)
+
+int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+Publisher::Publisher(const TypeCatalogue& types, double tick_rate, ThreadPool* pool, PublisherLimits limits)
+    : types_(types),
+      tick_rate_(tick_rate),
+      pool_(pool),
+      limits_(limits),
+      bytes_pool_(new BytesPool),
+      scratch_(static_cast<size_t>(pool ? pool->size() : 1)) {}
+
+Publisher::~Publisher() { bytes_pool_->close(); }
+
+FormatTimes Publisher::format_times() const {
+  FormatTimes t;
+  for (const Scratch& s : scratch_)
+    for (int f = 0; f < kPoseFormats; ++f) {
+      t.encode_ns[f] += s.encode_ns[f];
+      t.encodings[f] += s.encodings[f];
+    }
+  return t;
+}
+
+size_t Publisher::estimate(const world::CharacterView& v, PoseFormat format) const {
+  // The record without its pose is at most ~70 bytes; the pose by format (pose_codec.h).
+  constexpr size_t kFixed = 72;
+  const size_t joints = static_cast<size_t>(v.type->num_joints());
+  switch (format) {
+    case guff::v1::POSE_LOCAL_F32:
+    case guff::v1::POSE_MODEL_F32: return kFixed + joints * 28;
+    case guff::v1::POSE_JOINTS_QUANTIZED: return kFixed + joints * 4;  // ~3.99 bytes per joint
+    case guff::v1::POSE_VERTICES_F32:
+    case guff::v1::POSE_VERTICES_Q16: {
+      const Mesh* mesh = v.type->mesh();
+      const size_t n = mesh == nullptr ? 0 : static_cast<size_t>(mesh->num_vertices());
+      return kFixed + 24 + n * (format == guff::v1::POSE_VERTICES_F32 ? 12 : 6);
+    }
+    default: return kFixed;
+  }
+}
+
+void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, FrameSink& sink) {
   jobs_.clear();
   picks_.clear();
   due_.clear();
+  due_streams_.clear();
+  pick_jobs_.clear();
+  demand_.clear();
   index_.clear();
   // The streams' grids are over the world clock counted in ticks: a stream at `fps` observes it
   // as a character at fps observes its fps_ref clock (playback/timing.h).
   const double ticks = world.time() * tick_rate_;
   bool listed = false;
+  // Pass 1: the due streams, their picks (as jobs, not yet shared) and their estimated bytes.
   for (size_t i = 0; i < streams.size(); ++i) {
     StreamDesc& s = streams[i];
     const double fps = s.settings.fps;
-    if (fps <= 0.0) continue;
+    if (fps <= 0.0 || s.schedule.refused) continue;
     const playback::ObserverClock grid(fps, tick_rate_);
     if (fps != s.schedule.fps) {  // a new rate restarts the grid now
       s.schedule.fps = fps;
@@ -164,19 +284,95 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams) {
       listed = true;
     }
     const std::vector<world::CharacterId>& candidates = by_id ? s.settings.interest.ids : ids_;
-    Due d{static_cast<uint32_t>(i), static_cast<uint32_t>(picks_.size()), 0, s.drops, s.settings.fps};
+    Due d{static_cast<uint32_t>(i),
+          static_cast<uint32_t>(pick_jobs_.size()),
+          0,
+          s.drops + s.schedule.skipped,
+          s.settings.fps,
+          0};
+    size_t bytes = 32;  // head and tail
     for (world::CharacterId id : candidates) {
       const world::CharacterView v = world.view(id);
       if (v.type == nullptr || !wants(s.settings.interest, v)) continue;
-      const Job job{id, s.settings.format, fps, sees_own_pose(v, fps)};
-      bool fresh = false;
-      const uint32_t k = index_.find_or_insert(job, static_cast<uint32_t>(jobs_.size()), &fresh);
-      if (fresh) jobs_.push_back(job);
-      picks_.push_back(k);
+      pick_jobs_.push_back(Job{id, s.settings.format, fps, sees_own_pose(v, fps)});
+      bytes += estimate(v, s.settings.format);
     }
-    d.end = static_cast<uint32_t>(picks_.size());
+    d.end = static_cast<uint32_t>(pick_jobs_.size());
+    s.schedule.characters = d.end - d.begin;
+    const size_t n = d.end - d.begin;
+    if (vertex_format(s.settings.format) && n > limits_.max_vertex_characters) {
+      s.schedule.refused = true;
+      sink.refuse(i, Refusal{Refusal::Kind::kTooManyVertexCharacters, n, bytes, s.settings.format});
+      pick_jobs_.resize(d.begin);
+      continue;
+    }
+    if (bytes > limits_.max_frame_bytes) {
+      s.schedule.refused = true;
+      sink.refuse(i, Refusal{Refusal::Kind::kFrameTooLarge, n, bytes, s.settings.format});
+      pick_jobs_.resize(d.begin);
+      continue;
+    }
     due_.push_back(d);
+    due_streams_.push_back(&s);
+    demand_.push_back(bytes);
   }
+  // Pass 2, the fair share (max-min over estimated bytes): when the due frames fit the tick's
+  // budget every one is served; otherwise the level L with sum(min(demand, L)) = budget is found,
+  // a frame within L is served, and a larger one's stream adds L to its deficit each due tick and
+  // is served when the deficit covers the frame (so it gets about L bytes per tick, in whole frames).
+  size_t total = 0;
+  for (size_t b : demand_) total += b;
+  double level = static_cast<double>(limits_.tick_bytes);
+  if (total > limits_.tick_bytes) {
+    order_.resize(demand_.size());
+    for (size_t k = 0; k < order_.size(); ++k) order_[k] = static_cast<uint32_t>(k);
+    std::sort(order_.begin(), order_.end(), [this](uint32_t a, uint32_t b) { return demand_[a] < demand_[b]; });
+    double left = static_cast<double>(limits_.tick_bytes);
+    for (size_t r = 0; r < order_.size(); ++r) {
+      const double share = left / static_cast<double>(order_.size() - r);
+      const double want = static_cast<double>(demand_[order_[r]]);
+      if (want > share) {
+        level = share;
+        break;
+      }
+      left -= want;
+    }
+  }
+  size_t kept = 0;
+  for (size_t k = 0; k < due_.size(); ++k) {
+    StreamDesc& s = *due_streams_[k];
+    Due d = due_[k];
+    const double want = static_cast<double>(demand_[k]);
+    bool serve = true;
+    if (want > level) {
+      s.schedule.deficit += level;
+      serve = s.schedule.deficit >= want;
+      if (serve) s.schedule.deficit -= want;
+    } else {
+      s.schedule.deficit = 0.0;
+    }
+    // A skipped frame still takes its grid slot: the stream is next due on its next frame.
+    s.schedule.last_frame = playback::ObserverClock(s.schedule.fps, tick_rate_).frame_index(ticks);
+    if (!serve) {
+      ++s.schedule.skipped;
+      ++skipped_;
+      continue;
+    }
+    const uint32_t begin = static_cast<uint32_t>(picks_.size());
+    for (uint32_t p = d.begin; p < d.end; ++p) {
+      const Job& job = pick_jobs_[p];
+      bool fresh = false;
+      const uint32_t j = index_.find_or_insert(job, static_cast<uint32_t>(jobs_.size()), &fresh);
+      if (fresh) jobs_.push_back(job);
+      picks_.push_back(j);
+    }
+    d.begin = begin;
+    d.end = static_cast<uint32_t>(picks_.size());
+    due_[kept] = d;
+    due_streams_[kept++] = &s;
+  }
+  due_.resize(kept);
+  due_streams_.resize(kept);
 }
 
 void Publisher::encode(const world::World& world, const Job& job, Scratch& scratch,
@@ -231,30 +427,74 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
   }
 }
 
-void Publisher::build(const world::World& world, const Due& due, int64_t sampled_unix_ns, FrameSink& sink) const {
-  FrameBuffer* buffer = sink.frame_for(due.stream);
-  if (buffer == nullptr) return;
-  // The sink's buffers are reused: copying this tick's encodings in allocates only when a frame
-  // outgrows every earlier one of that buffer.
-  guff::v1::Frame& frame = buffer->frame;
-  frame.set_tick(world.tick_count());
-  frame.set_server_time(world.time());
-  frame.set_sampled_unix_ns(sampled_unix_ns);
-  frame.set_drops(due.drops);
-  frame.set_fps(due.fps);
-  buffer->resize(static_cast<int>(due.end - due.begin));
-  auto* characters = frame.mutable_characters();
-  for (uint32_t p = due.begin; p < due.end; ++p)
-    copy_character_frame(encodings_[picks_[p]], *characters->Mutable(static_cast<int>(p - due.begin)));
-  sink.frame_ready(due.stream, buffer);
+void Publisher::build(const world::World& world, size_t k, int64_t sampled_unix_ns, Scratch& scratch, FrameSink& sink) {
+  const Due& due = due_[k];
+  StreamDesc& desc = *due_streams_[k];
+  uint8_t* const base = bytes_->bytes_.data();
+  // The head (fields 1-4) and the tail (field 6) around the records make the bytes protobuf would
+  // give for the whole Frame: it writes fields in number order and skips zero values, and so do
+  // these two partial Frames.
+  guff::v1::Frame& head = scratch.head;
+  head.set_tick(world.tick_count());
+  head.set_server_time(world.time());
+  head.set_sampled_unix_ns(sampled_unix_ns);
+  head.set_drops(due.drops);
+  const size_t head_size = head.ByteSizeLong();
+  head.SerializeWithCachedSizesToArray(base + due.head);
+  guff::v1::Frame& tail = scratch.tail;
+  tail.set_fps(due.fps);
+  const size_t tail_size = tail.ByteSizeLong();
+  tail.SerializeWithCachedSizesToArray(base + due.head + head_size);
+  ByteRange* const first = ranges_.data() + due.begin + 2 * k;
+  ByteRange* r = first;
+  *r = {due.head, head_size};
+  size_t size = head_size + tail_size;
+  double encode_ns = 0.0;
+  for (uint32_t p = due.begin; p < due.end; ++p) {
+    const uint32_t j = picks_[p];
+    const size_t offset = record_offset_[j], length = record_length_[j];
+    size += length;
+    encode_ns += static_cast<double>(job_ns_[j]) / static_cast<double>(sharers_[j]);
+    if (r->offset + r->length == offset && r != first) {
+      r->length += length;
+    } else {
+      *++r = {offset, length};
+    }
+  }
+  *++r = {due.head + head_size, tail_size};
+  desc.schedule.encode_ns += static_cast<uint64_t>(encode_ns);
+  frame_bytes_[k] = size;
+  if (size > limits_.max_frame_bytes) {  // the estimate let it through; the exact size does not
+    desc.schedule.refused = true;
+    refused_[k] = 1;
+    sink.refuse(due.stream, Refusal{Refusal::Kind::kFrameTooLarge, due.end - due.begin, size, desc.settings.format});
+    return;
+  }
+  refused_[k] = 0;
+  ++desc.schedule.frames;
+  desc.schedule.bytes += size;
+  desc.schedule.character_frames += due.end - due.begin;
+  WireFrame frame;
+  frame.bytes = bytes_;
+  frame.ranges = std::span<const ByteRange>(first, static_cast<size_t>(r - first) + 1);
+  frame.size = size;
+  frame.tick = world.tick_count();
+  frame.characters = due.end - due.begin;
+  sink.frame_ready(due.stream, frame);
 }
 
 PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc> streams, int64_t sampled_unix_ns,
                                 FrameSink& sink) {
-  plan(world, streams);
-  if (due_.empty()) return {};
-  if (encodings_.size() < jobs_.size()) encodings_.resize(jobs_.size());
-  encodes_ += jobs_.size();
+  skipped_ = 0;
+  plan(world, streams, sink);
+  if (due_.empty()) return PublishStats{0, 0, 0, 0, skipped_};
+  const size_t jobs = jobs_.size();
+  if (encodings_.size() < jobs) encodings_.resize(jobs);
+  for (std::vector<size_t>* v : {&record_offset_, &record_length_}) v->resize(jobs);
+  job_ns_.resize(jobs);
+  sharers_.assign(jobs, 0);
+  for (uint32_t j : picks_) ++sharers_[j];
+  encodes_ += jobs;
   struct Ctx {
     Publisher* self;
     const world::World* world;
@@ -266,23 +506,73 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   // late would allocate then).
   auto encode_strided = [](int thread, void* p) {
     auto* c = static_cast<Ctx*>(p);
-    const size_t threads = c->self->scratch_.size();
-    Scratch& scratch = c->self->scratch_[static_cast<size_t>(thread)];
-    for (size_t i = static_cast<size_t>(thread); i < c->self->jobs_.size(); i += threads)
-      c->self->encode(*c->world, c->self->jobs_[i], scratch, c->self->encodings_[i]);
+    Publisher& self = *c->self;
+    const size_t threads = self.scratch_.size();
+    Scratch& scratch = self.scratch_[static_cast<size_t>(thread)];
+    for (size_t i = static_cast<size_t>(thread); i < self.jobs_.size(); i += threads) {
+      const int64_t t0 = now_ns();
+      self.encode(*c->world, self.jobs_[i], scratch, self.encodings_[i]);
+      const size_t size = self.encodings_[i].ByteSizeLong();  // caches the sizes serialize uses
+      self.record_length_[i] = 1 + varint_size(size) + size;
+      const uint64_t ns = static_cast<uint64_t>(now_ns() - t0);
+      self.job_ns_[i] = ns;
+      const size_t f = std::min<size_t>(static_cast<size_t>(self.jobs_[i].format), kPoseFormats - 1);
+      scratch.encode_ns[f] += ns;
+      ++scratch.encodings[f];
+    }
   };
-  auto build_one = [](void* p, int task, int) {
+  auto serialize_strided = [](int thread, void* p) {
+    Publisher& self = *static_cast<Ctx*>(p)->self;
+    const size_t threads = self.scratch_.size();
+    uint8_t* const base = self.bytes_->bytes_.data();
+    for (size_t i = static_cast<size_t>(thread); i < self.jobs_.size(); i += threads) {
+      const guff::v1::CharacterFrame& e = self.encodings_[i];
+      uint8_t* out = base + self.record_offset_[i];
+      *out++ = kCharactersTag;
+      out = put_varint(static_cast<uint64_t>(e.GetCachedSize()), out);
+      e.SerializeWithCachedSizesToArray(out);
+    }
+  };
+  auto build_one = [](void* p, int task, int thread) {
     auto* c = static_cast<Ctx*>(p);
-    c->self->build(*c->world, c->self->due_[static_cast<size_t>(task)], c->sampled, *c->sink);
+    Publisher& self = *c->self;
+    self.build(*c->world, static_cast<size_t>(task), c->sampled, self.scratch_[static_cast<size_t>(thread)], *c->sink);
   };
+  if (pool_ != nullptr && !jobs_.empty()) pool_->run_each(encode_strided, &ctx);
+  if (pool_ == nullptr) encode_strided(0, &ctx);
+  // The layout: the records in job order (the first stream's picks, and every stream that picks
+  // in the same order, are one range), then each frame's head area.
+  size_t offset = 0;
+  for (size_t i = 0; i < jobs; ++i) {
+    record_offset_[i] = offset;
+    offset += record_length_[i];
+  }
+  bytes_ = bytes_pool_->acquire();
+  std::vector<uint8_t>& bytes = bytes_->bytes_;
+  for (size_t k = 0; k < due_.size(); ++k) due_[k].head = offset + k * kHeadArea;
+  const size_t total = offset + due_.size() * kHeadArea;
+  if (bytes.size() < total) bytes.resize(std::max(total, bytes.size() + bytes.size() / 2));
+  bytes_->size_ = total;
+  ranges_.resize(picks_.size() + 2 * due_.size());
+  frame_bytes_.resize(due_.size());
+  refused_.resize(due_.size());
+  if (pool_ != nullptr && !jobs_.empty()) pool_->run_each(serialize_strided, &ctx);
+  if (pool_ == nullptr) serialize_strided(0, &ctx);
+  sink.begin(*bytes_);
   if (pool_ != nullptr) {
-    if (!jobs_.empty()) pool_->run_each(encode_strided, &ctx);
     pool_->run(static_cast<int>(due_.size()), build_one, &ctx);
   } else {
-    encode_strided(0, &ctx);
     for (size_t k = 0; k < due_.size(); ++k) build_one(&ctx, static_cast<int>(k), 0);
   }
-  return {due_.size(), jobs_.size()};
+  PublishStats stats{due_.size(), jobs, 0, 0, skipped_};
+  for (size_t k = 0; k < due_.size(); ++k) {
+    if (refused_[k]) continue;
+    stats.character_frames += due_[k].end - due_[k].begin;
+    stats.bytes += frame_bytes_[k];
+  }
+  bytes_->unref();  // the sink holds its own references
+  bytes_ = nullptr;
+  return stats;
 }
 
 }  // namespace guff::server

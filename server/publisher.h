@@ -3,25 +3,32 @@
 // No gRPC here: the input is the World and plain stream descriptions, the output goes to a
 // FrameSink (the server's stream registry, or a test).
 //
-// One publish() is three phases, each a separate step so that a fairness scheduler (per-stream
-// cost accounts, deficit round robin) can sit between plan and encode later:
+// One publish() is four phases:
 //   1. plan (the calling thread): each stream's frame grid (playback::ObserverClock over the
 //      world clock at the tick rate) says whether it is due; a stream whose rate changed is due
 //      at once and restarts its grid there, so a new rate takes effect within one of its frames.
-//      The interest filter picks the characters; each (character, format, observed clock) is one
-//      encoding, shared by every stream that needs it (encode once, fan out). A due stream's cost
-//      (its picks) is known here.
+//      The interest filter picks the characters and a due stream's cost is estimated from them
+//      (bytes per character by format). Fair share: deficit round robin over those bytes within
+//      PublisherLimits::tick_bytes, so a stream that asks for more than its share skips frames
+//      (its drops say so) and every other stream's frames are made as if it were not there. A
+//      skipped stream's picks are not encoded. Each (character, format, observed clock) of the
+//      served streams is one encoding, shared by every stream that needs it (encode once).
 //   2. encode (the pool): each distinct encoding once, with per-thread scratch (World reads and
 //      World::sample_observed / World::skin with caller scratch are safe from several threads
-//      between ticks).
-//   3. build (the pool): each due stream's frame, filled in a frame its sink lends.
+//      between ticks), timed per format.
+//   3. serialize (the pool): each encoding once, as a Frame.characters record, into the tick's
+//      SharedBytes (the layout is fixed on the calling thread from the encodings' sizes).
+//   4. build (the pool): each served stream's frame head and tail, and its list of ranges (a
+//      run of records that lie next to each other is one range), handed to the sink.
 //
 // Threads: publish() is called by the World's owner between ticks (nothing else touches the
 // World meanwhile); it returns when every frame has been handed to the sink. Memory: all
 // buffers are kept and reused, so a warm publish() allocates nothing (tests/server).
 
+#include <atomic>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "guff/base/math.h"
@@ -49,55 +56,122 @@ struct StreamSettings {
 };
 
 // The publisher's bookkeeping for one stream across ticks; the caller keeps it with the stream
-// (a new stream starts with the default). A fairness scheduler's account would live here.
+// (a new stream starts with the default): its frame grid and its cost account.
 struct StreamSchedule {
   double fps = 0.0;         // the rate the grid below is for
   int64_t last_frame = -1;  // the last frame index of that grid that was sent
+  // Fair share (deficit round robin over bytes): each due tick adds the tick's quantum; a frame
+  // whose estimated size exceeds the deficit is skipped (a drop) and the deficit carries over.
+  double deficit = 0.0;
+  bool refused = false;  // the publisher refused the stream (FrameSink::refuse); no more frames
+  // The account (ServerStats reports the costliest streams).
+  uint64_t frames = 0;            // frames sent
+  uint64_t skipped = 0;           // frames skipped for the fair share (counted in Frame.drops)
+  uint64_t bytes = 0;             // bytes of the frames sent
+  uint64_t character_frames = 0;  // characters in the frames sent
+  uint64_t encode_ns = 0;         // encode CPU of its picks, each encoding's time split among its sharers
+  uint32_t characters = 0;        // its picks the last time it was due
 };
-
 // One stream as the publisher sees it.
 struct StreamDesc {
   StreamSettings settings;
-  uint64_t drops = 0;  // frames the stream dropped so far (reported in its frames)
+  uint64_t drops = 0;  // frames the transport dropped so far (reported in its frames, with schedule.skipped)
   StreamSchedule schedule;
 };
 
-// A frame the sink owns and the publisher fills, reused from tick to tick. Characters a smaller
-// frame does not need are parked in `spare` (protobuf's Clear would free their positions), so
-// filling allocates nothing once the buffer has held a frame as large.
-struct FrameBuffer {
-  FrameBuffer() = default;
-  ~FrameBuffer();
-  FrameBuffer(const FrameBuffer&) = delete;
-  FrameBuffer& operator=(const FrameBuffer&) = delete;
+// One publish()'s bytes, shared by every frame of that tick: each distinct encoding serialized
+// once as a Frame.characters record (tag, length, CharacterFrame bytes) and each due stream's
+// frame head (Frame fields 1-4) and tail (field 6). A frame is a list of ranges of it, so a
+// stream's frame costs a few range entries, not a copy (docs/wire-format.md "Frame assembly").
+// Reference counted: the publisher holds one reference while it fills the bytes; a sink that
+// keeps ranges beyond frame_ready (gRPC's writes) takes its own with ref() and drops it with
+// unref(), on any thread. The last unref returns the buffer to its publisher's pool, where its
+// capacity is reused, so a warm publish() allocates nothing. The bytes never change while any
+// reference is held.
+class SharedBytes {
+ public:
+  const uint8_t* data() const { return bytes_.data(); }
+  size_t size() const { return size_; }
+  void ref() const { refs_.fetch_add(1, std::memory_order_relaxed); }
+  void unref() const;
 
-  // Makes frame.characters() hold exactly n characters (their contents are stale).
-  void resize(int n);
-
-  guff::v1::Frame frame;
-  std::vector<guff::v1::CharacterFrame*> spare;  // owned
+ private:
+  friend class Publisher;
+  friend class BytesPool;
+  explicit SharedBytes(class BytesPool* pool) : pool_(pool) {}
+  std::vector<uint8_t> bytes_;  // capacity kept across uses
+  size_t size_ = 0;
+  mutable std::atomic<int> refs_{0};
+  class BytesPool* pool_;
 };
+
+// A byte range of a SharedBytes.
+struct ByteRange {
+  size_t offset;
+  size_t length;
+};
+
+// One stream's frame: the concatenation of `ranges` of `bytes` is a serialized guff.v1.Frame,
+// byte for byte what Frame::SerializeAsString gives for the same fields (tests/server checks it).
+// Valid during frame_ready only (take a reference on `bytes` to keep the ranges' bytes).
+struct WireFrame {
+  const SharedBytes* bytes = nullptr;
+  std::span<const ByteRange> ranges;
+  size_t size = 0;  // sum of the ranges' lengths
+  uint64_t tick = 0;
+  uint32_t characters = 0;
+};
+
+// Appends the frame's bytes to `out` (tests, and callers that want one buffer).
+void append_bytes(const WireFrame& frame, std::string& out);
 
 // Copies every field of `from` into `to` (kCharacterFrameFields of them) without clearing `to`
 // first, so its position and pose storage are reused.
 void copy_character_frame(const guff::v1::CharacterFrame& from, guff::v1::CharacterFrame& to);
 inline constexpr int kCharacterFrameFields = 12;  // tests/server checks it against the proto
 
-// Where frames go. frame_for and frame_ready are called on the pool's threads, at most once each
-// per stream and publish(), concurrently for different streams.
+// Why the publisher refused a stream (it sends it no more frames; the sink ends it).
+struct Refusal {
+  enum class Kind : uint8_t { kTooManyVertexCharacters, kFrameTooLarge };
+  Kind kind;
+  size_t characters;  // the stream's picks this tick
+  size_t bytes;       // kFrameTooLarge: the frame's size
+  guff::v1::PoseFormat format;
+};
+
+// Where frames go. frame_ready and refuse are called on the pool's threads, at most once each
+// per stream and publish(), concurrently for different streams; begin is called once per
+// publish() that has frames, on the calling thread, before any frame_ready.
 class FrameSink {
  public:
   virtual ~FrameSink() = default;
-  // A buffer for streams[stream] to fill (the publisher overwrites all of its frame; the sink
-  // keeps ownership), or null to skip the stream this time (it is going away).
-  virtual FrameBuffer* frame_for(size_t stream) = 0;
-  // The buffer frame_for(stream) lent, filled.
-  virtual void frame_ready(size_t stream, FrameBuffer* buffer) = 0;
+  virtual void begin(const SharedBytes&) {}
+  virtual void frame_ready(size_t stream, const WireFrame& frame) = 0;
+  // streams[stream] gets no frame, now or later (the publisher marks it refused).
+  virtual void refuse(size_t stream, const Refusal& why) = 0;
 };
 
 struct PublishStats {
   size_t due_streams = 0;
-  size_t encodings = 0;  // distinct encodings made
+  size_t encodings = 0;         // distinct encodings made
+  size_t character_frames = 0;  // characters in the frames handed to the sink
+  size_t bytes = 0;             // bytes of those frames
+  size_t skipped = 0;           // due frames skipped for the fair share
+};
+
+// The publisher's bounds (server_limits.h has the defaults and docs/network.md the table).
+struct PublisherLimits {
+  size_t tick_bytes;             // fair-share budget: estimated frame bytes per tick over all streams
+  size_t max_frame_bytes;        // a frame larger than this is refused (the transport's message limit)
+  size_t max_vertex_characters;  // characters one stream may watch in a vertex format
+  static PublisherLimits defaults();
+};
+
+// Encode CPU per pose format (index: guff.v1.PoseFormat), over the Publisher's life.
+inline constexpr int kPoseFormats = 6;
+struct FormatTimes {
+  uint64_t encode_ns[kPoseFormats] = {};
+  uint64_t encodings[kPoseFormats] = {};
 };
 
 class Publisher {
@@ -105,7 +179,11 @@ class Publisher {
   // `types` describes the World's types (frames carry its indices); `tick_rate` is the World's
   // ticks per second (the streams' frame grids are over it); `pool` (may be null: the caller
   // alone) is the one the World ticks on. All must outlive the Publisher.
-  Publisher(const TypeCatalogue& types, double tick_rate, ThreadPool* pool);
+  Publisher(const TypeCatalogue& types, double tick_rate, ThreadPool* pool,
+            PublisherLimits limits = PublisherLimits::defaults());
+  ~Publisher();
+  Publisher(const Publisher&) = delete;
+  Publisher& operator=(const Publisher&) = delete;
 
   // One tick's frames (see above). `streams` is updated (schedules); `sampled_unix_ns` is the
   // frames' wall-clock stamp.
@@ -114,6 +192,8 @@ class Publisher {
 
   // Encodings made over the Publisher's life (ServerStats.encodes).
   uint64_t encodes() const { return encodes_; }
+  // Encode time per format over the Publisher's life (summed over the pool's threads).
+  FormatTimes format_times() const;
 
   // One distinct encoding: a character as an observer at `fps` sees it in `format`.
   struct Job {
@@ -128,13 +208,17 @@ class Publisher {
     uint32_t stream;
     uint32_t begin, end;  // its picks: picks_[begin, end), in frame order
     uint64_t drops;
-    double fps;  // the stream's served rate (Frame.fps)
+    double fps;   // the stream's served rate (Frame.fps)
+    size_t head;  // offset of its head and tail area in the tick's bytes
   };
   struct Scratch {
     std::vector<Transform> local, model;
     std::vector<Vec3> vertices;
     world::SkinScratch skin;
     world::ObserveScratch observe;
+    guff::v1::Frame head, tail;
+    uint64_t encode_ns[kPoseFormats] = {};
+    uint64_t encodings[kPoseFormats] = {};
   };
   // (character, format, observed clock) -> job index; open addressing, reused across ticks.
   class JobIndex {
@@ -157,20 +241,36 @@ class Publisher {
     size_t count_ = 0;
   };
 
-  void plan(const world::World& world, std::span<StreamDesc> streams);
+  void plan(const world::World& world, std::span<StreamDesc> streams, FrameSink& sink);
+  size_t estimate(const world::CharacterView& v, guff::v1::PoseFormat format) const;
   void encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out) const;
-  void build(const world::World& world, const Due& due, int64_t sampled_unix_ns, FrameSink& sink) const;
+  void build(const world::World& world, size_t k, int64_t sampled_unix_ns, Scratch& scratch, FrameSink& sink);
 
   const TypeCatalogue& types_;
   double tick_rate_;
   ThreadPool* pool_;
+  PublisherLimits limits_;
   uint64_t encodes_ = 0;
+  class BytesPool* bytes_pool_;  // shared with the SharedBytes still referenced; see ~Publisher
   // One publish()'s plan (reused: cleared, never shrunk).
   std::vector<world::CharacterId> ids_;
   std::vector<Job> jobs_;
   std::vector<guff::v1::CharacterFrame> encodings_;  // encodings_[i] is jobs_[i]'s; grows only
+  std::vector<uint32_t> sharers_;                    // streams sharing jobs_[i]
+  std::vector<uint64_t> job_ns_;                     // jobs_[i]'s encode time
+  std::vector<size_t> record_offset_;                // jobs_[i]'s record in the tick's bytes
+  std::vector<size_t> record_length_;
   std::vector<uint32_t> picks_;
   std::vector<Due> due_;
+  std::vector<ByteRange> ranges_;  // due_[k]'s ranges start at due_[k].begin + 2 k
+  std::vector<StreamDesc*> due_streams_;
+  std::vector<Job> pick_jobs_;  // pass 1's picks, before sharing
+  std::vector<size_t> demand_;  // due_[k]'s estimated bytes
+  std::vector<uint32_t> order_;
+  size_t skipped_ = 0;
+  std::vector<uint8_t> refused_;  // due_[k] refused at build (frame too large)
+  std::vector<size_t> frame_bytes_;
+  SharedBytes* bytes_ = nullptr;  // this publish()'s
   JobIndex index_;
   std::vector<Scratch> scratch_;  // one per pool thread
 };

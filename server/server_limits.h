@@ -25,6 +25,18 @@ inline constexpr int kMaxRequestBytes = 1024 * 1024;  // requests are small; a h
 inline constexpr int kMaxMessageBytes = 64 * 1024 * 1024;
 inline constexpr size_t kTransportMemoryBytes = 512u * 1024u * 1024u;  // gRPC's resource quota
 
+// ---- streams (the publisher; docs/network.md "Limits") ----------------------------------------
+// A frame is never larger than the transport takes: a stream whose frame would be is refused
+// (RESOURCE_EXHAUSTED, with what to change) before it is built. 1 KiB below the message limit
+// leaves room for gRPC's framing.
+inline constexpr int kMaxFrameBytes = kMaxMessageBytes - 1024;
+// Characters one stream may watch in POSE_VERTICES_F32 / _Q16 (a skinned soldier is ~30 KB in
+// f32): more is refused, so skinned vertices are for a few close characters, joints for crowds.
+inline constexpr size_t kMaxVertexCharacters = 256;
+// The fair share: the estimated bytes of all frames of one tick. When the due frames need more,
+// the streams that ask for the most skip frames (deficit round robin) and the rest are served.
+inline constexpr size_t kFanOutBytesPerTick = 8u * 1024u * 1024u;
+
 // ---- options (ServerOptions; guffd's --flags and config keys) -------------------------------
 // Inclusive [min, max]. guffd_config reports the flag/key; GuffServer::start the flag name.
 struct Range {

@@ -61,7 +61,7 @@ Service::Service(ServiceParts parts) : p_(parts) {
   parse_strictly("Command", &Service::Command);
   parse_strictly("GetSnapshot", &Service::GetSnapshot);
   MarkMethodRawCallback(method_index("Stream"),
-                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, guff::v1::Frame>(
+                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, grpc::ByteBuffer>(
                             [this](grpc::CallbackServerContext* ctx) { return stream(ctx); }));
 }
 
@@ -138,6 +138,12 @@ grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ct
     st->set_fan_out_ms(s.fan_out_ms.load(std::memory_order_relaxed));
     st->set_late_ticks(s.late.load(std::memory_order_relaxed));
     st->set_encodes(s.encodes.load(std::memory_order_relaxed));
+    st->set_character_frames(s.character_frames.load(std::memory_order_relaxed));
+    st->set_fan_out_us_per_character_frame(s.us_per_character_frame.load(std::memory_order_relaxed));
+    st->set_fair_share_skips(s.skips.load(std::memory_order_relaxed));
+    std::lock_guard lock(s.costs_mu);
+    for (const auto& c : s.costliest) *st->add_costliest_streams() = c;
+    for (const auto& f : s.formats) *st->add_formats() = f;
   }
   reactor->Finish(auth);
   return reactor;
@@ -318,7 +324,7 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
   });
 }
 
-grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* Service::stream(grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Service::stream(grpc::CallbackServerContext* ctx) {
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
   if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <boost/asio/io_context.hpp>
 #include <cstdint>
+#include <mutex>
 #include <string_view>
 #include <vector>
 
@@ -24,9 +25,13 @@ namespace guff::server {
 // The load figures GetServerInfo reports: written by the io thread once per tick (or per
 // one-second window), read by any thread.
 struct ServerStats {
-  std::atomic<double> world_ms{0.0}, fan_out_ms{0.0};
-  std::atomic<uint64_t> tick{0}, late{0}, encodes{0};
+  std::atomic<double> world_ms{0.0}, fan_out_ms{0.0}, us_per_character_frame{0.0};
+  std::atomic<uint64_t> tick{0}, late{0}, encodes{0}, character_frames{0}, skips{0};
   std::atomic<uint32_t> characters{0}, streams{0};
+  // Once a second (the io thread): the costliest streams and the per-format encode times.
+  mutable std::mutex costs_mu;
+  std::vector<guff::v1::StreamCost> costliest;  // under costs_mu
+  std::vector<guff::v1::FormatCost> formats;    // under costs_mu
 };
 
 // What the service works on; all owned by the server and outliving the service.
@@ -66,7 +71,7 @@ class Service final : public guff::v1::Guff::CallbackService {
 
  private:
   // Stream, with its reports read as bytes (stream_registry.h parses them).
-  grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* stream(grpc::CallbackServerContext* ctx);
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* stream(grpc::CallbackServerContext* ctx);
   // Serves `method` through ParsingUnaryHandler (strict_parsing.h), calling `fn`.
   template <class Request, class Reply>
   void parse_strictly(const char* method,

@@ -3,6 +3,7 @@
 #include <boost/asio/post.hpp>
 
 #include "rpc_validation.h"
+#include "server_limits.h"
 
 namespace guff::server {
 
@@ -10,7 +11,11 @@ namespace asio = boost::asio;
 
 // ---- StreamReactor ---------------------------------------------------------------------------
 StreamReactor::StreamReactor(StreamRegistry* registry, uint64_t number, Caller caller, std::string peer)
-    : registry_(registry), number_(number), caller_(std::move(caller)), peer_(std::move(peer)) {}
+    : registry_(registry),
+      number_(number),
+      caller_(std::move(caller)),
+      caller_label_(caller_.label()),
+      peer_(std::move(peer)) {}
 
 void StreamReactor::begin(std::shared_ptr<StreamReactor> self) {
   self_ = std::move(self);
@@ -30,17 +35,13 @@ void StreamReactor::refresh(StreamSettings& out) {
   out = settings_;
 }
 
-FrameBuffer* StreamReactor::frame_for() {
-  std::lock_guard lock(mu_);
-  if (done_ || finishing_) return nullptr;
-  // The first free buffer in array order: a stream of large frames, which never queues more than
-  // one, keeps reusing (and holding the capacity of) the first three only.
-  for (FrameBuffer& f : frames_)
+grpc::ByteBuffer* StreamReactor::free_buffer_locked() {
+  for (grpc::ByteBuffer& f : frames_)
     if (&f != in_flight_ && !is_pending_locked(&f)) return &f;
   return nullptr;  // unreachable: one in flight and kMaxPendingFrames pending leave one free
 }
 
-bool StreamReactor::is_pending_locked(const FrameBuffer* buffer) const {
+bool StreamReactor::is_pending_locked(const grpc::ByteBuffer* buffer) const {
   for (size_t i = 0; i < pending_count_; ++i)
     if (pending_[i] == buffer) return true;
   return false;
@@ -48,6 +49,7 @@ bool StreamReactor::is_pending_locked(const FrameBuffer* buffer) const {
 
 void StreamReactor::drop_oldest_pending_locked() {
   pending_bytes_ -= pending_size_[0];
+  pending_[0]->Clear();
   for (size_t i = 1; i < pending_count_; ++i) {
     pending_[i - 1] = pending_[i];
     pending_size_[i - 1] = pending_size_[i];
@@ -56,32 +58,36 @@ void StreamReactor::drop_oldest_pending_locked() {
 }
 
 void StreamReactor::clear_pending_locked() {
+  for (size_t i = 0; i < pending_count_; ++i) pending_[i]->Clear();
   pending_.fill(nullptr);
   pending_count_ = 0;
   pending_bytes_ = 0;
 }
 
-void StreamReactor::frame_ready(FrameBuffer* frame) {
+void StreamReactor::frame_ready(grpc::ByteBuffer& frame, size_t bytes) {
   std::lock_guard lock(mu_);
   if (done_ || finishing_) return;
   if (in_flight_ == nullptr) {
-    start_write_locked(frame);
+    grpc::ByteBuffer* slot = free_buffer_locked();
+    slot->Swap(&frame);
+    start_write_locked(slot);
     return;
   }
-  const size_t bytes = frame->frame.ByteSizeLong();
   while (pending_count_ > 0 && (pending_count_ == kMaxPendingFrames || pending_bytes_ + bytes > kMaxPendingBytes)) {
     drop_oldest_pending_locked();
     drops_.fetch_add(1, std::memory_order_relaxed);
   }
-  pending_[pending_count_] = frame;
+  grpc::ByteBuffer* slot = free_buffer_locked();
+  slot->Swap(&frame);
+  pending_[pending_count_] = slot;
   pending_size_[pending_count_++] = bytes;
   pending_bytes_ += bytes;
 }
 
-void StreamReactor::start_write_locked(FrameBuffer* buffer) {
+void StreamReactor::start_write_locked(grpc::ByteBuffer* buffer) {
   in_flight_ = buffer;
   ++written_;
-  StartWrite(&buffer->frame);
+  StartWrite(buffer);
 }
 
 void StreamReactor::OnReadDone(bool ok) {
@@ -113,6 +119,7 @@ void StreamReactor::OnReadDone(bool ok) {
 
 void StreamReactor::OnWriteDone(bool ok) {
   std::lock_guard lock(mu_);
+  if (in_flight_ != nullptr) in_flight_->Clear();  // its tick's bytes may go back to the pool
   in_flight_ = nullptr;
   if (!ok) {  // the client went away or the server is cancelling the call
     clear_pending_locked();
@@ -128,8 +135,13 @@ void StreamReactor::OnWriteDone(bool ok) {
     return;
   }
   if (pending_count_ > 0) {
-    FrameBuffer* next = pending_[0];
-    drop_oldest_pending_locked();  // taken off the queue, not lost
+    grpc::ByteBuffer* next = pending_[0];
+    pending_bytes_ -= pending_size_[0];  // taken off the queue, not lost
+    for (size_t i = 1; i < pending_count_; ++i) {
+      pending_[i - 1] = pending_[i];
+      pending_size_[i - 1] = pending_size_[i];
+    }
+    pending_[--pending_count_] = nullptr;
     start_write_locked(next);
   }
 }
@@ -156,6 +168,7 @@ void StreamReactor::OnDone() {
     done_ = true;
     in_flight_ = nullptr;
     clear_pending_locked();
+    for (grpc::ByteBuffer& f : frames_) f.Clear();
     status = final_status_;
     written = written_;
   }
@@ -166,8 +179,8 @@ void StreamReactor::OnDone() {
   self_.reset();  // may delete this; nothing may follow
 }
 
-grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* refused_stream(const grpc::Status& status) {
-  struct Refused : grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame> {
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* refused_stream(const grpc::Status& status) {
+  struct Refused : grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
     explicit Refused(const grpc::Status& s) { Finish(s); }
     void OnDone() override { delete this; }
   };
@@ -179,8 +192,8 @@ StreamRegistry::StreamRegistry(asio::io_context& io, const std::atomic<bool>& st
                                Log& log)
     : io_(io), stopping_(stopping), max_streams_(max_streams), max_fps_(max_fps), log_(log) {}
 
-grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* StreamRegistry::open(grpc::CallbackServerContext* ctx,
-                                                                                 Caller caller) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* StreamRegistry::open(grpc::CallbackServerContext* ctx,
+                                                                                  Caller caller) {
   grpc::Status refused;
   if (stopping_.load()) {
     refused = grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down");
@@ -232,6 +245,42 @@ std::span<StreamDesc> StreamRegistry::refresh() {
     descs_[i].drops = streams_[i]->drops();
   }
   return descs_;
+}
+
+void StreamRegistry::begin(const SharedBytes& bytes) {
+  bytes.ref();  // dropped by gRPC's slice when its last sub-slice goes
+  tick_bytes_ =
+      grpc::Slice(grpc_slice_new_with_user_data(
+                      const_cast<uint8_t*>(bytes.data()), bytes.size(),
+                      [](void* b) { static_cast<const SharedBytes*>(b)->unref(); }, const_cast<SharedBytes*>(&bytes)),
+                  grpc::Slice::STEAL_REF);
+}
+
+void StreamRegistry::frame_ready(size_t stream, const WireFrame& frame) {
+  // Per pool thread, reused: the frame's slices before ByteBuffer takes its own references.
+  thread_local std::vector<grpc::Slice> slices;
+  slices.clear();
+  for (const ByteRange& r : frame.ranges)
+    slices.emplace_back(grpc_slice_sub(tick_bytes_.c_slice(), r.offset, r.offset + r.length), grpc::Slice::STEAL_REF);
+  grpc::ByteBuffer buffer(slices.data(), slices.size());
+  slices.clear();
+  streams_[stream]->frame_ready(buffer, frame.size);
+}
+
+void StreamRegistry::refuse(size_t stream, const Refusal& why) {
+  streams_[stream]->finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, refusal_message(why)));
+}
+
+std::string refusal_message(const Refusal& why) {
+  const std::string format = guff::v1::PoseFormat_Name(why.format);
+  if (why.kind == Refusal::Kind::kTooManyVertexCharacters)
+    return "this stream's interest holds " + std::to_string(why.characters) + " characters in " + format +
+           "; skinned-vertex frames are limited to " + std::to_string(limits::kMaxVertexCharacters) +
+           " characters per stream: narrow the interest (ids or radius) or use POSE_JOINTS_QUANTIZED";
+  return "a frame of this stream would be " + std::to_string(why.bytes) + " bytes (" + std::to_string(why.characters) +
+         " characters in " + format + "), over the limit of " + std::to_string(limits::kMaxFrameBytes) +
+         " bytes per message: watch fewer characters (ids or radius) or use a smaller format (POSE_JOINTS_QUANTIZED, "
+         "POSE_VERTICES_Q16)";
 }
 
 void StreamRegistry::finish_all(const grpc::Status& status) {

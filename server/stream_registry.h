@@ -34,7 +34,7 @@ class StreamRegistry;
 
 // One Stream call. gRPC owns it until OnDone; `self_` keeps it alive until then and the
 // registry holds another reference, so the io thread never touches a deleted reactor.
-class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame> {
+class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
   static constexpr size_t kMaxPendingFrames = 3;
   static constexpr size_t kMaxPendingBytes = 256 * 1024;
@@ -50,11 +50,12 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1:
   void refresh(StreamSettings& out);
   uint64_t drops() const { return drops_.load(std::memory_order_relaxed); }
 
-  // Pool thread (FrameSink, one call each per publish): a frame buffer that is neither in flight
-  // nor pending (null when the stream is ending); the filled frame, written now or queued (a full
-  // queue drops its oldest frame and counts it).
-  FrameBuffer* frame_for();
-  void frame_ready(FrameBuffer* buffer);
+  // Pool thread (FrameSink, one call per publish): the frame (a serialized guff.v1.Frame of
+  // `bytes` bytes, slices of the tick's shared bytes), taken over (swapped out of `frame`) and
+  // written now or queued (a full queue drops its oldest frame and counts it).
+  void frame_ready(grpc::ByteBuffer& frame, size_t bytes);
+  uint64_t number() const { return number_; }
+  const std::string& client() const { return caller_label_; }
 
  private:
   void OnReadDone(bool ok) override;
@@ -64,14 +65,16 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1:
 
   void finish_locked(grpc::Status status);
   void start_finish_locked();
-  void start_write_locked(FrameBuffer* buffer);
-  bool is_pending_locked(const FrameBuffer* buffer) const;
+  void start_write_locked(grpc::ByteBuffer* buffer);
+  bool is_pending_locked(const grpc::ByteBuffer* buffer) const;
+  grpc::ByteBuffer* free_buffer_locked();
   void drop_oldest_pending_locked();
   void clear_pending_locked();
 
   StreamRegistry* registry_;
   const uint64_t number_;  // for the log
   const Caller caller_;
+  const std::string caller_label_;
   const std::string peer_;
   // Only the read chain touches these (one read in flight). Reports arrive as bytes and are
   // parsed here, so one that does not parse ends the stream INVALID_ARGUMENT (strict_parsing.h).
@@ -82,10 +85,12 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1:
   std::mutex mu_;
   StreamSettings settings_;
   uint64_t settings_version_ = 0, refreshed_version_ = 0;
-  std::array<FrameBuffer, kMaxPendingFrames + 2> frames_;  // reused; alive until OnDone, as gRPC requires
-  FrameBuffer* in_flight_ = nullptr;
-  std::array<FrameBuffer*, kMaxPendingFrames> pending_{};  // oldest first
-  std::array<size_t, kMaxPendingFrames> pending_size_{};   // their ByteSizeLong()
+  // Frames hold references to their ticks' shared bytes: a buffer is cleared once written or
+  // dropped, so an old tick's bytes go back to the publisher's pool promptly.
+  std::array<grpc::ByteBuffer, kMaxPendingFrames + 2> frames_;  // alive until OnDone, as gRPC requires
+  grpc::ByteBuffer* in_flight_ = nullptr;
+  std::array<grpc::ByteBuffer*, kMaxPendingFrames> pending_{};  // oldest first
+  std::array<size_t, kMaxPendingFrames> pending_size_{};        // their bytes
   size_t pending_count_ = 0;
   size_t pending_bytes_ = 0;
   bool finishing_ = false;
@@ -97,7 +102,7 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1:
 };
 
 // A Stream reactor that only finishes with `status` (gRPC still needs one to deliver it).
-grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* refused_stream(const grpc::Status& status);
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* refused_stream(const grpc::Status& status);
 
 class StreamRegistry final : public FrameSink {
  public:
@@ -106,7 +111,7 @@ class StreamRegistry final : public FrameSink {
 
   // gRPC thread (Service::Stream, after authentication): a new stream, or a reactor that only
   // finishes with RESOURCE_EXHAUSTED / UNAVAILABLE.
-  grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* open(grpc::CallbackServerContext* ctx, Caller caller);
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* open(grpc::CallbackServerContext* ctx, Caller caller);
 
   // io thread: the publisher's view of every stream (settings copied when changed, drops).
   std::span<StreamDesc> refresh();
@@ -114,9 +119,14 @@ class StreamRegistry final : public FrameSink {
   void finish_all(const grpc::Status& status);
   size_t size() const { return streams_.size(); }  // io thread
 
-  // FrameSink (the indices are refresh()'s).
-  FrameBuffer* frame_for(size_t stream) override { return streams_[stream]->frame_for(); }
-  void frame_ready(size_t stream, FrameBuffer* buffer) override { streams_[stream]->frame_ready(buffer); }
+  // FrameSink (the indices are refresh()'s). begin wraps the tick's bytes in one gRPC slice
+  // (holding a reference until the last frame made of it is written); frame_ready makes the
+  // stream's ByteBuffer of sub-slices of it (reference counts, no copy); refuse ends the stream
+  // RESOURCE_EXHAUSTED saying what to change.
+  void begin(const SharedBytes& bytes) override;
+  void frame_ready(size_t stream, const WireFrame& frame) override;
+  void refuse(size_t stream, const Refusal& why) override;
+  const std::vector<std::shared_ptr<StreamReactor>>& reactors() const { return streams_; }  // io thread
 
   double max_fps() const { return max_fps_; }
   Log& log() { return log_; }
@@ -135,6 +145,10 @@ class StreamRegistry final : public FrameSink {
   // io thread: streams_[i] is described by descs_[i].
   std::vector<std::shared_ptr<StreamReactor>> streams_;
   std::vector<StreamDesc> descs_;
+  grpc::Slice tick_bytes_;  // the current publish()'s SharedBytes
 };
+
+// The RESOURCE_EXHAUSTED message for a refused stream (docs/network.md quotes them).
+std::string refusal_message(const Refusal& why);
 
 }  // namespace guff::server

@@ -52,24 +52,30 @@ class LocalServer {
     publisher_.publish(world_, streams_, unix_ns, sink_);
   }
   bool got(size_t stream) const { return sink_.ready[stream] != 0; }
-  const guff::v1::Frame& frame(size_t stream) const { return sink_.buffers[stream].frame; }
+  const guff::v1::Frame& frame(size_t stream) const { return sink_.frames[stream]; }
 
   world::World& world() { return world_; }
   const guff::v1::ListTypesReply& list_types() const { return types_.list_types(); }
   double tick_rate() const { return tick_rate_; }
 
  private:
+  // Keeps each stream's last frame, parsed from the bytes guffd would send.
   struct Sink final : server::FrameSink {
-    std::vector<server::FrameBuffer> buffers;
+    std::vector<guff::v1::Frame> frames;
     std::vector<char> ready;
+    std::string bytes;
     void grow(size_t n) {
-      std::vector<server::FrameBuffer> b(n);
-      buffers.swap(b);
+      frames.resize(n);
       ready.assign(n, 0);
     }
     void clear_flags() { std::fill(ready.begin(), ready.end(), 0); }
-    server::FrameBuffer* frame_for(size_t stream) override { return &buffers[stream]; }
-    void frame_ready(size_t stream, server::FrameBuffer*) override { ready[stream] = 1; }
+    void frame_ready(size_t stream, const server::WireFrame& frame) override {
+      bytes.clear();
+      server::append_bytes(frame, bytes);
+      EXPECT_TRUE(frames[stream].ParseFromString(bytes));
+      ready[stream] = 1;
+    }
+    void refuse(size_t stream, const server::Refusal&) override { ADD_FAILURE() << "stream " << stream << " refused"; }
   };
 
   double tick_rate_;

@@ -20,7 +20,6 @@
 namespace guff::test {
 namespace {
 
-using server::FrameBuffer;
 using server::Interest;
 using server::Publisher;
 using server::StreamDesc;
@@ -28,27 +27,33 @@ using v1::PoseFormat;
 
 constexpr double kTickRate = 60.0;
 
-// Records every frame: which publish() (by tick) each stream got one in, and keeps the last.
+// Records every frame: which publish() (by tick) each stream got one in, and keeps the last
+// one's bytes (parsed when asked for: the sink itself must not allocate once warm).
 class RecordingSink final : public server::FrameSink {
  public:
-  explicit RecordingSink(size_t streams) : buffers_(streams), ticks_(streams) {
+  explicit RecordingSink(size_t streams) : bytes_(streams), frames_(streams), ticks_(streams), refusals_(streams) {
     for (auto& t : ticks_) t.reserve(1024);
   }
-  FrameBuffer* frame_for(size_t stream) override { return &buffers_[stream]; }
-  void frame_ready(size_t stream, FrameBuffer* buffer) override {
-    ticks_[stream].push_back(buffer->frame.tick());  // reserved: no allocation while warm
+  void frame_ready(size_t stream, const server::WireFrame& frame) override {
+    ticks_[stream].push_back(frame.tick);  // reserved: no allocation while warm
+    bytes_[stream].clear();                // keeps its capacity
+    server::append_bytes(frame, bytes_[stream]);
+    EXPECT_EQ(bytes_[stream].size(), frame.size);
   }
+  void refuse(size_t stream, const server::Refusal& why) override { refusals_[stream].push_back(why); }
   const std::vector<uint64_t>& ticks(size_t stream) const { return ticks_[stream]; }
-  const v1::Frame& last(size_t stream) const { return buffers_[stream].frame; }
-  void resize(size_t streams) {
-    std::vector<FrameBuffer> b(streams);
-    buffers_.swap(b);
-    ticks_.resize(streams);
+  const std::string& bytes(size_t stream) const { return bytes_[stream]; }
+  const std::vector<server::Refusal>& refusals(size_t stream) const { return refusals_[stream]; }
+  const v1::Frame& last(size_t stream) const {
+    EXPECT_TRUE(frames_[stream].ParseFromString(bytes_[stream])) << "stream " << stream;
+    return frames_[stream];
   }
 
  private:
-  std::vector<FrameBuffer> buffers_;
+  std::vector<std::string> bytes_;
+  mutable std::vector<v1::Frame> frames_;
   std::vector<std::vector<uint64_t>> ticks_;
+  std::vector<std::vector<server::Refusal>> refusals_;
 };
 
 StreamDesc stream(double fps, PoseFormat format = v1::POSE_NONE) {
@@ -66,7 +71,9 @@ std::vector<uint32_t> ids_of(const v1::Frame& f) {
 
 // A world of `n` soldiers on a line along +X (100 apart), standing or patrolling.
 struct Bench {
-  explicit Bench(int n, int threads = 1, const char* state = "idle") : pool(threads), world({}, &pool) {
+  explicit Bench(int n, int threads = 1, const char* state = "idle",
+                 server::PublisherLimits limits = server::PublisherLimits::defaults())
+      : pool(threads), world({}, &pool), publisher(types, kTickRate, &pool, limits) {
     EXPECT_TRUE(world.add_type(soldier_type()).ok());
     types.describe(world);
     for (int i = 0; i < n; ++i) {
@@ -86,7 +93,7 @@ struct Bench {
   ThreadPool pool;
   world::World world;
   server::TypeCatalogue types;
-  Publisher publisher{types, kTickRate, &pool};
+  Publisher publisher;
   std::vector<world::CharacterId> ids;
 };
 
@@ -359,6 +366,123 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   }
   EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(sink.ticks(0).size(), 181u);  // and the frames did go out
+}
+
+TEST(Publisher, FramesAreTheBytesProtobufSerializes) {
+  // The frames are assembled from shared records; what a client receives must be byte for byte
+  // the old path's Frame::SerializeAsString (fields in number order, zero values omitted). Parse
+  // each frame and serialize it again: the same bytes, for every format, interest and rate, with
+  // and without drops, with a negative sampled clock.
+  Bench b(6, 2, "patrol");
+  std::vector<StreamDesc> streams;
+  for (PoseFormat f : {v1::POSE_NONE, v1::POSE_LOCAL_F32, v1::POSE_MODEL_F32, v1::POSE_JOINTS_QUANTIZED,
+                       v1::POSE_VERTICES_F32, v1::POSE_VERTICES_Q16}) {
+    streams.push_back(stream(60, f));
+    streams.push_back(stream(24, f));
+  }
+  streams.push_back(stream(30, v1::POSE_JOINTS_QUANTIZED));  // ids out of update order: one range each
+  streams.back().settings.interest.kind = Interest::Kind::kIds;
+  streams.back().settings.interest.ids = {b.ids[5], b.ids[0], b.ids[3]};
+  std::sort(streams.back().settings.interest.ids.begin(), streams.back().settings.interest.ids.end());
+  streams.push_back(stream(60, v1::POSE_LOCAL_F32));
+  streams.back().settings.interest.kind = Interest::Kind::kRadius;
+  streams.back().settings.interest.centre = Vec3(250.0f, 0.0f, 0.0f);
+  streams.back().settings.interest.radius = 160.0f;
+  streams.back().drops = 3;
+  streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED));  // an empty interest: head and tail only
+  streams.back().settings.interest.kind = Interest::Kind::kIds;
+  RecordingSink sink(streams.size());
+  size_t checked = 0;
+  for (int t = 0; t < 12; ++t) {
+    b.world.tick(1.0 / kTickRate);
+    b.publisher.publish(b.world, streams, t % 2 ? -987654321 : 1700000000123456789, sink);
+    for (size_t s = 0; s < streams.size(); ++s) {
+      if (sink.ticks(s).empty() || sink.ticks(s).back() != b.world.tick_count()) continue;
+      SCOPED_TRACE(testing::Message() << "tick " << t << " stream " << s);
+      const v1::Frame& f = sink.last(s);
+      EXPECT_EQ(f.tick(), b.world.tick_count());
+      EXPECT_EQ(f.fps(), streams[s].settings.fps);
+      EXPECT_EQ(f.drops(), streams[s].drops);
+      EXPECT_EQ(f.SerializeAsString(), sink.bytes(s));
+      // And the old path: a Frame filled field by field (copy_character_frame) and serialized.
+      v1::Frame old;
+      old.set_tick(f.tick());
+      old.set_server_time(f.server_time());
+      old.set_sampled_unix_ns(f.sampled_unix_ns());
+      old.set_drops(f.drops());
+      old.set_fps(f.fps());
+      for (const auto& c : f.characters()) server::copy_character_frame(c, *old.add_characters());
+      EXPECT_EQ(old.SerializeAsString(), sink.bytes(s));
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 12u * 10u);
+  EXPECT_EQ(ids_of(sink.last(12)), (std::vector<uint32_t>{b.ids[0], b.ids[3], b.ids[5]}));
+}
+
+TEST(Publisher, AGreedyStreamSkipsFramesAndTheOthersKeepTheirRate) {
+  // A budget of 40 KB a tick: a stream of every character's skinned vertices (60 fps) asks for
+  // far more; a 30 fps stream of two characters' joints asks for little and gets every frame.
+  server::PublisherLimits limits = server::PublisherLimits::defaults();
+  limits.tick_bytes = 40 * 1024;
+  Bench b(8, 2, "patrol", limits);
+  std::vector<StreamDesc> streams = {stream(60, v1::POSE_VERTICES_Q16), stream(30, v1::POSE_JOINTS_QUANTIZED)};
+  streams[1].settings.interest.kind = Interest::Kind::kIds;
+  streams[1].settings.interest.ids = {b.ids[1], b.ids[6]};
+  RecordingSink sink(streams.size());
+  size_t skipped = 0;
+  const int ticks = 120;
+  for (int t = 0; t < ticks; ++t) skipped += b.step(streams, sink).skipped;
+  // The healthy stream: every frame of its grid (the first tick, then every second one).
+  EXPECT_EQ(sink.ticks(1).size(), size_t(1 + ticks / 2));
+  EXPECT_EQ(sink.last(1).drops(), 0u);
+  // The greedy one: about budget / frame of its 120 frames, and its drops say how many it lost.
+  const size_t frame = sink.bytes(0).size();
+  ASSERT_GT(frame, limits.tick_bytes);
+  const size_t got = sink.ticks(0).size();
+  EXPECT_LT(got, size_t(ticks) / 2);
+  EXPECT_GE(got, size_t(ticks) * limits.tick_bytes / frame / 2);
+  EXPECT_EQ(streams[0].schedule.skipped, size_t(ticks) - got);
+  EXPECT_EQ(skipped, size_t(ticks) - got);
+  EXPECT_GE(sink.last(0).drops() + 1, streams[0].schedule.skipped);  // the last frame's count, then more skips
+  EXPECT_GT(sink.last(0).drops(), 0u);
+  // Control: the default budget serves both in full.
+  Bench wide(8, 2, "patrol");
+  std::vector<StreamDesc> again = {stream(60, v1::POSE_VERTICES_Q16), stream(30, v1::POSE_JOINTS_QUANTIZED)};
+  RecordingSink all(again.size());
+  for (int t = 0; t < ticks; ++t) wide.step(again, all);
+  EXPECT_EQ(all.ticks(0).size(), size_t(ticks));
+  EXPECT_EQ(again[0].schedule.skipped, 0u);
+}
+
+TEST(Publisher, StreamsOverTheVertexOrFrameLimitAreRefusedBeforeEncoding) {
+  server::PublisherLimits limits = server::PublisherLimits::defaults();
+  limits.max_vertex_characters = 3;
+  limits.max_frame_bytes = 4000;
+  Bench b(5, 1, "idle", limits);
+  std::vector<StreamDesc> streams = {stream(60, v1::POSE_VERTICES_Q16), stream(60, v1::POSE_LOCAL_F32),
+                                     stream(60, v1::POSE_VERTICES_Q16), stream(60, v1::POSE_JOINTS_QUANTIZED)};
+  streams[2].settings.interest.kind = Interest::Kind::kIds;  // 1 character: within both limits? (vertices ~ 30 KB)
+  streams[2].settings.interest.ids = {b.ids[0]};
+  streams[3].settings.interest.kind = Interest::Kind::kIds;
+  streams[3].settings.interest.ids = {b.ids[0], b.ids[1]};
+  RecordingSink sink(streams.size());
+  const auto first = b.step(streams, sink);
+  for (int t = 0; t < 5; ++t) b.step(streams, sink);
+  ASSERT_EQ(sink.refusals(0).size(), 1u);  // once, then never due again
+  EXPECT_EQ(sink.refusals(0)[0].kind, server::Refusal::Kind::kTooManyVertexCharacters);
+  EXPECT_EQ(sink.refusals(0)[0].characters, 5u);
+  ASSERT_EQ(sink.refusals(1).size(), 1u);
+  EXPECT_EQ(sink.refusals(1)[0].kind, server::Refusal::Kind::kFrameTooLarge);
+  EXPECT_GT(sink.refusals(1)[0].bytes, limits.max_frame_bytes);
+  ASSERT_EQ(sink.refusals(2).size(), 1u);  // one skinned soldier is over 4000 bytes
+  EXPECT_EQ(sink.refusals(2)[0].kind, server::Refusal::Kind::kFrameTooLarge);
+  EXPECT_TRUE(sink.ticks(0).empty());
+  EXPECT_TRUE(sink.ticks(1).empty());
+  EXPECT_TRUE(sink.ticks(2).empty());
+  EXPECT_EQ(sink.ticks(3).size(), 6u);  // the small stream is untouched
+  EXPECT_TRUE(sink.refusals(3).empty());
+  EXPECT_EQ(first.encodings, 2u);  // the refused streams' characters were never encoded
 }
 
 }  // namespace
