@@ -260,8 +260,9 @@ void StreamRegistry::frame_ready(size_t stream, const WireFrame& frame) {
   // Per pool thread, reused: the frame's slices before ByteBuffer takes its own references.
   thread_local std::vector<grpc::Slice> slices;
   slices.clear();
-  for (const ByteRange& r : frame.ranges)
-    slices.emplace_back(grpc_slice_sub(tick_bytes_.c_slice(), r.offset, r.offset + r.length), grpc::Slice::STEAL_REF);
+  // Slice::sub, not the C grpc_slice_sub: with this gRPC (1.51) the C call on a user-data slice
+  // leaks a reference (measured: the tick's bytes never came back), Slice::sub does not.
+  for (const ByteRange& r : frame.ranges) slices.push_back(tick_bytes_.sub(r.offset, r.offset + r.length));
   grpc::ByteBuffer buffer(slices.data(), slices.size());
   slices.clear();
   streams_[stream]->frame_ready(buffer, frame.size);

@@ -57,8 +57,13 @@ TEST(ServerFairness, AnAbusiveClientAndSnapshotLoopsDoNotSlowAHealthyOne) {
 
   // The greedy client and the snapshot loops run while the healthy client counts its frames.
   std::atomic<bool> done{false};
+  // The greedy client takes frames of any size (gRPC's default is 4 MiB).
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(-1);
+  auto greedy_stub = guff::v1::Guff::NewStub(
+      grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
   auto greedy_ctx = context(300);
-  auto greedy = stub->Stream(greedy_ctx.get());
+  auto greedy = greedy_stub->Stream(greedy_ctx.get());
   ASSERT_TRUE(greedy->Write(
       watch_ids(120, guff::v1::POSE_VERTICES_F32, std::vector<uint32_t>(ids.begin(), ids.begin() + 250))));
   std::vector<FrameMark> greedy_marks;
