@@ -60,8 +60,8 @@ TEST(ServerFairness, AnAbusiveClientAndSnapshotLoopsDoNotSlowAHealthyOne) {
   // The greedy client takes frames of any size (gRPC's default is 4 MiB).
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);
-  auto greedy_stub = guff::v1::Guff::NewStub(
-      grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
+  auto greedy_stub =
+      guff::v1::Guff::NewStub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
   auto greedy_ctx = context(300);
   auto greedy = greedy_stub->Stream(greedy_ctx.get());
   ASSERT_TRUE(greedy->Write(
@@ -132,12 +132,13 @@ TEST(ServerFairness, AnAbusiveClientAndSnapshotLoopsDoNotSlowAHealthyOne) {
   for (const auto& c : st.formats())
     if (c.format() == guff::v1::POSE_VERTICES_F32) vertices_timed = c.encodings() > 0 && c.encode_ms() > 0.0;
   EXPECT_TRUE(vertices_timed);
-  std::printf("[ fairness: healthy %d frames over ticks %llu..%llu, %llu lost; greedy %zu frames in that span, "
-              "%llu skipped in all; %d snapshots; fan-out %.2f ms/tick, %.3f us per character-frame ]\n",
-              kFrames, static_cast<unsigned long long>(marks.front().tick),
-              static_cast<unsigned long long>(marks.back().tick), static_cast<unsigned long long>(lost),
-              greedy_in_span, static_cast<unsigned long long>(st.costliest_streams(0).skipped()), snapshots.load(),
-              st.fan_out_ms(), st.fan_out_us_per_character_frame());
+  std::printf(
+      "[ fairness: healthy %d frames over ticks %llu..%llu, %llu lost; greedy %zu frames in that span, "
+      "%llu skipped in all; %d snapshots; fan-out %.2f ms/tick, %.3f us per character-frame ]\n",
+      kFrames, static_cast<unsigned long long>(marks.front().tick), static_cast<unsigned long long>(marks.back().tick),
+      static_cast<unsigned long long>(lost), greedy_in_span,
+      static_cast<unsigned long long>(st.costliest_streams(0).skipped()), snapshots.load(), st.fan_out_ms(),
+      st.fan_out_us_per_character_frame());
   EXPECT_EQ(server.stop(), 0);
 }
 
