@@ -36,6 +36,10 @@ inline constexpr size_t kMaxVertexCharacters = 256;
 // The fair share: the estimated bytes of all frames of one tick. When the due frames need more,
 // the streams that ask for the most skip frames (deficit round robin) and the rest are served.
 inline constexpr size_t kFanOutBytesPerTick = 8u * 1024u * 1024u;
+// GetSnapshot with include_binary, per client (token; all anonymous callers are one client): a
+// token bucket of this burst refilled at this rate; beyond it RESOURCE_EXHAUSTED.
+inline constexpr double kBinarySnapshotBurst = 2.0;
+inline constexpr double kBinarySnapshotsPerSecond = 1.0;
 
 // ---- options (ServerOptions; guffd's --flags and config keys) -------------------------------
 // Inclusive [min, max]. guffd_config reports the flag/key; GuffServer::start the flag name.

@@ -1,6 +1,8 @@
 #include "service.h"
 
+#include <algorithm>
 #include <boost/asio/post.hpp>
+#include <chrono>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -293,8 +295,25 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
 
 grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
                                                const guff::v1::GetSnapshotRequest* req, guff::v1::Snapshot* reply) {
-  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller&) -> grpc::Status {
+  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller& caller) -> grpc::Status {
     const world::World& world = p_.world;
+    // The binary costs the tick thread a copy of the whole world: a token bucket per client.
+    if (req->include_binary()) {
+      const auto now = std::chrono::steady_clock::now();
+      SnapshotBucket& b = snapshot_buckets_[caller.label()];
+      if (b.last.time_since_epoch().count() == 0) b = {limits::kBinarySnapshotBurst, now};
+      b.tokens = std::min(limits::kBinarySnapshotBurst, b.tokens + std::chrono::duration<double>(now - b.last).count() *
+                                                                       limits::kBinarySnapshotsPerSecond);
+      b.last = now;
+      if (b.tokens < 1.0)
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            "GetSnapshot with include_binary: at most " +
+                                std::to_string(static_cast<int>(limits::kBinarySnapshotsPerSecond)) +
+                                " per second per client (a burst of " +
+                                std::to_string(static_cast<int>(limits::kBinarySnapshotBurst)) +
+                                "); retry later, or call without include_binary");
+      b.tokens -= 1.0;
+    }
     reply->set_tick(world.tick_count());
     reply->set_time(world.time());
     world.character_ids(ids_);
@@ -318,6 +337,17 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
     }
     if (req->include_binary()) {
       const std::vector<uint8_t> bytes = world.save_snapshot_bytes();
+      // The reply must fit the transport's message with the summaries; gRPC's own refusal would
+      // say only "Sent message larger than max".
+      const size_t reply_bytes = reply->ByteSizeLong() + bytes.size() + 16;
+      if (reply_bytes > static_cast<size_t>(limits::kMaxMessageBytes)) {
+        reply->Clear();
+        return grpc::Status(
+            grpc::StatusCode::RESOURCE_EXHAUSTED,
+            "the snapshot with its binary would be " + std::to_string(reply_bytes) +
+                " bytes, over the reply limit of " + std::to_string(limits::kMaxMessageBytes) +
+                " bytes: call GetSnapshot without include_binary, or have guffd write it (--snapshot-out)");
+      }
       reply->set_binary(std::string(bytes.begin(), bytes.end()));
     }
     return grpc::Status::OK;

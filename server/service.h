@@ -7,9 +7,11 @@
 
 #include <atomic>
 #include <boost/asio/io_context.hpp>
+#include <chrono>
 #include <cstdint>
 #include <mutex>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "auth.h"
@@ -89,6 +91,11 @@ class Service final : public guff::v1::Guff::CallbackService {
 
   ServiceParts p_;
   std::vector<world::CharacterId> ids_;  // io thread (GetSnapshot)
+  struct SnapshotBucket {
+    double tokens = 0.0;
+    std::chrono::steady_clock::time_point last{};
+  };
+  std::unordered_map<std::string, SnapshotBucket> snapshot_buckets_;  // io thread: by caller label
 };
 
 }  // namespace guff::server

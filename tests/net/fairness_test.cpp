@@ -8,6 +8,8 @@
 //   * a healthy client of 50 characters in quantized joints at 30 fps: a frame on every tick.
 // Asserted by frame counts over server ticks (Frame.tick), never by wall time.
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "net/net_support.h"
@@ -139,6 +141,47 @@ TEST(ServerFairness, AnAbusiveClientAndSnapshotLoopsDoNotSlowAHealthyOne) {
       static_cast<unsigned long long>(lost), greedy_in_span,
       static_cast<unsigned long long>(st.costliest_streams(0).skipped()), snapshots.load(), st.fan_out_ms(),
       st.fan_out_us_per_character_frame());
+  EXPECT_EQ(server.stop(), 0);
+}
+
+TEST(ServerFairness, BinarySnapshotsAreRateLimitedPerClient) {
+  Guffd server({"--demo"});
+  ASSERT_GT(server.port(), 0);
+  auto stub = server.stub();
+  // Calls back to back: a burst of 2, then at most 1 a second. However slow the machine, no more
+  // than 2 + (the seconds the calls took, rounded up) succeed, and the refusals say why.
+  constexpr int kCalls = 8;
+  int ok = 0, refused = 0;
+  std::string message;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < kCalls; ++i) {
+    guff::v1::GetSnapshotRequest req;
+    req.set_include_binary(true);
+    guff::v1::Snapshot snap;
+    const grpc::Status s = stub->GetSnapshot(context(30).get(), req, &snap);
+    if (s.ok()) {
+      ++ok;
+      EXPECT_FALSE(snap.binary().empty());
+    } else {
+      ++refused;
+      EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+      message = s.error_message();
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_GE(ok, 2);
+  EXPECT_LE(ok, 2 + static_cast<int>(std::ceil(seconds * server::limits::kBinarySnapshotsPerSecond)));
+  if (seconds < 3.0) {
+    EXPECT_GT(refused, 0);
+  }
+  if (refused > 0) {
+    EXPECT_NE(message.find("at most 1 per second per client (a burst of 2)"), std::string::npos) << message;
+  }
+  // Without the binary: not limited.
+  for (int i = 0; i < 5; ++i) {
+    guff::v1::Snapshot snap;
+    EXPECT_TRUE(stub->GetSnapshot(context().get(), {}, &snap).ok());
+  }
   EXPECT_EQ(server.stop(), 0);
 }
 
