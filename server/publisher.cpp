@@ -351,8 +351,7 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
     } else {
       s.schedule.deficit = 0.0;
     }
-    // A skipped frame still takes its grid slot: the stream is next due on its next frame.
-    s.schedule.last_frame = playback::ObserverClock(s.schedule.fps, tick_rate_).frame_index(ticks);
+    // A skipped frame has taken its grid slot (grid.due above): the stream is next due on its next frame.
     if (!serve) {
       ++s.schedule.skipped;
       ++skipped_;

@@ -139,9 +139,10 @@ struct Refusal {
   guff::v1::PoseFormat format;
 };
 
-// Where frames go. frame_ready and refuse are called on the pool's threads, at most once each
-// per stream and publish(), concurrently for different streams; begin is called once per
-// publish() that has frames, on the calling thread, before any frame_ready.
+// Where frames go. frame_ready is called on the pool's threads, at most once per stream and
+// publish(), concurrently for different streams; refuse on the calling thread (a limit seen when
+// planning) or on the pool (a frame found too large when built), at most once per stream ever;
+// begin once per publish() that has frames, on the calling thread, before any frame_ready.
 class FrameSink {
  public:
   virtual ~FrameSink() = default;
