@@ -1,7 +1,10 @@
 #include "service.h"
 
 #include <fmt/format.h>
+
+#include <algorithm>
 #include <boost/asio/post.hpp>
+#include <chrono>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -91,7 +94,7 @@ Service::Service(ServiceParts parts) : p_(parts) {
   parse_strictly("Command", &Service::Command);
   parse_strictly("GetSnapshot", &Service::GetSnapshot);
   MarkMethodRawCallback(method_index("Stream"),
-                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, guff::v1::Frame>(
+                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, grpc::ByteBuffer>(
                             [this](grpc::CallbackServerContext* ctx) { return stream(ctx); }));
 }
 
@@ -172,6 +175,12 @@ grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ct
     st->set_predicted_world_ms(s.predicted_world_ms.load(std::memory_order_relaxed));
     st->set_world_budget_ms(o.tick_budget_share * 1000.0 / o.tick_rate);
     st->set_max_characters(static_cast<uint32_t>(o.max_characters));
+    st->set_character_frames(s.character_frames.load(std::memory_order_relaxed));
+    st->set_fan_out_us_per_character_frame(s.us_per_character_frame.load(std::memory_order_relaxed));
+    st->set_fair_share_skips(s.skips.load(std::memory_order_relaxed));
+    std::lock_guard lock(s.costs_mu);
+    for (const auto& c : s.costliest) *st->add_costliest_streams() = c;
+    for (const auto& f : s.formats) *st->add_formats() = f;
   }
   reactor->Finish(auth);
   return reactor;
@@ -322,8 +331,25 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
 
 grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
                                                const guff::v1::GetSnapshotRequest* req, guff::v1::Snapshot* reply) {
-  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller&) -> grpc::Status {
+  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller& caller) -> grpc::Status {
     const world::World& world = p_.world;
+    // The binary costs the tick thread a copy of the whole world: a token bucket per client.
+    if (req->include_binary()) {
+      const auto now = std::chrono::steady_clock::now();
+      SnapshotBucket& b = snapshot_buckets_[caller.label()];
+      if (b.last.time_since_epoch().count() == 0) b = {limits::kBinarySnapshotBurst, now};
+      b.tokens = std::min(limits::kBinarySnapshotBurst, b.tokens + std::chrono::duration<double>(now - b.last).count() *
+                                                                       limits::kBinarySnapshotsPerSecond);
+      b.last = now;
+      if (b.tokens < 1.0)
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            "GetSnapshot with include_binary: at most " +
+                                std::to_string(static_cast<int>(limits::kBinarySnapshotsPerSecond)) +
+                                " per second per client (a burst of " +
+                                std::to_string(static_cast<int>(limits::kBinarySnapshotBurst)) +
+                                "); retry later, or call without include_binary");
+      b.tokens -= 1.0;
+    }
     reply->set_tick(world.tick_count());
     reply->set_time(world.time());
     world.character_ids(ids_);
@@ -348,13 +374,24 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
     p_.shots.fill(*reply);
     if (req->include_binary()) {
       const std::vector<uint8_t> bytes = world.save_snapshot_bytes();
+      // The reply must fit the transport's message with the summaries; gRPC's own refusal would
+      // say only "Sent message larger than max".
+      const size_t reply_bytes = reply->ByteSizeLong() + bytes.size() + 16;
+      if (reply_bytes > static_cast<size_t>(limits::kMaxMessageBytes)) {
+        reply->Clear();
+        return grpc::Status(
+            grpc::StatusCode::RESOURCE_EXHAUSTED,
+            "the snapshot with its binary would be " + std::to_string(reply_bytes) +
+                " bytes, over the reply limit of " + std::to_string(limits::kMaxMessageBytes) +
+                " bytes: call GetSnapshot without include_binary, or have guffd write it (--snapshot-out)");
+      }
       reply->set_binary(std::string(bytes.begin(), bytes.end()));
     }
     return grpc::Status::OK;
   });
 }
 
-grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* Service::stream(grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Service::stream(grpc::CallbackServerContext* ctx) {
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
   if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator
