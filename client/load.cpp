@@ -1,7 +1,8 @@
 // guff load: the load generator. C clients, each a stream (and a channel) of its own at F fps in
 // one pose format, measured over a window after a second of warm-up: frames/s, drops, errors,
 // bytes/s and sample -> receipt latency, and the server's own figures (GetServerInfo). With
-// --event-latency, command -> frame latency too (load_probe.h). One JSON line on stdout.
+// --event-latency, command -> frame latency too (load_probe.h); with --count-only the clients count
+// frames without decoding them (load_count.h). One JSON line on stdout.
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include "commands.h"
 #include "guff/client/subscription.h"
 #include "guff/v1/guff.grpc.pb.h"
+#include "load_count.h"
 #include "load_probe.h"
 #include "online_common.h"
 #include "progress.h"
@@ -73,8 +75,17 @@ struct LoadFlags {
   long long clients = 4, characters = 0, watch = 0;
   double fps = 30, seconds = 5;
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
-  bool json = false, any_host = false, event_latency = false;
+  bool json = false, any_host = false, event_latency = false, count_only = false;
 };
+
+guff::v1::ClientReport counting_report(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
+  guff::v1::ClientReport r;
+  r.set_fps(fps);
+  r.set_format(format);
+  if (!ids.empty())
+    for (uint32_t id : ids) r.mutable_interest()->mutable_ids()->add_ids(id);
+  return r;
+}
 
 // One load client's figures, written on its subscription's thread, read after it stopped.
 struct LoadClient {
@@ -129,7 +140,15 @@ int load(const LoadFlags& o) {
   const auto n = static_cast<size_t>(clients);
   std::vector<LoadClient> state(n);
   std::vector<std::unique_ptr<client::Subscription>> subs;
+  std::vector<std::unique_ptr<CountingStream>> counters;  // --count-only
   for (size_t i = 0; i < n; ++i) {
+    if (o.count_only) {
+      counters.push_back(
+          std::make_unique<CountingStream>(c, counting_report(fps, format, interest_of(static_cast<int>(i))), measuring,
+                                           frames_seen));
+      counters.back()->start();
+      continue;
+    }
     // Each subscription opens a channel (a connection) of its own.
     auto sub =
         client::Subscription::start(c, stream_options(fps, format, interest_of(static_cast<int>(i))),
@@ -172,9 +191,20 @@ int load(const LoadFlags& o) {
   uint64_t frames = 0, drops = 0, errors = 0;
   std::vector<double> latencies;
   std::vector<double> client_fps;
+  uint64_t malformed = 0;
   for (size_t i = 0; i < n; ++i) {
-    subs[i]->stop();
-    const grpc::Status s = subs[i]->last_status();  // CANCELLED: ours; anything else ended the stream before
+    grpc::Status s;  // CANCELLED: ours; anything else ended the stream before
+    if (o.count_only) {
+      s = counters[i]->stop();
+      const CountingStream::Figures& got = counters[i]->figures();
+      state[i] = {got.latencies, got.drops_before, got.drops_now, got.counted};
+      bytes += got.bytes;
+      character_frames += got.character_frames;
+      malformed += got.malformed;
+    } else {
+      subs[i]->stop();
+      s = subs[i]->last_status();
+    }
     if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED && errors++ < 5)
       std::fprintf(stderr, "guff load: client %zu: %s (%d)\n", i, s.error_message().c_str(),
                    static_cast<int>(s.error_code()));
@@ -205,11 +235,13 @@ int load(const LoadFlags& o) {
                 "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
                 "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
                 "\"bytes_per_second\": %.0f, \"bytes_per_character_frame\": %.1f, "
-                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, ",
+                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, "
+                "\"decoded\": %s, ",
                 static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
                 format_name(format), elapsed, static_cast<unsigned long long>(frames), fps_total, fps_min, fps_median,
                 static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
-                static_cast<double>(bytes.load()) / elapsed, per_character, p50, p90, p99, mx);
+                static_cast<double>(bytes.load()) / elapsed, per_character, p50, p90, p99, mx,
+                o.count_only ? "false" : "true");
   std::string line = buf;
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
   std::snprintf(buf, sizeof buf,
@@ -221,7 +253,10 @@ int load(const LoadFlags& o) {
                 st.world_budget_ms());
   line += buf;
   std::fputs(line.c_str(), stdout);
-  return errors == 0 ? 0 : 1;
+  if (malformed > 0)
+    std::fprintf(stderr, "guff load: %llu frames did not scan as guff.v1.Frame\n",
+                 static_cast<unsigned long long>(malformed));
+  return errors == 0 && malformed == 0 ? 0 : 1;
 }
 
 }  // namespace
@@ -232,7 +267,8 @@ void add_load(CLI::App& app, Command& chosen) {
     CLI::App* cmd = add_command(app, "load",
                                 "load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max;\n"
                                 "--event-latency: command -> frame latency too;\n"
-                                "--watch K: each client watches K characters (spawned, or the server's)",
+                                "--watch K: each client watches K characters (spawned, or the server's);\n"
+                                "--count-only: frames counted, not decoded (the generator is not the bottleneck)",
                                 kOnline);
     add_integer(*cmd, "clients", o->clients, {.lo = 1, .hi = 1000}, "concurrent streams (default 4)", "C");
     add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000},
@@ -248,6 +284,9 @@ void add_load(CLI::App& app, Command& chosen) {
     cmd->add_flag("--event-latency", o->event_latency,
                   "also measure command -> frame latency (spawn, event, damage, forced state) with a probe\n"
                   "stream of its own; p50/p99 in \"event_latency_ms\" (client/load_probe.h)");
+    cmd->add_flag("--count-only", o->count_only,
+                  "count frames without decoding them: only each Frame's tick, sample time and drops are read and\n"
+                  "its characters counted (client/load_count.h); \"decoded\": false in the output");
     add_server_flags(*cmd, o->server);
     cmd->callback([&chosen, o] { chosen = [o] { return load(*o); }; });
   }

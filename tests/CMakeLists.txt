@@ -3,7 +3,8 @@ include(GoogleTest)
 file(GLOB_RECURSE GUFF_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 add_executable(guff_tests ${GUFF_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/support/test_support.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/support/synthetic.cpp ${CMAKE_CURRENT_SOURCE_DIR}/support/alloc_counter.cpp)
-target_sources(guff_tests PRIVATE ${CMAKE_SOURCE_DIR}/client/progress.cpp)  # the CLI's progress line (tests/client)
+target_sources(guff_tests PRIVATE ${CMAKE_SOURCE_DIR}/client/progress.cpp  # the CLI's progress line (tests/client)
+  ${CMAKE_SOURCE_DIR}/client/load_count.cpp)  # guff load --count-only's frame scan (tests/client)
 # Private headers of a layer are reached as "<layer>/src/...", so a test says when it looks inside.
 target_include_directories(guff_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/core)
 target_link_libraries(guff_tests PRIVATE guff::authoring guff::wire guff::client guff_server GTest::gtest GTest::gtest_main guff_options)
