@@ -479,6 +479,9 @@ void Publisher::build(const world::World& world, size_t k, int64_t sampled_unix_
   frame.size = size;
   frame.tick = world.tick_count();
   frame.characters = due.end - due.begin;
+  frame.server_time = world.time();
+  frame.sampled_unix_ns = sampled_unix_ns;
+  frame.skipped = desc.schedule.skipped;
   sink.frame_ready(due.stream, frame);
 }
 

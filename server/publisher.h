@@ -114,12 +114,19 @@ struct ByteRange {
 // One stream's frame: the concatenation of `ranges` of `bytes` is a serialized guff.v1.Frame,
 // byte for byte what Frame::SerializeAsString gives for the same fields (tests/server checks it).
 // Valid during frame_ready only (take a reference on `bytes` to keep the ranges' bytes).
+// ranges[0] is the head (Frame fields 1-4) with the drops known when the frame was built; its
+// fields are here too, so that a sink that sends the frame later writes the head anew with the
+// losses counted by then (Frame.drops = skipped + the transport's drops before it: see
+// write_frame_head in stream_registry.h).
 struct WireFrame {
   const SharedBytes* bytes = nullptr;
   std::span<const ByteRange> ranges;
   size_t size = 0;  // sum of the ranges' lengths
   uint64_t tick = 0;
   uint32_t characters = 0;
+  double server_time = 0.0;
+  int64_t sampled_unix_ns = 0;
+  uint64_t skipped = 0;  // the stream's frames skipped for the fair share before this one
 };
 
 // Appends the frame's bytes to `out` (tests, and callers that want one buffer).

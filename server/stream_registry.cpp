@@ -1,6 +1,8 @@
 #include "stream_registry.h"
 
+#include <bit>
 #include <boost/asio/post.hpp>
+#include <cstring>
 
 #include "rpc_validation.h"
 #include "server_limits.h"
@@ -35,59 +37,80 @@ void StreamReactor::refresh(StreamSettings& out) {
   out = settings_;
 }
 
-grpc::ByteBuffer* StreamReactor::free_buffer_locked() {
-  for (grpc::ByteBuffer& f : frames_)
+void StreamReactor::Slot::clear() {
+  slices.clear();  // capacity kept
+  buffer.Clear();
+}
+
+StreamReactor::Slot* StreamReactor::free_slot_locked() {
+  for (Slot& f : frames_)
     if (&f != in_flight_ && !is_pending_locked(&f)) return &f;
   return nullptr;  // unreachable: one in flight and kMaxPendingFrames pending leave one free
 }
 
-bool StreamReactor::is_pending_locked(const grpc::ByteBuffer* buffer) const {
+bool StreamReactor::is_pending_locked(const Slot* slot) const {
   for (size_t i = 0; i < pending_count_; ++i)
-    if (pending_[i] == buffer) return true;
+    if (pending_[i] == slot) return true;
   return false;
 }
 
 void StreamReactor::drop_oldest_pending_locked() {
-  pending_bytes_ -= pending_size_[0];
-  pending_[0]->Clear();
-  for (size_t i = 1; i < pending_count_; ++i) {
-    pending_[i - 1] = pending_[i];
-    pending_size_[i - 1] = pending_size_[i];
-  }
+  pending_bytes_ -= pending_[0]->bytes;
+  pending_[0]->clear();
+  for (size_t i = 1; i < pending_count_; ++i) pending_[i - 1] = pending_[i];
   pending_[--pending_count_] = nullptr;
 }
 
 void StreamReactor::clear_pending_locked() {
-  for (size_t i = 0; i < pending_count_; ++i) pending_[i]->Clear();
+  for (size_t i = 0; i < pending_count_; ++i) pending_[i]->clear();
   pending_.fill(nullptr);
   pending_count_ = 0;
   pending_bytes_ = 0;
 }
 
-void StreamReactor::frame_ready(grpc::ByteBuffer& frame, size_t bytes) {
+void StreamReactor::frame_ready(const WireFrame& frame, const grpc::Slice& tick_bytes) {
   std::lock_guard lock(mu_);
   if (done_ || finishing_) return;
+  if (in_flight_ != nullptr)
+    while (pending_count_ > 0 &&
+           (pending_count_ == kMaxPendingFrames || pending_bytes_ + frame.size > kMaxPendingBytes)) {
+      drop_oldest_pending_locked();
+      drops_.fetch_add(1, std::memory_order_relaxed);
+    }
+  Slot* slot = free_slot_locked();
+  slot->slices.resize(2);  // the head's two parts, made when the write starts
+  // Slice::sub, not the C grpc_slice_sub: with this gRPC (1.51) the C call on a user-data slice
+  // leaks a reference (measured: the tick's bytes never came back), Slice::sub does not.
+  for (size_t i = 1; i < frame.ranges.size(); ++i) {
+    const ByteRange& r = frame.ranges[i];
+    slot->slices.push_back(tick_bytes.sub(r.offset, r.offset + r.length));
+  }
+  slot->tick = frame.tick;
+  slot->skipped = frame.skipped;
+  slot->server_time = frame.server_time;
+  slot->sampled_unix_ns = frame.sampled_unix_ns;
+  slot->bytes = frame.size;
   if (in_flight_ == nullptr) {
-    grpc::ByteBuffer* slot = free_buffer_locked();
-    slot->Swap(&frame);
     start_write_locked(slot);
     return;
   }
-  while (pending_count_ > 0 && (pending_count_ == kMaxPendingFrames || pending_bytes_ + bytes > kMaxPendingBytes)) {
-    drop_oldest_pending_locked();
-    drops_.fetch_add(1, std::memory_order_relaxed);
-  }
-  grpc::ByteBuffer* slot = free_buffer_locked();
-  slot->Swap(&frame);
-  pending_[pending_count_] = slot;
-  pending_size_[pending_count_++] = bytes;
-  pending_bytes_ += bytes;
+  pending_[pending_count_++] = slot;
+  pending_bytes_ += frame.size;
 }
 
-void StreamReactor::start_write_locked(grpc::ByteBuffer* buffer) {
-  in_flight_ = buffer;
+void StreamReactor::start_write_locked(Slot* slot) {
+  in_flight_ = slot;
   ++written_;
-  StartWrite(buffer);
+  // The count as this frame leaves, not as it was built: a frame that waited in the queue while an
+  // older one was dropped is the first the client sees after the gap, and must already count it.
+  FrameHead head;
+  write_frame_head(slot->tick, slot->server_time, slot->sampled_unix_ns,
+                   slot->skipped + drops_.load(std::memory_order_relaxed), head);
+  slot->slices[0] = grpc::Slice(head.first, head.first_size);  // inline: at most 23 bytes
+  slot->slices[1] = grpc::Slice(head.second, head.second_size);
+  slot->buffer = grpc::ByteBuffer(slot->slices.data(), slot->slices.size());  // its own references
+  slot->slices.clear();
+  StartWrite(&slot->buffer);
 }
 
 void StreamReactor::OnReadDone(bool ok) {
@@ -119,7 +142,7 @@ void StreamReactor::OnReadDone(bool ok) {
 
 void StreamReactor::OnWriteDone(bool ok) {
   std::lock_guard lock(mu_);
-  if (in_flight_ != nullptr) in_flight_->Clear();  // its tick's bytes may go back to the pool
+  if (in_flight_ != nullptr) in_flight_->clear();  // its tick's bytes may go back to the pool
   in_flight_ = nullptr;
   if (!ok) {  // the client went away or the server is cancelling the call
     clear_pending_locked();
@@ -135,12 +158,9 @@ void StreamReactor::OnWriteDone(bool ok) {
     return;
   }
   if (pending_count_ > 0) {
-    grpc::ByteBuffer* next = pending_[0];
-    pending_bytes_ -= pending_size_[0];  // taken off the queue, not lost
-    for (size_t i = 1; i < pending_count_; ++i) {
-      pending_[i - 1] = pending_[i];
-      pending_size_[i - 1] = pending_size_[i];
-    }
+    Slot* next = pending_[0];
+    pending_bytes_ -= next->bytes;  // taken off the queue, not lost
+    for (size_t i = 1; i < pending_count_; ++i) pending_[i - 1] = pending_[i];
     pending_[--pending_count_] = nullptr;
     start_write_locked(next);
   }
@@ -168,7 +188,7 @@ void StreamReactor::OnDone() {
     done_ = true;
     in_flight_ = nullptr;
     clear_pending_locked();
-    for (grpc::ByteBuffer& f : frames_) f.Clear();
+    for (Slot& f : frames_) f.clear();
     status = final_status_;
     written = written_;
   }
@@ -257,19 +277,47 @@ void StreamRegistry::begin(const SharedBytes& bytes) {
 }
 
 void StreamRegistry::frame_ready(size_t stream, const WireFrame& frame) {
-  // Per pool thread, reused: the frame's slices before ByteBuffer takes its own references.
-  thread_local std::vector<grpc::Slice> slices;
-  slices.clear();
-  // Slice::sub, not the C grpc_slice_sub: with this gRPC (1.51) the C call on a user-data slice
-  // leaks a reference (measured: the tick's bytes never came back), Slice::sub does not.
-  for (const ByteRange& r : frame.ranges) slices.push_back(tick_bytes_.sub(r.offset, r.offset + r.length));
-  grpc::ByteBuffer buffer(slices.data(), slices.size());
-  slices.clear();
-  streams_[stream]->frame_ready(buffer, frame.size);
+  streams_[stream]->frame_ready(frame, tick_bytes_);
 }
 
 void StreamRegistry::refuse(size_t stream, const Refusal& why) {
   streams_[stream]->finish(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, refusal_message(why)));
+}
+
+namespace {
+
+size_t put_varint(uint64_t v, uint8_t* out) {
+  size_t n = 0;
+  for (; v >= 0x80; v >>= 7) out[n++] = static_cast<uint8_t>(v | 0x80);
+  out[n++] = static_cast<uint8_t>(v);
+  return n;
+}
+
+}  // namespace
+
+void write_frame_head(uint64_t tick, double server_time, int64_t sampled_unix_ns, uint64_t drops, FrameHead& out) {
+  static_assert(std::endian::native == std::endian::little, "fixed64 is written as the machine's bytes");
+  size_t a = 0, b = 0;
+  if (tick != 0) {
+    out.first[a++] = 1 << 3 | 0;  // field 1, varint
+    a += put_varint(tick, out.first + a);
+  }
+  const auto time_bits = std::bit_cast<uint64_t>(server_time);
+  if (time_bits != 0) {  // protobuf leaves out +0.0 only (it compares the bits)
+    out.first[a++] = 2 << 3 | 1;  // field 2, fixed64
+    std::memcpy(out.first + a, &time_bits, 8);
+    a += 8;
+  }
+  if (sampled_unix_ns != 0) {
+    out.second[b++] = 3 << 3 | 0;
+    b += put_varint(static_cast<uint64_t>(sampled_unix_ns), out.second + b);  // int64: two's complement
+  }
+  if (drops != 0) {
+    out.second[b++] = 4 << 3 | 0;
+    b += put_varint(drops, out.second + b);
+  }
+  out.first_size = a;
+  out.second_size = b;
 }
 
 std::string refusal_message(const Refusal& why) {

@@ -50,10 +50,12 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
   void refresh(StreamSettings& out);
   uint64_t drops() const { return drops_.load(std::memory_order_relaxed); }
 
-  // Pool thread (FrameSink, one call per publish): the frame (a serialized guff.v1.Frame of
-  // `bytes` bytes, slices of the tick's shared bytes), taken over (swapped out of `frame`) and
-  // written now or queued (a full queue drops its oldest frame and counts it).
-  void frame_ready(grpc::ByteBuffer& frame, size_t bytes);
+  // Pool thread (FrameSink, one call per publish): the frame (its body: sub-slices of `tick_bytes`,
+  // the tick's shared bytes, for every range but the head) written now or queued (a full queue
+  // drops its oldest frame and counts it). The head is written when the frame's write starts,
+  // with Frame.drops = frame.skipped + the drops counted by then: the queue drops its oldest
+  // frame, so every loss counted then is older than this frame and every older one is counted.
+  void frame_ready(const WireFrame& frame, const grpc::Slice& tick_bytes);
   uint64_t number() const { return number_; }
   const std::string& client() const { return caller_label_; }
 
@@ -65,9 +67,19 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
 
   void finish_locked(grpc::Status status);
   void start_finish_locked();
-  void start_write_locked(grpc::ByteBuffer* buffer);
-  bool is_pending_locked(const grpc::ByteBuffer* buffer) const;
-  grpc::ByteBuffer* free_buffer_locked();
+  // One frame held by the stream: its head's fields and its body, then the write's ByteBuffer.
+  struct Slot {
+    std::vector<grpc::Slice> slices;  // [0], [1]: the head (made when the write starts); the body
+    uint64_t tick = 0, skipped = 0;
+    double server_time = 0.0;
+    int64_t sampled_unix_ns = 0;
+    size_t bytes = 0;
+    grpc::ByteBuffer buffer;  // the write's (gRPC needs it alive until the write is done)
+    void clear();
+  };
+  void start_write_locked(Slot* slot);
+  bool is_pending_locked(const Slot* slot) const;
+  Slot* free_slot_locked();
   void drop_oldest_pending_locked();
   void clear_pending_locked();
 
@@ -85,12 +97,11 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
   std::mutex mu_;
   StreamSettings settings_;
   uint64_t settings_version_ = 0, refreshed_version_ = 0;
-  // Frames hold references to their ticks' shared bytes: a buffer is cleared once written or
+  // Frames hold references to their ticks' shared bytes: a slot is cleared once written or
   // dropped, so an old tick's bytes go back to the publisher's pool promptly.
-  std::array<grpc::ByteBuffer, kMaxPendingFrames + 2> frames_;  // alive until OnDone, as gRPC requires
-  grpc::ByteBuffer* in_flight_ = nullptr;
-  std::array<grpc::ByteBuffer*, kMaxPendingFrames> pending_{};  // oldest first
-  std::array<size_t, kMaxPendingFrames> pending_size_{};        // their bytes
+  std::array<Slot, kMaxPendingFrames + 2> frames_;  // alive until OnDone, as gRPC requires
+  Slot* in_flight_ = nullptr;
+  std::array<Slot*, kMaxPendingFrames> pending_{};  // oldest first
   size_t pending_count_ = 0;
   size_t pending_bytes_ = 0;
   bool finishing_ = false;
@@ -147,6 +158,15 @@ class StreamRegistry final : public FrameSink {
   std::vector<StreamDesc> descs_;
   grpc::Slice tick_bytes_;  // the current publish()'s SharedBytes
 };
+
+// A Frame's head (fields 1-4: tick, server_time, sampled_unix_ns, drops) in protobuf's encoding
+// (fields in number order, zero values left out), in two parts of at most 23 bytes each (tick and
+// server_time; sampled_unix_ns and drops) so that each fits a gRPC slice inline (no allocation).
+struct FrameHead {
+  uint8_t first[23], second[23];
+  size_t first_size = 0, second_size = 0;
+};
+void write_frame_head(uint64_t tick, double server_time, int64_t sampled_unix_ns, uint64_t drops, FrameHead& out);
 
 // The RESOURCE_EXHAUSTED message for a refused stream (docs/network.md quotes them).
 std::string refusal_message(const Refusal& why);
