@@ -303,7 +303,7 @@ void write_frame_head(uint64_t tick, double server_time, int64_t sampled_unix_ns
     a += put_varint(tick, out.first + a);
   }
   const auto time_bits = std::bit_cast<uint64_t>(server_time);
-  if (time_bits != 0) {  // protobuf leaves out +0.0 only (it compares the bits)
+  if (time_bits != 0) {           // protobuf leaves out +0.0 only (it compares the bits)
     out.first[a++] = 2 << 3 | 1;  // field 2, fixed64
     std::memcpy(out.first + a, &time_bits, 8);
     a += 8;
