@@ -28,6 +28,7 @@
 #include "guff/world/world.h"
 #include "guffd_config.h"
 #include "http_server.h"
+#include "late_ticks.h"
 #include "log.h"
 #include "publisher.h"
 #include "server_limits.h"
@@ -154,11 +155,9 @@ struct GuffServer::Impl {
   double window_world = 0.0, window_fan_out = 0.0;
   uint64_t window_character_frames = 0;
   int window_ticks = 0;
-  // Late ticks are logged at most once per kLateLogSeconds, with the count since the last line.
+  // Late ticks are logged at most once per 10 s of ticks, with the count since the last line.
   static constexpr double kLateLogSeconds = 10.0;
-  uint64_t late_logged = 0;
-  double late_since = 0.0;  // the last late-tick line, or the start
-  bool late_reported = false;
+  LateTickReport late_report{static_cast<uint64_t>(kLateLogSeconds * options.tick_rate)};
   std::vector<guff::v1::StreamCost> costs;  // report_costs' scratch
 
   // ServerStats' costliest streams (by bytes) and per-format encode times, once a second.
@@ -319,20 +318,14 @@ struct GuffServer::Impl {
   }
 
   // Once a second: a warning when ticks were late since the last one, at most every
-  // kLateLogSeconds (the count covers the whole interval; GetServerInfo has the total).
+  // kLateLogSeconds of ticks (the count covers the whole interval; GetServerInfo has the total).
   void report_late() {
-    const uint64_t late = stats.late.load(std::memory_order_relaxed);
-    const double now = Log::steady_seconds();
-    if (late == late_logged || (late_reported && now - late_since < kLateLogSeconds)) return;
-    log.write(LogCategory::kServer, spdlog::level::warn,
-              "{} late ticks in the last {:.0f} s ({} since start): world {:.2f} ms + fan-out {:.2f} ms per tick of a "
-              "{:.2f} ms budget, {} characters, {} streams",
-              late - late_logged, now - late_since, late, stats.world_ms.load(std::memory_order_relaxed),
-              stats.fan_out_ms.load(std::memory_order_relaxed), 1000.0 / options.tick_rate, world.num_characters(),
-              streams.size());
-    late_logged = late;
-    late_since = now;
-    late_reported = true;
+    const auto due = late_report.check(stats.late.load(std::memory_order_relaxed), world.tick_count());
+    if (!due) return;
+    log_late_ticks(log, *due,
+                   TickFigures{options.tick_rate, stats.world_ms.load(std::memory_order_relaxed),
+                               stats.fan_out_ms.load(std::memory_order_relaxed), world.num_characters(),
+                               streams.size()});
   }
 
   void tick() {
@@ -466,7 +459,7 @@ Result<int> GuffServer::start() {
     m.schedule_snapshot();
   }
   m.next_tick = std::chrono::steady_clock::now();
-  m.late_since = Log::steady_seconds();
+  m.late_report.start(m.world.tick_count());
   m.schedule_tick();
   m.io_thread = std::thread([&m] {
     auto guard = asio::make_work_guard(m.io);
