@@ -14,12 +14,18 @@ data:
       "tick_rate": 60,
       "max_fps": 60,
       "max_streams": 256,
+      "max_characters": 20000,
+      "tick_budget_share": 0.75,
       "threads": 2,
+      "log_level": "info",
       "demo": false,
       "demo_soldiers": 12,
       "token_file": "/etc/guff/secret/tokens",
       "tls_cert": "/etc/guff/secret/tls.crt",
       "tls_key": "/etc/guff/secret/tls.key",
       "snapshot_in": null,
-      "snapshot_out": null
+      "snapshot_out": null,
+      "snapshot_every": 0,
+      "types": [],
+      "http": null
     }

@@ -1,9 +1,11 @@
 // deploy/ cannot rot: the example config parses with the real guffd, the ConfigMap holds exactly
 // that file, and the Dockerfile and manifests agree on its paths and port.
+#include <algorithm>
 #include <filesystem>
 #include <sstream>
 #include <string>
 
+#include "guff/base/json_reader.h"
 #include "guffd_config.h"
 #include "net/net_support.h"
 
@@ -33,6 +35,24 @@ TEST(GuffdConfigDeploy, ExampleConfigIsAcceptedByGuffd) {
   EXPECT_EQ(direct->tls_cert, "/etc/guff/secret/tls.crt");
   EXPECT_EQ(direct->tls_key, "/etc/guff/secret/tls.key");
   EXPECT_FALSE(direct->demo);
+}
+
+// The example states every setting guffd has (a new one cannot be forgotten there): the keys of
+// guffd's own --print-config are the example's, in the same order.
+TEST(GuffdConfigDeploy, ExampleConfigNamesEverySetting) {
+  std::string out, err;
+  ASSERT_EQ(run_command(bin_path("guffd") + " --print-config", &out, &err), 0) << err;
+  auto printed = read_json(out, "guffd --print-config");
+  ASSERT_TRUE(printed.ok()) << printed.error().to_string() << "\n" << out;
+  auto example = read_json(read_file(deploy("guffd.json")), "deploy/guffd.json");
+  ASSERT_TRUE(example.ok()) << example.error().to_string();
+  std::vector<std::string> want, got;
+  for (const JsonMember& m : printed->members) want.push_back(m.key);
+  for (const JsonMember& m : example->members) got.push_back(m.key);
+  EXPECT_EQ(got, want) << out;
+  EXPECT_GE(want.size(), 15u) << out;  // the printout is the full list, not an empty object
+  for (const char* key : {"max_characters", "tick_budget_share"})
+    EXPECT_NE(std::find(got.begin(), got.end(), key), got.end()) << key;
 }
 
 TEST(GuffdConfigDeploy, ConfigMapHoldsTheExampleConfig) {
