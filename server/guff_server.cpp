@@ -6,6 +6,7 @@
 #include <grpcpp/impl/server_builder_option.h>
 #include <grpcpp/impl/server_builder_plugin.h>
 
+#include <algorithm>
 #include <atomic>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
@@ -27,6 +28,7 @@
 #include "guff/world/world.h"
 #include "guffd_config.h"
 #include "http_server.h"
+#include "late_ticks.h"
 #include "log.h"
 #include "publisher.h"
 #include "server_limits.h"
@@ -78,6 +80,10 @@ Result<bool> check_options(const ServerOptions& o) {
         std::stoi(port) > 65535)
       return Error{"", 0, 0, "--http must be HOST:PORT (port 0 picks one) or off, got '" + o.http + "'"};
   }
+  if (!limits::kMaxCharacters.contains(o.max_characters))
+    return Error{"", 0, 0, "--max-characters must be in " + range_text(limits::kMaxCharacters)};
+  if (!std::isfinite(o.tick_budget_share) || !limits::kTickBudgetShare.contains(o.tick_budget_share))
+    return Error{"", 0, 0, "--tick-budget-share must be in " + range_text(limits::kTickBudgetShare)};
   if (!std::isfinite(o.snapshot_every) || !limits::kSnapshotEvery.contains(o.snapshot_every))
     return Error{"", 0, 0, "--snapshot-every must be in " + range_text(limits::kSnapshotEvery)};
   if (o.snapshot_every > 0.0 && o.snapshot_out.empty()) return Error{"", 0, 0, "--snapshot-every needs --snapshot-out"};
@@ -147,7 +153,51 @@ struct GuffServer::Impl {
   std::chrono::steady_clock::time_point next_tick;
   // One-second windows of the io thread's work; GetServerInfo reads the last complete one.
   double window_world = 0.0, window_fan_out = 0.0;
+  uint64_t window_character_frames = 0;
   int window_ticks = 0;
+  // Late ticks are logged at most once per 10 s of ticks, with the count since the last line.
+  static constexpr double kLateLogSeconds = 10.0;
+  LateTickReport late_report{static_cast<uint64_t>(kLateLogSeconds * options.tick_rate)};
+  std::vector<guff::v1::StreamCost> costs;  // report_costs' scratch
+
+  // ServerStats' costliest streams (by bytes) and per-format encode times, once a second.
+  void report_costs() {
+    constexpr size_t kTop = 8;
+    const std::span<StreamDesc> descs = streams.refresh();
+    const auto& reactors = streams.reactors();
+    costs.clear();
+    for (size_t i = 0; i < descs.size(); ++i) {
+      const StreamSchedule& a = descs[i].schedule;
+      guff::v1::StreamCost c;
+      c.set_stream(reactors[i]->number());
+      c.set_client(reactors[i]->client());
+      c.set_format(descs[i].settings.format);
+      c.set_fps(descs[i].settings.fps);
+      c.set_characters(a.characters);
+      c.set_frames(a.frames);
+      c.set_skipped(a.skipped);
+      c.set_drops(descs[i].drops);
+      c.set_bytes(a.bytes);
+      c.set_encode_ms(static_cast<double>(a.encode_ns) / 1e6);
+      costs.push_back(std::move(c));
+    }
+    const size_t top = std::min(kTop, costs.size());
+    std::partial_sort(costs.begin(), costs.begin() + static_cast<std::ptrdiff_t>(top), costs.end(),
+                      [](const auto& a, const auto& b) { return a.bytes() > b.bytes(); });
+    costs.resize(top);
+    const FormatTimes t = publisher.format_times();
+    std::lock_guard lock(stats.costs_mu);
+    stats.costliest.swap(costs);
+    stats.formats.clear();
+    for (int f = 0; f < kPoseFormats; ++f) {
+      if (t.encodings[f] == 0) continue;
+      guff::v1::FormatCost c;
+      c.set_format(static_cast<guff::v1::PoseFormat>(f));
+      c.set_encodings(t.encodings[f]);
+      c.set_encode_ms(static_cast<double>(t.encode_ns[f]) / 1e6);
+      stats.formats.push_back(std::move(c));
+    }
+  }
 
   double dt() const { return 1.0 / options.tick_rate; }
 
@@ -254,6 +304,30 @@ struct GuffServer::Impl {
     });
   }
 
+  // The admission figures GetServerInfo reports (world/tick_cost.h): the costliest type's
+  // measured cost per character and what the estimate predicts for the characters now live.
+  void store_cost() {
+    const world::TickCostEstimator& cost = world.cost_estimate();
+    double highest = 0.0, predicted = 0.0;
+    for (size_t t = 0; t < world.types().size(); ++t) {
+      highest = std::max(highest, cost.per_character_ns(t));
+      predicted += static_cast<double>(world.num_characters(t)) * cost.estimate_ns(t);
+    }
+    stats.character_cost_us.store(highest * 1e-3, std::memory_order_relaxed);
+    stats.predicted_world_ms.store(predicted * 1e-6, std::memory_order_relaxed);
+  }
+
+  // Once a second: a warning when ticks were late since the last one, at most every
+  // kLateLogSeconds of ticks (the count covers the whole interval; GetServerInfo has the total).
+  void report_late() {
+    const auto due = late_report.check(stats.late.load(std::memory_order_relaxed), world.tick_count());
+    if (!due) return;
+    log_late_ticks(log, *due,
+                   TickFigures{options.tick_rate, stats.world_ms.load(std::memory_order_relaxed),
+                               stats.fan_out_ms.load(std::memory_order_relaxed), world.num_characters(),
+                               streams.size()});
+  }
+
   void tick() {
     using C = std::chrono::steady_clock;
     const auto t0 = C::now();
@@ -263,17 +337,29 @@ struct GuffServer::Impl {
     // Before the frames go out: a client that has a frame of tick T then reads stats.tick >= T.
     stats.tick.store(world.tick_count(), std::memory_order_relaxed);
     stats.characters.store(static_cast<uint32_t>(world.num_characters()), std::memory_order_relaxed);
+    store_cost();
     const auto t1 = C::now();
-    if (streams.size() > 0) publisher.publish(world, streams.refresh(), unix_ns_now(), streams);
+    PublishStats published;
+    if (streams.size() > 0) published = publisher.publish(world, streams.refresh(), unix_ns_now(), streams);
     const auto t2 = C::now();
     window_world += std::chrono::duration<double, std::milli>(t1 - t0).count();
     window_fan_out += std::chrono::duration<double, std::milli>(t2 - t1).count();
+    window_character_frames += published.character_frames;
+    stats.character_frames.fetch_add(published.character_frames, std::memory_order_relaxed);
+    stats.skips.fetch_add(published.skipped, std::memory_order_relaxed);
     if (++window_ticks >= static_cast<int>(options.tick_rate)) {
       stats.world_ms.store(window_world / window_ticks, std::memory_order_relaxed);
       stats.fan_out_ms.store(window_fan_out / window_ticks, std::memory_order_relaxed);
+      stats.us_per_character_frame.store(window_character_frames > 0
+                                             ? 1000.0 * window_fan_out / static_cast<double>(window_character_frames)
+                                             : 0.0,
+                                         std::memory_order_relaxed);
+      report_costs();
       window_world = window_fan_out = 0.0;
+      window_character_frames = 0;
       window_ticks = 0;
       log.report_suppressed();  // once a second
+      report_late();
     }
     stats.streams.store(static_cast<uint32_t>(streams.size()), std::memory_order_relaxed);
     stats.encodes.store(publisher.encodes(), std::memory_order_relaxed);
@@ -344,11 +430,11 @@ Result<int> GuffServer::start() {
     health->SetServingStatus("guff.v1.Guff", true);  // and the service by its full name
   }
   m.log.write(LogCategory::kServer, spdlog::level::info,
-              "serving {}:{} (tick {} Hz, max {} fps, {} streams, {} threads, {} types, {} characters, tls "
-              "{}, auth {})",
+              "serving {}:{} (tick {} Hz, max {} fps, {} streams, {} threads, {} types, {} characters of at most {}, "
+              "world share {} of the tick, tls {}, auth {})",
               o.listen.substr(0, o.listen.rfind(':')), port, o.tick_rate, o.max_fps, o.max_streams, m.pool.size(),
-              m.world.types().size(), m.world.num_characters(), creds && !o.tls_cert.empty() ? "on" : "off",
-              m.auth.required() ? "on" : "off");
+              m.world.types().size(), m.world.num_characters(), o.max_characters, o.tick_budget_share,
+              creds && !o.tls_cert.empty() ? "on" : "off", m.auth.required() ? "on" : "off");
 
   if (!m.auth.required())
     m.log.write(LogCategory::kServer, spdlog::level::warn,
@@ -373,6 +459,7 @@ Result<int> GuffServer::start() {
     m.schedule_snapshot();
   }
   m.next_tick = std::chrono::steady_clock::now();
+  m.late_report.start(m.world.tick_count());
   m.schedule_tick();
   m.io_thread = std::thread([&m] {
     auto guard = asio::make_work_guard(m.io);

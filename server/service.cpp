@@ -1,6 +1,10 @@
 #include "service.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <boost/asio/post.hpp>
+#include <chrono>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -42,6 +46,35 @@ std::optional<world::EntityId> controlled_entity(const guff::v1::CommandRequest&
   }
 }
 
+// Admission by measured cost (ServerOptions::tick_budget_share, guff/world/tick_cost.h): refuses
+// a spawn of `type` when the world's estimated update time with one more of it would pass the
+// share of the tick budget. Before any tick measured a character, everything is admitted (the
+// first ticks measure; max_characters still bounds the world).
+grpc::Status admit_by_cost(const world::World& world, const world::CharacterType& type, const ServerOptions& o,
+                           const ServerStats& stats) {
+  if (o.tick_budget_share <= 0.0) return grpc::Status::OK;
+  const world::TickCostEstimator& cost = world.cost_estimate();
+  size_t index = 0;
+  while (index < world.types().size() && world.types()[index].get() != &type) ++index;
+  const double each_ns = cost.estimate_ns(index);
+  if (each_ns <= 0.0) return grpc::Status::OK;
+  double now_ns = 0.0;
+  for (size_t t = 0; t < world.types().size(); ++t)
+    now_ns += static_cast<double>(world.num_characters(t)) * cost.estimate_ns(t);
+  const double tick_ms = 1000.0 / o.tick_rate, allowed_ms = o.tick_budget_share * tick_ms;
+  const double after_ms = (now_ns + each_ns) * 1e-6;
+  if (after_ms <= allowed_ms) return grpc::Status::OK;
+  return grpc::Status(
+      grpc::StatusCode::RESOURCE_EXHAUSTED,
+      fmt::format("admission: one more '{}' would take the world to about {:.3f} ms per tick, over its share {:g} "
+                  "of the {:.2f} ms tick ({:.3f} ms); measured {:.2f} us per '{}' per tick{}; {} characters now "
+                  "need about {:.3f} ms (world time over the last second {:.3f} ms); despawn some, or raise "
+                  "--tick-budget-share or lower --tick-rate",
+                  type.name(), after_ms, o.tick_budget_share, tick_ms, allowed_ms, each_ns * 1e-3, type.name(),
+                  cost.measured(index) ? "" : " (its type not measured yet: the costliest measured type's)",
+                  world.num_characters(), now_ns * 1e-6, stats.world_ms.load(std::memory_order_relaxed)));
+}
+
 // The index of `method` in guff.v1.Guff, the order the generated code marks its methods by.
 int method_index(const char* method) {
   const auto* service = guff::v1::GetServerInfoRequest::descriptor()->file()->FindServiceByName("Guff");
@@ -61,7 +94,7 @@ Service::Service(ServiceParts parts) : p_(parts) {
   parse_strictly("Command", &Service::Command);
   parse_strictly("GetSnapshot", &Service::GetSnapshot);
   MarkMethodRawCallback(method_index("Stream"),
-                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, guff::v1::Frame>(
+                        new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, grpc::ByteBuffer>(
                             [this](grpc::CallbackServerContext* ctx) { return stream(ctx); }));
 }
 
@@ -138,6 +171,16 @@ grpc::ServerUnaryReactor* Service::GetServerInfo(grpc::CallbackServerContext* ct
     st->set_fan_out_ms(s.fan_out_ms.load(std::memory_order_relaxed));
     st->set_late_ticks(s.late.load(std::memory_order_relaxed));
     st->set_encodes(s.encodes.load(std::memory_order_relaxed));
+    st->set_character_cost_us(s.character_cost_us.load(std::memory_order_relaxed));
+    st->set_predicted_world_ms(s.predicted_world_ms.load(std::memory_order_relaxed));
+    st->set_world_budget_ms(o.tick_budget_share * 1000.0 / o.tick_rate);
+    st->set_max_characters(static_cast<uint32_t>(o.max_characters));
+    st->set_character_frames(s.character_frames.load(std::memory_order_relaxed));
+    st->set_fan_out_us_per_character_frame(s.us_per_character_frame.load(std::memory_order_relaxed));
+    st->set_fair_share_skips(s.skips.load(std::memory_order_relaxed));
+    std::lock_guard lock(s.costs_mu);
+    for (const auto& c : s.costliest) *st->add_costliest_streams() = c;
+    for (const auto& f : s.formats) *st->add_formats() = f;
   }
   reactor->Finish(auth);
   return reactor;
@@ -197,6 +240,7 @@ grpc::ServerUnaryReactor* Service::Spawn(grpc::CallbackServerContext* ctx, const
     if (world.num_characters() >= static_cast<size_t>(max_characters))
       return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                           "the world holds its maximum of " + std::to_string(max_characters) + " characters");
+    if (grpc::Status s = admit_by_cost(world, *type, p_.options, p_.stats); !s.ok()) return s;
     world::SpawnParams params;
     params.position = to_vec(req->position());
     params.heading = req->heading();
@@ -287,8 +331,25 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
 
 grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
                                                const guff::v1::GetSnapshotRequest* req, guff::v1::Snapshot* reply) {
-  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller&) -> grpc::Status {
+  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller& caller) -> grpc::Status {
     const world::World& world = p_.world;
+    // The binary costs the tick thread a copy of the whole world: a token bucket per client.
+    if (req->include_binary()) {
+      const auto now = std::chrono::steady_clock::now();
+      SnapshotBucket& b = snapshot_buckets_[caller.label()];
+      if (b.last.time_since_epoch().count() == 0) b = {limits::kBinarySnapshotBurst, now};
+      b.tokens = std::min(limits::kBinarySnapshotBurst, b.tokens + std::chrono::duration<double>(now - b.last).count() *
+                                                                       limits::kBinarySnapshotsPerSecond);
+      b.last = now;
+      if (b.tokens < 1.0)
+        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                            "GetSnapshot with include_binary: at most " +
+                                std::to_string(static_cast<int>(limits::kBinarySnapshotsPerSecond)) +
+                                " per second per client (a burst of " +
+                                std::to_string(static_cast<int>(limits::kBinarySnapshotBurst)) +
+                                "); retry later, or call without include_binary");
+      b.tokens -= 1.0;
+    }
     reply->set_tick(world.tick_count());
     reply->set_time(world.time());
     world.character_ids(ids_);
@@ -313,13 +374,24 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
     p_.shots.fill(*reply);
     if (req->include_binary()) {
       const std::vector<uint8_t> bytes = world.save_snapshot_bytes();
+      // The reply must fit the transport's message with the summaries; gRPC's own refusal would
+      // say only "Sent message larger than max".
+      const size_t reply_bytes = reply->ByteSizeLong() + bytes.size() + 16;
+      if (reply_bytes > static_cast<size_t>(limits::kMaxMessageBytes)) {
+        reply->Clear();
+        return grpc::Status(
+            grpc::StatusCode::RESOURCE_EXHAUSTED,
+            "the snapshot with its binary would be " + std::to_string(reply_bytes) +
+                " bytes, over the reply limit of " + std::to_string(limits::kMaxMessageBytes) +
+                " bytes: call GetSnapshot without include_binary, or have guffd write it (--snapshot-out)");
+      }
       reply->set_binary(std::string(bytes.begin(), bytes.end()));
     }
     return grpc::Status::OK;
   });
 }
 
-grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* Service::stream(grpc::CallbackServerContext* ctx) {
+grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Service::stream(grpc::CallbackServerContext* ctx) {
   Caller caller;
   grpc::Status auth = p_.auth.check(ctx, "Stream", &caller);
   if (!auth.ok()) return refused_stream(auth);  // logged by the authenticator

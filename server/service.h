@@ -7,8 +7,11 @@
 
 #include <atomic>
 #include <boost/asio/io_context.hpp>
+#include <chrono>
 #include <cstdint>
+#include <mutex>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include "auth.h"
@@ -25,9 +28,14 @@ namespace guff::server {
 // The load figures GetServerInfo reports: written by the io thread once per tick (or per
 // one-second window), read by any thread.
 struct ServerStats {
-  std::atomic<double> world_ms{0.0}, fan_out_ms{0.0};
-  std::atomic<uint64_t> tick{0}, late{0}, encodes{0};
+  std::atomic<double> world_ms{0.0}, fan_out_ms{0.0}, us_per_character_frame{0.0};
+  std::atomic<double> character_cost_us{0.0}, predicted_world_ms{0.0};  // admission (world/tick_cost.h)
+  std::atomic<uint64_t> tick{0}, late{0}, encodes{0}, character_frames{0}, skips{0};
   std::atomic<uint32_t> characters{0}, streams{0};
+  // Once a second (the io thread): the costliest streams and the per-format encode times.
+  mutable std::mutex costs_mu;
+  std::vector<guff::v1::StreamCost> costliest;  // under costs_mu
+  std::vector<guff::v1::FormatCost> formats;    // under costs_mu
 };
 
 // What the service works on; all owned by the server and outliving the service.
@@ -68,7 +76,7 @@ class Service final : public guff::v1::Guff::CallbackService {
 
  private:
   // Stream, with its reports read as bytes (stream_registry.h parses them).
-  grpc::ServerBidiReactor<grpc::ByteBuffer, guff::v1::Frame>* stream(grpc::CallbackServerContext* ctx);
+  grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* stream(grpc::CallbackServerContext* ctx);
   // Serves `method` through ParsingUnaryHandler (strict_parsing.h), calling `fn`.
   template <class Request, class Reply>
   void parse_strictly(const char* method,
@@ -86,6 +94,11 @@ class Service final : public guff::v1::Guff::CallbackService {
 
   ServiceParts p_;
   std::vector<world::CharacterId> ids_;  // io thread (GetSnapshot)
+  struct SnapshotBucket {
+    double tokens = 0.0;
+    std::chrono::steady_clock::time_point last{};
+  };
+  std::unordered_map<std::string, SnapshotBucket> snapshot_buckets_;  // io thread: by caller label
 };
 
 }  // namespace guff::server
