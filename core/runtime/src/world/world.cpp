@@ -20,8 +20,13 @@ namespace detail {
 void finish_pose(const CharacterType& type, CharacterState& c, std::span<Transform> local, std::span<Transform> model,
                  std::span<const Transform> frozen, std::span<Transform> scratch) {
   const auto seqs = type.sequences();
+  // The pose goes through sample_local_pose, as a client replicating the state samples it
+  // (anim_state.h); the World's frozen side is its frozen-pose block.
+  AnimState state;
+  state.core = anim_core(c.anim);
+  if (state.core.frozen) state.frozen_pose = frozen;
   // The World sized every span from the type: a job that refuses is a World bug, not bad input.
-  const bool posed = c.anim.evaluate(seqs, frozen, scratch, local);
+  const bool posed = sample_local_pose(seqs, state, local, scratch);
   GUFF_ASSERT(posed);
   const bool modelled = LocalToModelJob{&type.skeleton(), local, model}.run();
   GUFF_ASSERT(modelled);
@@ -51,6 +56,8 @@ void update_character(const World::Impl& w, Pool& pool, size_t i, Scratch& s) {
   CharacterState& c = pool.chars[i];
   const std::span<Transform> local = pool.block(i, 0), model = pool.block(i, 1), frozen = pool.block(i, 2);
   const double frames = w.in.dt * type.fps_ref();
+  // What `local` (the last pose) was sampled from, should a transition below freeze it.
+  const AnimCore before = c.anim.blend.active ? anim_core(c.anim) : AnimCore{};
 
   const playback::AnimatorStep step = c.anim.advance(seqs, frames);
   c.clock += frames;
@@ -81,6 +88,7 @@ void update_character(const World::Impl& w, Pool& pool, size_t i, Scratch& s) {
       params.blend_frames = def.params().default_blend;
     }
     if (c.anim.begin(seqs, to, params, w.in.policy, local, frozen, d.at, d.transition)) {
+      if (c.anim.blend.frozen) detail::record_freeze(pool.freeze[i], before);  // it interrupted a blend
       behaviour::enter(def, c.fsm, d, w.in.tick);
       ++s.transitions;
     }
@@ -169,6 +177,7 @@ Result<CharacterId> World::spawn(std::string_view type_name, const SpawnParams& 
   c.anim.play(type.sequences(), def.states()[size_t(state)].sequences[0]);
   pool.chars.push_back(c);
   pool.poses.resize(pool.chars.size() * 3 * pool.joints);
+  pool.freeze.resize(pool.chars.size());
   for (int b = 0; b < 3; ++b) {
     const auto bind = type.skeleton().bind_local();
     std::copy(bind.begin(), bind.end(), pool.block(i, b).begin());
@@ -186,12 +195,14 @@ bool World::despawn(CharacterId id) {
     // Swap-remove: the last character takes the hole (its state and its pose block).
     pool.chars[i] = pool.chars[last];
     std::memmove(pool.block(i, 0).data(), pool.block(last, 0).data(), 3 * pool.joints * sizeof(Transform));
+    if (last < pool.freeze.size()) pool.freeze[i] = pool.freeze[last];
     SlotTable::Slot* moved = impl_->slots.find(pool.chars[i].id);
     GUFF_ASSERT(moved != nullptr && size_t(moved->index) == last);
     moved->index = static_cast<int32_t>(i);
   }
   pool.chars.pop_back();
   pool.poses.resize(pool.chars.size() * 3 * pool.joints);  // keeps its capacity: no allocation
+  pool.freeze.resize(std::min(pool.freeze.size(), pool.chars.size()));
   impl_->slots.release(id);
   return true;
 }
@@ -254,6 +265,7 @@ TickStats World::tick(double dt) {
   w.in.entities = entities_;
   w.in.policy = options_.policy;
   for (Scratch& s : w.scratch) s.transitions = 0;
+  for (Pool& p : w.pools) p.freeze.resize(p.chars.size());  // a no-op but after a snapshot load
   int tasks = 0;
   for (const Pool& p : w.pools) tasks += static_cast<int>((p.chars.size() + kChunk - 1) / kChunk);
   TickTask task{&w};
@@ -273,19 +285,21 @@ bool World::sample_observed(CharacterId id, double fps, ObserveScratch& scratch,
   const CharacterState& c = pool.chars[size_t(l->index)];
   const CharacterType& type = *pool.type;
   if (local_out.size() < pool.joints || (!model_out.empty() && model_out.size() < pool.joints)) return false;
-  const playback::ObserverClock observer(fps, type.fps_ref());
-  const int64_t m = observer.frame_index(c.clock);
-  const double q = std::min(observer.reference_clock(m), c.clock);
-  const double back = c.clock - q;
-  if (back < 1e-6) {
+  const detail::Observation seen = detail::observe(c.clock, fps, type.fps_ref());
+  if (seen.back < 1e-6) {
     const auto local = pool.block(size_t(l->index), 0);
     std::copy(local.begin(), local.end(), local_out.begin());
   } else {
+    // The clocks `back` frames earlier, through sample_local_pose like the tick's own pose.
     if (scratch.pose.size() < pool.joints) scratch.pose.resize(pool.joints);
-    c.anim.evaluate(type.sequences(), pool.block(size_t(l->index), 2), scratch.pose, local_out, back);
+    AnimState state;
+    state.core = anim_core(c.anim);
+    state.back = seen.back;
+    if (state.core.frozen) state.frozen_pose = pool.block(size_t(l->index), 2);
+    sample_local_pose(type.sequences(), state, local_out, scratch.pose);
   }
   if (!model_out.empty()) LocalToModelJob{&type.skeleton(), local_out, model_out}.run();
-  if (info != nullptr) *info = ObservedInfo{q, m, observer.factor()};
+  if (info != nullptr) *info = seen.info;
   return true;
 }
 

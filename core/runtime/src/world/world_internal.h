@@ -3,6 +3,7 @@
 // (entities and the command queue) and world_snapshot.cpp (save / load). Owned by the World's
 // owner thread, except what tick() hands to its tasks (docs/processing.md "Per-character layout").
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -12,6 +13,8 @@
 
 #include "guff/base/assert.h"
 #include "guff/base/thread_pool.h"
+#include "guff/playback/timing.h"
+#include "guff/world/anim_state.h"
 #include "guff/world/world.h"
 #include "world/slot_table.h"
 
@@ -36,6 +39,19 @@ inline Quat heading_rotation(float heading) {
 
 inline Transform world_of(const CharacterState& c) { return Transform{c.position, heading_rotation(c.heading)}; }
 
+// What an observer at `fps` sees of a clock (World::sample_observed, World::anim_state): its
+// quantised clock and how far before the clock that is (back < 1e-6 counts as the clock itself).
+struct Observation {
+  ObservedInfo info;
+  double back = 0.0;
+};
+inline Observation observe(double clock, double fps, double fps_ref) {
+  const playback::ObserverClock observer(fps, fps_ref);
+  const int64_t m = observer.frame_index(clock);
+  const double q = std::min(observer.reference_clock(m), clock);
+  return {ObservedInfo{q, m, observer.factor()}, clock - q};
+}
+
 struct Command {
   enum class Kind : uint8_t { kMove, kFire, kDamage, kEvent, kForce, kTeleport };
   Kind kind = Kind::kMove;
@@ -49,12 +65,24 @@ static_assert(std::is_trivially_copyable_v<Command>);
 static_assert(std::is_trivially_copyable_v<Entity>);
 static_assert(std::is_trivially_copyable_v<ShotResult>);
 
+// What a character's frozen pose was sampled from (anim_state.h): the states of the ticks before
+// its interruptions, newest first; depth 0 when not known (restored from a snapshot, or a longer
+// chain than kMaxFreezeDepth): the replicated state then carries the pose. Kept beside
+// CharacterState (not in it: snapshots do not hold it); read only while the blend is frozen.
+struct FreezeRecord {
+  int32_t depth = 0;
+  AnimCore levels[kMaxFreezeDepth];
+};
+// An interruption froze the pose sampled from `before` (the animator before this tick's advance).
+void record_freeze(FreezeRecord& r, const AnimCore& before);
+
 // The characters of one type, in update order, and their pose arena.
 struct Pool {
   std::shared_ptr<const CharacterType> type;
   size_t joints = 0;
   std::vector<CharacterState> chars;
-  std::vector<Transform> poses;  // per character: local, model, frozen (3 * joints)
+  std::vector<Transform> poses;      // per character: local, model, frozen (3 * joints)
+  std::vector<FreezeRecord> freeze;  // per character (tick() sizes it after a snapshot load)
 
   std::span<Transform> block(size_t i, int which) {
     GUFF_ASSERT(which >= 0 && which < 3 && (3 * i + size_t(which) + 1) * joints <= poses.size());

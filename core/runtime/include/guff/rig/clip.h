@@ -29,6 +29,14 @@ class Clip {
   // Builds the clip; `skeleton` must match the anim (joint count, names in order, parents).
   static Result<std::shared_ptr<const Clip>> build(const md5::AnimFile& anim, const Skeleton& skeleton,
                                                    std::string name = {}, std::string_view file_name = {});
+  // A clip from what another clip shows (clip_keys.cpp): every keyframe(f) (frame-major,
+  // num_frames x skeleton joints), joint_flags() and frame_bounds(f); the copy samples bit for bit
+  // like the original. How a client rebuilds a type's clips (guff/wire/anim_clips_codec.h). Fails
+  // when the sizes do not fit the skeleton, flags exceed 63, the frame rate is not > 0 or a key
+  // is not finite.
+  static Result<std::shared_ptr<const Clip>> from_keys(std::string name, const Skeleton& skeleton, int frame_rate,
+                                                       std::span<const Transform> keys, std::span<const uint8_t> flags,
+                                                       std::span<const Aabb> bounds);
 
   const std::string& name() const { return name_; }
   int num_joints() const { return num_joints_; }

@@ -41,6 +41,7 @@
 
 namespace guff::world {
 
+struct AnimState;  // guff/world/anim_state.h
 
 // Character ids: generational slots (they survive snapshots). 0 is "none".
 //
@@ -271,6 +272,13 @@ class World {
   // model pose. `out` must hold the mesh's vertex count. False when the id is unknown, the type
   // has no mesh or `out` is too small. Allocates only while `scratch` grows.
   bool skin(CharacterId id, double fps, std::span<Vec3> out, SkinScratch& scratch) const;
+
+  // The character's replicated animation state (guff/world/anim_state.h) as an observer at `fps`
+  // sees it (its `back` as sample_observed takes it; fps <= 0: the tick's own pose, back 0):
+  // sample_local_pose of it is exactly sample_observed's local pose. A frozen side is the chain of
+  // states the World recorded, or a view of the frozen pose (valid until the next non-const call)
+  // when it has none. False when the id is unknown. Allocation-free.
+  bool anim_state(CharacterId id, double fps, AnimState& out) const;
 
   // ---- readers on other threads ----------------------------------------------------------------
   // Copies the state after the last tick into `out` (reuses its capacity).
