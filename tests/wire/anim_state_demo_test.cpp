@@ -183,7 +183,8 @@ TEST(AnimStateReplication, DemoMinuteSamplesTheServersPoseExactly) {
   ASSERT_TRUE(client_type.ok()) << client_type.error().to_string();
   std::vector<Link> links = standard_links();
   uint64_t checked = 0;
-  replicate(demo.w, *type, **client_type, links, [&] { return demo.step(); }, demo.ids, checked);
+  replicate(
+      demo.w, *type, **client_type, links, [&] { return demo.step(); }, demo.ids, checked);
   // The minute went through everything the soldier does.
   for (const auto& st : type->fsm().states()) EXPECT_TRUE(demo.states.count(st.name)) << st.name;
   for (const auto& t : test::DemoMinute::configured())

@@ -165,6 +165,7 @@ void put_clip(std::string& out, const Clip& clip) {
 
 Result<std::shared_ptr<const Clip>> read_clip(Reader& r, const Skeleton& skeleton) {
   const size_t nj = size_t(skeleton.num_joints());
+  const size_t clip_at = r.at;
   const std::string name = r.string("clip name");
   const uint32_t frame_rate = r.u32("frame rate");
   const uint32_t nf = r.u32("frame count");
@@ -175,6 +176,7 @@ Result<std::shared_ptr<const Clip>> read_clip(Reader& r, const Skeleton& skeleto
   for (uint8_t& f : flags)
     if ((f = r.u8("joint flags")) > 63) return r.error_at(r.at - 1, "joint flags 0..63");
   size_t per_frame = 0;
+  const size_t masks_at = r.at;
   for (uint8_t& m : masks) {
     if ((m = r.u8("sent mask")) > 15) return r.error_at(r.at - 1, "a sent mask 0..15");
     for (int c = 0; c < 7; ++c) per_frame += sent(m, c);
@@ -208,8 +210,9 @@ Result<std::shared_ptr<const Clip>> read_clip(Reader& r, const Skeleton& skeleto
     }
   for (size_t j = 0; j < nj; ++j)
     if (varies[j] != masks[j])
-      return Error{kWhat, 0, 0,
-                   "clip \"" + name + "\": joint " + std::to_string(j) + " sends values that do not change"};
+      return r.error_at(masks_at + j, "clip \"" + name + "\": joint " + std::to_string(j) +
+                                          "'s sent mask names values that do not change (canonical payloads send only "
+                                          "what changes)");
   std::vector<Aabb> bounds(nf);
   for (Aabb& b : bounds) {
     float v[6];
@@ -220,7 +223,7 @@ Result<std::shared_ptr<const Clip>> read_clip(Reader& r, const Skeleton& skeleto
   }
   if (!r.ok()) return r.failed();
   auto clip = Clip::from_keys(name, skeleton, static_cast<int>(frame_rate), keys, flags, bounds);
-  if (!clip) return Error{kWhat, 0, 0, "clip \"" + name + "\": " + clip.error().message};
+  if (!clip) return r.error_at(clip_at, "clip \"" + name + "\": " + clip.error().message);
   return clip;
 }
 
