@@ -6,7 +6,9 @@
 
 #include "guff/playback/timing.h"
 #include "guff/rig/mesh.h"
+#include "guff/wire/anim_state_codec.h"
 #include "guff/wire/pose_codec.h"
+#include "guff/world/anim_state.h"
 
 namespace guff::server {
 namespace {
@@ -225,6 +227,15 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
       if (!world.skin(v.id, job.own_pose ? 0.0 : job.fps, scratch.vertices, scratch.skin)) break;
       if (format == guff::v1::POSE_VERTICES_F32) net::encode_vertices_f32(scratch.vertices, *pose);
       else net::encode_vertices_q16(scratch.vertices, *pose);
+      break;
+    }
+    case guff::v1::POSE_STATE: {
+      // The animation state as this observer sees it (its `back` on the stream's grid): the
+      // client's sample_local_pose of it is this stream's POSE_LOCAL_F32 pose bit for bit.
+      // Absolute records: without acknowledgements there is no baseline the client is known to hold.
+      world::AnimState state;
+      if (world.anim_state(v.id, job.own_pose ? 0.0 : job.fps, state))
+        net::encode_anim_state(v.type->sequences(), state, *pose);
       break;
     }
     default: break;

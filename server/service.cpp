@@ -164,7 +164,7 @@ grpc::ServerUnaryReactor* Service::GetTypeAssets(grpc::CallbackServerContext* ct
     return reactor;
   }
   status = check_type_name(req->type());
-  const guff::v1::TypeAssets* assets = status.ok() ? p_.types.assets(req->type()) : nullptr;
+  const guff::v1::TypeAssets* assets = status.ok() ? p_.types.assets(req->type(), req->clips()) : nullptr;
   if (status.ok() && assets == nullptr)
     status = grpc::Status(grpc::StatusCode::NOT_FOUND,
                           "no character type '" + req->type() + "'" + did_you_mean(req->type(), p_.types.names()));

@@ -7,6 +7,7 @@
 #include "guff/rig/linear_skin.h"
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
+#include "guff/wire/anim_clips_codec.h"
 #include "guff/wire/content_hash.h"
 
 namespace guff::server {
@@ -104,6 +105,15 @@ guff::v1::TypeAssets build_type_assets(const world::CharacterType& type) {
       (skin->truncated_vertices > 0
            ? "; " + std::to_string(skin->truncated_vertices) + " vertices had more than 4 weights"
            : std::string()));
+  out.set_content_hash(wire::type_assets_hash(out));
+  return out;
+}
+
+guff::v1::TypeAssets with_type_clips(const guff::v1::TypeAssets& assets, const world::CharacterType& type) {
+  guff::v1::TypeAssets out = assets;
+  auto clips = net::encode_type_clips(type);
+  if (!clips.ok()) return out;
+  out.set_clips(std::move(*clips));
   out.set_content_hash(wire::type_assets_hash(out));
   return out;
 }

@@ -19,4 +19,10 @@ namespace guff::server {
 // every distinct clip of the type's sequences (the costly part: 22-35 ms measured for the soldier).
 guff::v1::TypeAssets build_type_assets(const world::CharacterType& type);
 
+// `assets` with the type's clips payload (guff/wire/anim_clips_codec.h; GetTypeAssets with clips)
+// and the content hash of that reply. When the payload cannot reproduce the type's clips exactly
+// (encode_type_clips refuses) the reply carries no clips: a client asking for them gets none
+// rather than clips that would sample differently.
+guff::v1::TypeAssets with_type_clips(const guff::v1::TypeAssets& assets, const world::CharacterType& type);
+
 }  // namespace guff::server

@@ -30,6 +30,7 @@ void TypeCatalogue::describe(const world::World& world) {
   index_.clear();
   bind_local_.clear();
   assets_.clear();
+  with_clips_.clear();
   assets_ms_.clear();
   for (const auto& type : world.types()) {
     const uint32_t index = static_cast<uint32_t>(reply_.types_size());
@@ -54,12 +55,13 @@ void TypeCatalogue::describe(const world::World& world) {
     const auto t0 = std::chrono::steady_clock::now();
     assets_.push_back(build_type_assets(*type));
     assets_ms_.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    with_clips_.push_back(with_type_clips(assets_.back(), *type));
   }
 }
 
-const guff::v1::TypeAssets* TypeCatalogue::assets(std::string_view name) const {
-  for (const guff::v1::TypeAssets& a : assets_)
-    if (a.type() == name) return &a;
+const guff::v1::TypeAssets* TypeCatalogue::assets(std::string_view name, bool clips) const {
+  for (size_t i = 0; i < assets_.size(); ++i)
+    if (assets_[i].type() == name) return clips ? &with_clips_[i] : &assets_[i];
   return nullptr;
 }
 

@@ -33,8 +33,9 @@ class TypeCatalogue {
   uint32_t index_of(const world::CharacterType* type) const { return index_.at(type); }
   // The bind pose of the type at `index` (the quantized joint codec's reference).
   std::span<const Transform> bind_local(uint32_t index) const { return bind_local_[index]; }
-  // GetTypeAssets's reply for the type called `name`, or null.
-  const guff::v1::TypeAssets* assets(std::string_view name) const;
+  // GetTypeAssets's reply for the type called `name`, or null; with `clips`, the reply that also
+  // carries the type's clips payload (and its own content hash).
+  const guff::v1::TypeAssets* assets(std::string_view name, bool clips = false) const;
   // The type names, in ListTypes order (for did-you-mean hints).
   std::vector<std::string_view> names() const;
   // Per type (ListTypes order): the serialized size of its assets and how long building them took.
@@ -45,7 +46,8 @@ class TypeCatalogue {
   guff::v1::ListTypesReply reply_;
   std::unordered_map<const world::CharacterType*, uint32_t> index_;
   std::vector<std::vector<Transform>> bind_local_;
-  std::vector<guff::v1::TypeAssets> assets_;  // ListTypes order
+  std::vector<guff::v1::TypeAssets> assets_;      // ListTypes order
+  std::vector<guff::v1::TypeAssets> with_clips_;  // the same with the clips payload (ListTypes order)
   std::vector<double> assets_ms_;
 };
 

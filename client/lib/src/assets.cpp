@@ -42,9 +42,11 @@ const char* status_name(grpc::StatusCode code) {
   }
 }
 
-Result<guff::v1::TypeAssets> call(const Connection& connection, std::string_view type, const uint64_t* if_hash) {
+Result<guff::v1::TypeAssets> call(const Connection& connection, std::string_view type, const uint64_t* if_hash,
+                                  bool clips) {
   guff::v1::GetTypeAssetsRequest req;
   req.set_type(std::string(type));
+  req.set_clips(clips);
   if (if_hash != nullptr) req.set_if_hash(*if_hash);
   guff::v1::TypeAssets reply;
   const auto ctx = connection.context();
@@ -68,6 +70,7 @@ Result<TypeAssets> decode_type_assets(const guff::v1::TypeAssets& reply) {
   out.num_vertices = static_cast<int>(reply.num_vertices());
   out.max_conversion_error = reply.max_conversion_error();
   out.error_measured_over = reply.error_measured_over();
+  out.clips = reply.clips();  // checked (layout, hash) by whoever decodes it: LocalSampler::add_type
   if (reply.num_joints() > 65536u || reply.num_vertices() > (1u << 30))
     return fail(reply, "implausible counts: " + std::to_string(reply.num_joints()) + " joints, " +
                            std::to_string(reply.num_vertices()) + " vertices");
@@ -150,15 +153,15 @@ Result<TypeAssets> decode_type_assets(const guff::v1::TypeAssets& reply) {
   return out;
 }
 
-Result<TypeAssets> fetch_type_assets(const Connection& connection, std::string_view type) {
-  auto reply = call(connection, type, nullptr);
+Result<TypeAssets> fetch_type_assets(const Connection& connection, std::string_view type, bool clips) {
+  auto reply = call(connection, type, nullptr, clips);
   if (!reply.ok()) return reply.error();
   return decode_type_assets(*reply);
 }
 
-Result<bool> refresh_type_assets(const Connection& connection, std::string_view type, TypeAssets& cache) {
+Result<bool> refresh_type_assets(const Connection& connection, std::string_view type, TypeAssets& cache, bool clips) {
   const bool cached = cache.type == type;
-  auto reply = call(connection, type, cached ? &cache.content_hash : nullptr);
+  auto reply = call(connection, type, cached ? &cache.content_hash : nullptr, clips);
   if (!reply.ok()) return reply.error();
   if (reply->unchanged()) {
     if (!cached || reply->content_hash() != cache.content_hash)

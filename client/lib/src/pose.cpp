@@ -152,6 +152,8 @@ DecodeStatus PoseDecoder::decode(const TypeInfo& type, const guff::v1::Character
     vertices_ok_ = s == DecodeStatus::kOk;
     return s;
   }
+  // POSE_STATE: the pose is sampled on the client (LocalSampler), not decoded.
+  if (c.format() == guff::v1::POSE_STATE) return DecodeStatus::kNoJoints;
   // POSE_NONE: nothing to decode, but a non-empty payload is not what the format says.
   return c.pose().empty() ? DecodeStatus::kOk : DecodeStatus::kMalformed;
 }

@@ -54,6 +54,8 @@ uint64_t type_assets_hash(const guff::v1::TypeAssets& a) {
     for (const std::string* b : {&s.positions(), &s.normals(), &s.uvs(), &s.triangles(), &s.joints(), &s.weights()})
       h.str(*b);
   }
+  // Row 8 only in a reply that carries clips: a reply without them hashes as it always did.
+  if (!a.clips().empty()) h.str(a.clips());
   return h.value();
 }
 

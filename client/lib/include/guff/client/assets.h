@@ -50,6 +50,9 @@ struct TypeAssets {
   std::vector<AssetSection> sections;
   float max_conversion_error = 0.0f;  // model units, over what error_measured_over says
   std::string error_measured_over;
+  // The clips payload when asked for (fetch with clips): what LocalSampler::add_type takes
+  // (guff/client/sample_locally.h); empty otherwise.
+  std::string clips;
 };
 
 // FNV-1a 64 of a reply's canonical bytes (docs/wire-format.md "Content hash"): what the server
@@ -62,13 +65,17 @@ using guff::wire::type_assets_hash;
 Result<TypeAssets> decode_type_assets(const guff::v1::TypeAssets& reply);
 
 // GetTypeAssets(type) with the connection's deadline and token, decoded. A gRPC error fails with
-// its status code's name and message (NOT_FOUND for an unknown type, with a did-you-mean).
-Result<TypeAssets> fetch_type_assets(const Connection& connection, std::string_view type);
+// its status code's name and message (NOT_FOUND for an unknown type, with a did-you-mean). With
+// `clips` the reply also carries the type's clips payload (TypeAssets::clips; its content hash
+// then covers them).
+Result<TypeAssets> fetch_type_assets(const Connection& connection, std::string_view type, bool clips = false);
 
 // Keeps `cache` current for `type`: when cache.type is `type` the request carries
 // if_hash = cache.content_hash and an unchanged reply leaves the cache as it is (false);
-// otherwise the fetched assets replace it (true).
-Result<bool> refresh_type_assets(const Connection& connection, std::string_view type, TypeAssets& cache);
+// otherwise the fetched assets replace it (true). `clips` as for fetch_type_assets (a cache
+// fetched without clips does not match the hash of a reply with them, and is replaced).
+Result<bool> refresh_type_assets(const Connection& connection, std::string_view type, TypeAssets& cache,
+                                 bool clips = false);
 
 // Linear-blend skinning of every vertex: out[first_vertex + i] = sum_k w_k * M_j * inverse_bind[j]
 // * positions[i] over the vertex's four (joint j, weight w_k), M_j = model_joints[j] (model space,

@@ -83,7 +83,8 @@ class PoseDecoder {
   // Decodes one character of a frame: a joint format fills local() and model() (POSE_MODEL_F32's
   // model() is the payload's bits, its local() converted; the other joint formats the other way
   // round), a vertex format vertices(), POSE_NONE nothing (kOk, has_joints() and has_vertices()
-  // false). On an error every span is empty.
+  // false). POSE_STATE carries no pose to decode (kNoJoints): sample it with a LocalSampler
+  // (guff/client/sample_locally.h). On an error every span is empty.
   DecodeStatus decode(const TypeTable& types, const guff::v1::CharacterFrame& c);
   DecodeStatus decode(const TypeInfo& type, const guff::v1::CharacterFrame& c);
 

@@ -9,7 +9,8 @@
 
 namespace guff::wire {
 
-// FNV-1a 64 of every field but content_hash and unchanged, in the order the specification gives.
+// FNV-1a 64 of every field but content_hash and unchanged, in the order the specification gives
+// (clips, row 8, only when the reply carries them).
 uint64_t type_assets_hash(const guff::v1::TypeAssets& reply);
 
 }  // namespace guff::wire
