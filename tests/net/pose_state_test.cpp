@@ -46,8 +46,8 @@ TEST(PoseState, GetTypeAssetsDeliversTheClipsUnderTheirOwnContentHash) {
   ASSERT_TRUE(get_assets(server, true, &with).ok());
   EXPECT_TRUE(plain.clips().empty());  // a client that does not ask gets the reply it always got
   ASSERT_FALSE(with.clips().empty());
-  std::printf("[ state    ] soldier: assets %zu bytes, with clips %zu bytes (clips payload %zu)\n", plain.ByteSizeLong(),
-              with.ByteSizeLong(), with.clips().size());
+  std::printf("[ state    ] soldier: assets %zu bytes, with clips %zu bytes (clips payload %zu)\n",
+              plain.ByteSizeLong(), with.ByteSizeLong(), with.clips().size());
   // The hash covers the clips (row 8): a reply with clips is a different reply.
   EXPECT_EQ(with.content_hash(), wire::type_assets_hash(with));
   EXPECT_NE(with.content_hash(), plain.content_hash());
