@@ -175,8 +175,9 @@ struct PublisherLimits {
   static PublisherLimits defaults();
 };
 
-// Encode CPU per pose format (index: guff.v1.PoseFormat), over the Publisher's life.
-inline constexpr int kPoseFormats = 6;
+// Encode CPU per pose format (index: guff.v1.PoseFormat, every value up to POSE_STATE), over the
+// Publisher's life.
+inline constexpr int kPoseFormats = guff::v1::PoseFormat_MAX + 1;
 struct FormatTimes {
   uint64_t encode_ns[kPoseFormats] = {};
   uint64_t encodings[kPoseFormats] = {};
