@@ -48,7 +48,9 @@ int run_to_file(const std::string& bin, std::vector<std::string> args, const std
 TEST(Examples, JointAtRenderTimePrintsInterpolatedJointPositions) {
   Guffd server({"--demo"});
   ASSERT_GT(server.port(), 0);
-  const std::string out = testing::TempDir() + "/joint_at_render_time.out";
+  // The process id in the name: another checkout's suite on the same machine runs this test too,
+  // and a shared /tmp file truncated under this one's reader reads back as NULs (seen once).
+  const std::string out = testing::TempDir() + "/joint_at_render_time." + std::to_string(getpid()) + ".out";
   constexpr int kFrames = 120;
   const int code = run_to_file(bin_path("joint_at_render_time"),
                                {"--server", "127.0.0.1:" + std::to_string(server.port()), "--frames",
@@ -57,6 +59,7 @@ TEST(Examples, JointAtRenderTimePrintsInterpolatedJointPositions) {
   ASSERT_EQ(code, 0);
   std::ifstream in(out);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::remove(out.c_str());
 
   // The characters' positions now: the joint must lie on one of them (the head of a 72-unit
   // soldier is within 100 units of its model origin; the demo's soldiers walk slowly).
