@@ -27,15 +27,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
-  client::SubscribeOptions so;
-  so.fps = fps;
-  so.format = format;
-  if (!ids.empty()) so.interest = client::Interest::only(ids);
-  so.reconnect = false;
-  return so;
-}
-
 // "\"event_latency_ms\": {...}, ": every command's latency and each kind's; `text` also prints
 // a line for people on stderr.
 std::string event_latency_json(EventProbe::Result& r, bool text) {

@@ -155,15 +155,6 @@ struct WatchFlags {
   std::string note;  // a line under the live view's header (tools/demo.sh: the viewer's URL)
 };
 
-client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
-  client::SubscribeOptions so;
-  so.fps = fps;
-  so.format = format;
-  if (!ids.empty()) so.interest = client::Interest::only(ids);
-  so.reconnect = false;
-  return so;
-}
-
 // The frames are printed on the subscription's thread as they arrive (a slow terminal slows the
 // reading, and the server's drops show it, as for any reader). --reconnect: a stream that ends
 // for a retryable reason is reopened with backoff (guff/client/subscription.h); the types are

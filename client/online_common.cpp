@@ -154,4 +154,14 @@ std::string frame_json_line(const guff::v1::Frame& f, const guff::v1::ListTypesR
   return line;
 }
 
+
+client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
+  client::SubscribeOptions so;
+  so.fps = fps;
+  so.format = format;
+  if (!ids.empty()) so.interest = client::Interest::only(ids);
+  so.reconnect = false;
+  return so;
+}
+
 }  // namespace guff::cli

@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "guff/client/connection.h"
+#include "guff/client/subscription.h"
 #include "guff/v1/guff.grpc.pb.h"
 
 namespace guff::cli {
@@ -50,5 +51,9 @@ int64_t unix_ns_now();
 std::string frame_json_line(const guff::v1::Frame& f, const guff::v1::ListTypesReply& types, double latency_ms);
 // The p-quantile (0..1) of v by nth_element (reorders v); 0 when empty.
 double percentile(std::vector<double>& v, double p);
+
+// A stream at `fps` in `format` of `ids` (every character when empty), without reconnecting:
+// what watch and load subscribe with.
+client::SubscribeOptions stream_options(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids);
 
 }  // namespace guff::cli
