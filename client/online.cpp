@@ -15,6 +15,7 @@
 
 #include "commands.h"
 #include "guff/base/json.h"
+#include "guff/client/snapshot.h"
 #include "guff/client/subscription.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "online_common.h"
@@ -108,11 +109,46 @@ int event(const EventFlags& o) {
 struct SnapshotFlags {
   ServerFlags server;
   bool json = false;
+  std::string output;         // -o: download the binary snapshot there
+  long long chunk_bytes = 0;  // 0: the server's default
 };
+
+// guff snapshot -o FILE: the world's binary snapshot through DownloadSnapshot, written crash-safe.
+int download(const client::Connection& c, const SnapshotFlags& o) {
+  client::DownloadOptions d;
+  d.chunk_bytes = static_cast<uint32_t>(o.chunk_bytes);
+  d.timeout = std::max(600.0, o.server.timeout);
+  Progress progress("snapshot", "KiB", progress_wanted(stderr_is_tty(), o.json));
+  d.progress = [&progress](uint64_t received, uint64_t total) {
+    progress.update(static_cast<double>(received) / 1024.0,
+                    total == 0 ? -1.0 : static_cast<double>(received) / static_cast<double>(total));
+  };
+  auto got = client::download_snapshot_to(c, o.output, d);
+  progress.finish();
+  if (!got.ok()) {
+    std::fprintf(stderr, "guff snapshot: %s\n", got.error().to_string().c_str());
+    return 1;
+  }
+  char crc[16];
+  std::snprintf(crc, sizeof crc, "%08x", got->crc32c);
+  if (o.json) {
+    std::string out = "{\"path\": ";
+    append_json_string(out, o.output);
+    out += ", \"bytes\": " + std::to_string(got->bytes.size()) + ", \"chunks\": " + std::to_string(got->chunks) +
+           ", \"crc32c\": \"" + crc + "\", \"tick\": " + std::to_string(got->tick) + "}\n";
+    std::fputs(out.c_str(), stdout);
+  } else {
+    std::printf("snapshot of tick %llu: %zu bytes in %d chunk%s, CRC-32C %s, written to %s\n",
+                static_cast<unsigned long long>(got->tick), got->bytes.size(), got->chunks, got->chunks == 1 ? "" : "s",
+                crc, o.output.c_str());
+  }
+  return 0;
+}
 
 int snapshot(const SnapshotFlags& o) {
   auto c = connect(o.server);
   if (!c) return 1;
+  if (!o.output.empty()) return download(*c, o);
   guff::v1::Snapshot snap;
   const grpc::Status s = c->stub().GetSnapshot(c->context().get(), {}, &snap);
   if (!s.ok()) return fail_status("snapshot", s);
@@ -274,7 +310,17 @@ void add_online(CLI::App& app, Command& chosen) {
   }
   {
     auto o = std::make_shared<SnapshotFlags>();
-    CLI::App* cmd = add_command(app, "snapshot", "every character's state, sequence, frame, life, position", kOnline);
+    CLI::App* cmd =
+        add_command(app, "snapshot",
+                    "every character's state, sequence, frame, life, position; -o: the world's binary snapshot",
+                    kOnline);
+    add_output(*cmd, o->output,
+               "download the world's binary snapshot (any size, in chunks) to FILE, written crash-safe; guffd "
+               "--snapshot-in loads it",
+               "FILE", false);
+    add_integer(*cmd, "chunk-bytes", o->chunk_bytes,
+                {.lo = 0, .hi = 2 << 20, .needs = "0 (the server's 1 MiB) or 4096..2097152"},
+                "bytes per chunk of the download (default 0: the server's 1 MiB)");
     add_json(*cmd, o->json);
     add_server_flags(*cmd, o->server);
     cmd->callback([&chosen, o] { chosen = [o] { return snapshot(*o); }; });

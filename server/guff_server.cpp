@@ -87,6 +87,9 @@ Result<bool> check_options(const ServerOptions& o) {
   if (!std::isfinite(o.snapshot_every) || !limits::kSnapshotEvery.contains(o.snapshot_every))
     return Error{"", 0, 0, "--snapshot-every must be in " + range_text(limits::kSnapshotEvery)};
   if (o.snapshot_every > 0.0 && o.snapshot_out.empty()) return Error{"", 0, 0, "--snapshot-every needs --snapshot-out"};
+  if (!std::isfinite(o.snapshot_download_seconds) ||
+      !limits::kSnapshotDownloadSeconds.contains(o.snapshot_download_seconds))
+    return Error{"", 0, 0, "--snapshot-download-seconds must be in " + range_text(limits::kSnapshotDownloadSeconds)};
   auto level = parse_log_level(o.log_level);
   if (!level.ok()) return Error{"", 0, 0, "--log-level " + level.error().message};
   return true;

@@ -43,10 +43,13 @@ struct ServerOptions {
   // One token per line (read_token_file, guffd_config.h): read at start() in place of `tokens`
   // and again on SIGHUP (a file that no longer reads keeps the tokens in use; see auth.h).
   std::string token_file;
-  std::string tls_cert, tls_key;        // PEM files; both or neither
-  std::string snapshot_out;             // written at shutdown when not empty
-  double snapshot_every = 0.0;          // > 0: snapshot_out also every this many seconds (snapshot_writer.h)
-  std::string snapshot_in;              // loaded at start when not empty
+  std::string tls_cert, tls_key;  // PEM files; both or neither
+  std::string snapshot_out;       // written at shutdown when not empty
+  double snapshot_every = 0.0;    // > 0: snapshot_out also every this many seconds (snapshot_writer.h)
+  std::string snapshot_in;        // loaded at start when not empty
+  // A binary snapshot call (GetSnapshot with include_binary, DownloadSnapshot) running longer is
+  // cancelled (snapshot_download.h), so a client that stops reading frees its slot.
+  double snapshot_download_seconds = 120.0;
   std::vector<std::string> type_files;  // character configurations (JSON) to load besides the soldier
   std::string log_level = "info";       // trace|debug|info|warn|error|off (stderr; log.h)
   // The browser viewer (http_server.h): "HOST:PORT" (port 0 picks one), "off", or "" for the

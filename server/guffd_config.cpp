@@ -69,6 +69,8 @@ const std::vector<Setting>& settings() {
       text_setting("snapshot_in", "snapshot-in", Kind::kPath, &C::snapshot_in),
       text_setting("snapshot_out", "snapshot-out", Kind::kPath, &C::snapshot_out),
       number_setting("snapshot_every", "snapshot-every", limits::kSnapshotEvery, &C::snapshot_every),
+      number_setting("snapshot_download_seconds", "snapshot-download-seconds", limits::kSnapshotDownloadSeconds,
+                     &C::snapshot_download_seconds),
       paths_setting("types", "types", &C::types),
       text_setting("http", "http", Kind::kHttp, &C::http),
   };
@@ -307,6 +309,7 @@ ServerOptions to_server_options(const GuffdConfig& config, std::vector<std::stri
   o.snapshot_in = config.snapshot_in;
   o.snapshot_out = config.snapshot_out;
   o.snapshot_every = config.snapshot_every;
+  o.snapshot_download_seconds = config.snapshot_download_seconds;
   o.type_files = config.types;
   o.http = config.http;
   return o;

@@ -10,7 +10,7 @@
 //     "max_streams": 256, "max_characters": 20000, "tick_budget_share": 0.75, "threads": 1,
 //     "log_level": "info", "demo": false, "demo_soldiers": 12,
 //     "token_file": "tokens.txt", "tls_cert": null, "tls_key": null,
-//     "snapshot_in": null, "snapshot_out": null, "snapshot_every": 0,
+//     "snapshot_in": null, "snapshot_out": null, "snapshot_every": 0, "snapshot_download_seconds": 120,
 //     "types": ["trooper/trooper.character.json"], "http": "127.0.0.1:7778" }
 //
 // "http" (flag: --http HOST:PORT) serves the browser viewer there (docs/viewer.md); "off" turns it off; null or
@@ -50,8 +50,9 @@ struct GuffdConfig {
   std::string tls_cert, tls_key;
   std::string snapshot_in, snapshot_out;
   double snapshot_every = ServerOptions{}.snapshot_every;  // seconds; 0: only at shutdown
-  std::vector<std::string> types;                          // character configuration files
-  std::string http;  // the viewer: "HOST:PORT", "off", or "" (default: on with demo, ServerOptions::http)
+  double snapshot_download_seconds = ServerOptions{}.snapshot_download_seconds;
+  std::vector<std::string> types;  // character configuration files
+  std::string http;                // the viewer: "HOST:PORT", "off", or "" (default: on with demo, ServerOptions::http)
 
   bool operator==(const GuffdConfig&) const = default;
 };

@@ -33,6 +33,9 @@ const std::vector<GuffdFlag>& guffd_flags() {
       {"snapshot-out", K::kText, "FILE", "write a world snapshot at shutdown (replaced atomically)"},
       {"snapshot-every", K::kNumber, "SECONDS",
        "also write --snapshot-out every SECONDS while serving, off the tick thread (default 0: only at shutdown)"},
+      {"snapshot-download-seconds", K::kNumber, "SECONDS",
+       "cancel a client's binary snapshot (GetSnapshot with include_binary, DownloadSnapshot) still running after "
+       "SECONDS (default 120)"},
       {"types", K::kList, "A.json,...",
        "character configurations (as `guff tune plan` writes them) to serve besides the built-in soldier"},
       {"http", K::kText, "HOST:PORT",

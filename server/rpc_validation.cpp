@@ -60,6 +60,15 @@ grpc::Status check_type_name(const std::string& type) {
   return grpc::Status::OK;
 }
 
+grpc::Status check_chunk_bytes(uint32_t chunk_bytes) {
+  if (chunk_bytes == 0 ||
+      (chunk_bytes >= limits::kMinSnapshotChunkBytes && chunk_bytes <= limits::kMaxSnapshotChunkBytes))
+    return grpc::Status::OK;
+  return invalid("chunk_bytes must be 0 (the default, " + std::to_string(limits::kDefaultSnapshotChunkBytes) +
+                 ") or in [" + std::to_string(limits::kMinSnapshotChunkBytes) + ", " +
+                 std::to_string(limits::kMaxSnapshotChunkBytes) + "], got " + std::to_string(chunk_bytes));
+}
+
 grpc::Status check_spawn(const guff::v1::SpawnRequest& req) {
   if (grpc::Status s = check_type_name(req.type()); !s.ok()) return s;
   if (req.state().size() > limits::kMaxNameLength)

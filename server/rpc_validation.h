@@ -27,6 +27,8 @@ void set_vec(guff::v1::Vec3* out, const Vec3& v);
 grpc::Status check_type_name(const std::string& type);
 // A Spawn's own values: type and state names, position, heading.
 grpc::Status check_spawn(const guff::v1::SpawnRequest& req);
+// DownloadSnapshotRequest.chunk_bytes: 0 (the default) or kMinSnapshotChunkBytes..kMaxSnapshotChunkBytes.
+grpc::Status check_chunk_bytes(uint32_t chunk_bytes);
 // A Command's own values (names, hits, positions, rays); the command must be set.
 grpc::Status check_command(const guff::v1::CommandRequest& req);
 

@@ -40,6 +40,14 @@ inline constexpr size_t kFanOutBytesPerTick = 8u * 1024u * 1024u;
 // token bucket of this burst refilled at this rate; beyond it RESOURCE_EXHAUSTED.
 inline constexpr double kBinarySnapshotBurst = 2.0;
 inline constexpr double kBinarySnapshotsPerSecond = 1.0;
+// Binary snapshots being encoded or sent at once, GetSnapshot's and DownloadSnapshot's together,
+// and at most one per client (snapshot_download.h): each holds a copy of the world and its
+// encoding (about 6.7 KB per sample soldier). Beyond: RESOURCE_EXHAUSTED.
+inline constexpr size_t kMaxSnapshotDownloads = 2;
+// DownloadSnapshotRequest.chunk_bytes: 0 means the default; otherwise within the range.
+inline constexpr uint32_t kDefaultSnapshotChunkBytes = 1u << 20;
+inline constexpr uint32_t kMinSnapshotChunkBytes = 4096;
+inline constexpr uint32_t kMaxSnapshotChunkBytes = 2u << 20;
 
 // ---- options (ServerOptions; guffd's --flags and config keys) -------------------------------
 // Inclusive [min, max]. guffd_config reports the flag/key; GuffServer::start the flag name.
@@ -54,6 +62,9 @@ inline constexpr Range kMaxStreams{1.0, 100000.0};     // max_streams, --max-str
 inline constexpr Range kThreads{1.0, 64.0};            // world_threads, --threads
 inline constexpr Range kDemoSoldiers{0.0, 10000.0};    // demo_soldiers, --demo-soldiers
 inline constexpr Range kSnapshotEvery{0.0, 86400.0};   // snapshot_every, --snapshot-every (s; 0: off)
+// snapshot_download_seconds, --snapshot-download-seconds: a binary snapshot call (GetSnapshot with
+// include_binary, DownloadSnapshot) still running after this is cancelled, freeing its slot.
+inline constexpr Range kSnapshotDownloadSeconds{1.0, 3600.0};
 // max_characters, --max-characters: live characters (Spawn beyond: RESOURCE_EXHAUSTED); at most
 // what a World can hold (world::kMaxCharacters, 2^20 - 1).
 inline constexpr Range kMaxCharacters{1.0, 1048575.0};

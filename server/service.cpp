@@ -85,7 +85,8 @@ int method_index(const char* method) {
 
 }  // namespace
 
-Service::Service(ServiceParts parts) : p_(parts) {
+Service::Service(ServiceParts parts)
+    : p_(parts), snapshot_encoder_(limits::kMaxSnapshotDownloads, parts.options.snapshot_download_seconds, parts.log) {
   parse_strictly("GetServerInfo", &Service::GetServerInfo);
   parse_strictly("ListTypes", &Service::ListTypes);
   parse_strictly("GetTypeAssets", &Service::GetTypeAssets);
@@ -93,6 +94,14 @@ Service::Service(ServiceParts parts) : p_(parts) {
   parse_strictly("Despawn", &Service::Despawn);
   parse_strictly("Command", &Service::Command);
   parse_strictly("GetSnapshot", &Service::GetSnapshot);
+  MarkMethodCallback(method_index("DownloadSnapshot"),
+                     new ParsingServerStreamingHandler<guff::v1::DownloadSnapshotRequest, guff::v1::SnapshotChunk>(
+                         [this](grpc::CallbackServerContext* ctx, const guff::v1::DownloadSnapshotRequest* req) {
+                           return download(ctx, req);
+                         },
+                         [this](grpc::CallbackServerContext* ctx, const grpc::Status& status) {
+                           return refuse_download(ctx, status);
+                         }));
   MarkMethodRawCallback(method_index("Stream"),
                         new grpc::internal::CallbackBidiHandler<grpc::ByteBuffer, grpc::ByteBuffer>(
                             [this](grpc::CallbackServerContext* ctx) { return stream(ctx); }));
@@ -131,19 +140,25 @@ void Service::finish(grpc::ServerUnaryReactor* reactor, std::string_view method,
   reactor->Finish(status);
 }
 
+bool Service::admit(grpc::CallbackServerContext* ctx, std::string_view method, grpc::ServerUnaryReactor* reactor,
+                    Caller* caller) {
+  grpc::Status auth = p_.auth.check(ctx, method, caller);
+  if (!auth.ok()) {  // logged by the authenticator
+    reactor->Finish(auth);
+    return false;
+  }
+  if (p_.stopping.load()) {
+    finish(reactor, method, ctx->peer(), grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
+    return false;
+  }
+  return true;
+}
+
 template <typename Fn>
 grpc::ServerUnaryReactor* Service::on_io(grpc::CallbackServerContext* ctx, std::string_view method, Fn fn) {
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   Caller caller;
-  grpc::Status auth = p_.auth.check(ctx, method, &caller);
-  if (!auth.ok()) {  // logged by the authenticator
-    reactor->Finish(auth);
-    return reactor;
-  }
-  if (p_.stopping.load()) {
-    finish(reactor, method, ctx->peer(), grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down"));
-    return reactor;
-  }
+  if (!admit(ctx, method, reactor, &caller)) return reactor;
   asio::post(p_.io, [this, reactor, method, peer = ctx->peer(), caller = std::move(caller),
                      fn = std::move(fn)]() mutable { finish(reactor, method, peer, fn(caller)); });
   return reactor;
@@ -329,66 +344,99 @@ grpc::Status Service::command(const Caller& caller, const guff::v1::CommandReque
   return invalid("command is empty");  // check_command said so already
 }
 
+void Service::fill_snapshot(guff::v1::Snapshot& reply) {
+  const world::World& world = p_.world;
+  reply.set_tick(world.tick_count());
+  reply.set_time(world.time());
+  world.character_ids(ids_);
+  for (world::CharacterId id : ids_) {
+    const world::CharacterView v = world.view(id);
+    guff::v1::CharacterSummary* c = reply.add_characters();
+    c->set_id(id);
+    c->set_type(v.type->name());
+    c->set_state(std::string(v.state));
+    c->set_sequence(std::string(v.sequence));
+    c->set_frame(v.frame);
+    c->set_life(v.life);
+    set_vec(c->mutable_position(), v.world.translation);
+    c->set_clock(v.clock);
+  }
+  for (const world::Entity& e : world.entities()) {
+    guff::v1::EntitySummary* s = reply.add_entities();
+    s->set_id(e.id);
+    s->set_player(e.kind == world::EntityKind::kPlayer);
+    set_vec(s->mutable_position(), e.position);
+  }
+  p_.shots.fill(reply);
+}
+
 grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
                                                const guff::v1::GetSnapshotRequest* req, guff::v1::Snapshot* reply) {
-  return on_io(ctx, "GetSnapshot", [this, req, reply](const Caller& caller) -> grpc::Status {
-    const world::World& world = p_.world;
-    // The binary costs the tick thread a copy of the whole world: a token bucket per client.
-    if (req->include_binary()) {
-      const auto now = std::chrono::steady_clock::now();
-      SnapshotBucket& b = snapshot_buckets_[caller.label()];
-      if (b.last.time_since_epoch().count() == 0) b = {limits::kBinarySnapshotBurst, now};
-      b.tokens = std::min(limits::kBinarySnapshotBurst, b.tokens + std::chrono::duration<double>(now - b.last).count() *
-                                                                       limits::kBinarySnapshotsPerSecond);
-      b.last = now;
-      if (b.tokens < 1.0)
-        return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
-                            "GetSnapshot with include_binary: at most " +
-                                std::to_string(static_cast<int>(limits::kBinarySnapshotsPerSecond)) +
-                                " per second per client (a burst of " +
-                                std::to_string(static_cast<int>(limits::kBinarySnapshotBurst)) +
-                                "); retry later, or call without include_binary");
-      b.tokens -= 1.0;
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Caller caller;
+  if (!admit(ctx, "GetSnapshot", reactor, &caller)) return reactor;
+  asio::post(p_.io, [this, ctx, reactor, req, reply, peer = ctx->peer(), client = caller.label()] {
+    if (!req->include_binary()) {
+      fill_snapshot(*reply);
+      return finish(reactor, "GetSnapshot", peer, grpc::Status::OK);
     }
-    reply->set_tick(world.tick_count());
-    reply->set_time(world.time());
-    world.character_ids(ids_);
-    for (world::CharacterId id : ids_) {
-      const world::CharacterView v = world.view(id);
-      guff::v1::CharacterSummary* c = reply->add_characters();
-      c->set_id(id);
-      c->set_type(v.type->name());
-      c->set_state(std::string(v.state));
-      c->set_sequence(std::string(v.sequence));
-      c->set_frame(v.frame);
-      c->set_life(v.life);
-      set_vec(c->mutable_position(), v.world.translation);
-      c->set_clock(v.clock);
-    }
-    for (const world::Entity& e : world.entities()) {
-      guff::v1::EntitySummary* s = reply->add_entities();
-      s->set_id(e.id);
-      s->set_player(e.kind == world::EntityKind::kPlayer);
-      set_vec(s->mutable_position(), e.position);
-    }
-    p_.shots.fill(*reply);
-    if (req->include_binary()) {
-      const std::vector<uint8_t> bytes = world.save_snapshot_bytes();
-      // The reply must fit the transport's message with the summaries; gRPC's own refusal would
-      // say only "Sent message larger than max".
-      const size_t reply_bytes = reply->ByteSizeLong() + bytes.size() + 16;
-      if (reply_bytes > static_cast<size_t>(limits::kMaxMessageBytes)) {
-        reply->Clear();
-        return grpc::Status(
-            grpc::StatusCode::RESOURCE_EXHAUSTED,
-            "the snapshot with its binary would be " + std::to_string(reply_bytes) +
-                " bytes, over the reply limit of " + std::to_string(limits::kMaxMessageBytes) +
-                " bytes: call GetSnapshot without include_binary, or have guffd write it (--snapshot-out)");
+    // The binary: a rate-limited slot, the world copied here, encoded on the encoder's thread
+    // (snapshot_download.h), the call finished from there.
+    if (grpc::Status s = snapshot_rate_.take(client, std::chrono::steady_clock::now()); !s.ok())
+      return finish(reactor, "GetSnapshot", peer, s);
+    size_t slot = 0;
+    // Cancelled only while the slot is held, which ends before the call is finished.
+    if (grpc::Status s = snapshot_encoder_.take(
+            p_.world, client, [ctx] { ctx->TryCancel(); }, &slot);
+        !s.ok())
+      return finish(reactor, "GetSnapshot", peer, s);
+    fill_snapshot(*reply);
+    snapshot_encoder_.encode(slot, [this, reactor, reply, peer, slot](const SnapshotEncoder::Encoded* e) {
+      grpc::Status status = grpc::Status::OK;
+      if (e == nullptr) {
+        status = grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down");
+      } else {
+        // The reply must fit the transport's message with the summaries; gRPC's own refusal
+        // would say only "Sent message larger than max".
+        const size_t reply_bytes = reply->ByteSizeLong() + e->bytes.size() + 16;
+        if (reply_bytes > static_cast<size_t>(limits::kMaxMessageBytes))
+          status = grpc::Status(
+              grpc::StatusCode::RESOURCE_EXHAUSTED,
+              fmt::format("the snapshot with its binary would be {} bytes, over the reply limit of {} bytes: "
+                          "download the binary in chunks with DownloadSnapshot (guff snapshot -o FILE), or "
+                          "call GetSnapshot without include_binary",
+                          reply_bytes, limits::kMaxMessageBytes));
+        else reply->set_binary(reinterpret_cast<const char*>(e->bytes.data()), e->bytes.size());
       }
-      reply->set_binary(std::string(bytes.begin(), bytes.end()));
-    }
-    return grpc::Status::OK;
+      if (!status.ok()) reply->Clear();
+      snapshot_encoder_.release(slot);
+      finish(reactor, "GetSnapshot", peer, status);
+    });
   });
+  return reactor;
+}
+
+grpc::ServerWriteReactor<guff::v1::SnapshotChunk>* Service::download(grpc::CallbackServerContext* ctx,
+                                                                     const guff::v1::DownloadSnapshotRequest* req) {
+  Caller caller;
+  if (grpc::Status auth = p_.auth.check(ctx, "DownloadSnapshot", &caller); !auth.ok())
+    return new RefusedWriteReactor<guff::v1::SnapshotChunk>(auth);  // logged by the authenticator
+  grpc::Status status = check_chunk_bytes(req->chunk_bytes());
+  if (status.ok() && p_.stopping.load()) status = grpc::Status(grpc::StatusCode::UNAVAILABLE, "guffd is shutting down");
+  if (!status.ok()) return refuse_download(ctx, status);
+  const uint32_t chunk = req->chunk_bytes() == 0 ? limits::kDefaultSnapshotChunkBytes : req->chunk_bytes();
+  return start_download(ctx, DownloadParts{p_.io, p_.stopping, p_.world, snapshot_rate_, snapshot_encoder_, p_.log},
+                        caller.label(), chunk);
+}
+
+grpc::ServerWriteReactor<guff::v1::SnapshotChunk>* Service::refuse_download(grpc::CallbackServerContext* ctx,
+                                                                            const grpc::Status& status) {
+  Caller caller;
+  if (grpc::Status auth = p_.auth.check(ctx, "DownloadSnapshot", &caller); !auth.ok())
+    return new RefusedWriteReactor<guff::v1::SnapshotChunk>(auth);
+  p_.log.write(LogCategory::kRejected, spdlog::level::warn, "rejected DownloadSnapshot from {}: {} \"{}\"",
+               printable(ctx->peer()), code_name(status.error_code()), printable(status.error_message()));
+  return new RefusedWriteReactor<guff::v1::SnapshotChunk>(status);
 }
 
 grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer>* Service::stream(grpc::CallbackServerContext* ctx) {

@@ -20,6 +20,7 @@
 #include "guff_server.h"
 #include "log.h"
 #include "shot_history.h"
+#include "snapshot_download.h"
 #include "stream_registry.h"
 #include "type_catalogue.h"
 
@@ -73,6 +74,9 @@ class Service final : public guff::v1::Guff::CallbackService {
                                     guff::v1::CommandReply* reply) override;
   grpc::ServerUnaryReactor* GetSnapshot(grpc::CallbackServerContext* ctx, const guff::v1::GetSnapshotRequest* req,
                                         guff::v1::Snapshot* reply) override;
+  // The binary snapshot in chunks (snapshot_download.h), served through the strict parser.
+  grpc::ServerWriteReactor<guff::v1::SnapshotChunk>* download(grpc::CallbackServerContext* ctx,
+                                                              const guff::v1::DownloadSnapshotRequest* req);
 
  private:
   // Stream, with its reports read as bytes (stream_registry.h parses them).
@@ -84,6 +88,14 @@ class Service final : public guff::v1::Guff::CallbackService {
   // A request that did not parse: UNAUTHENTICATED without a valid token, else `status`, logged.
   grpc::ServerUnaryReactor* refuse(grpc::CallbackServerContext* ctx, std::string_view method,
                                    const grpc::Status& status);
+  grpc::ServerWriteReactor<guff::v1::SnapshotChunk>* refuse_download(grpc::CallbackServerContext* ctx,
+                                                                     const grpc::Status& status);
+  // Authenticates and checks the server is not stopping; false when it finished `reactor` (the
+  // refusal logged).
+  bool admit(grpc::CallbackServerContext* ctx, std::string_view method, grpc::ServerUnaryReactor* reactor,
+             Caller* caller);
+  // io thread: GetSnapshot's summaries of the world.
+  void fill_snapshot(guff::v1::Snapshot& reply);
   // Authenticates, then runs fn(caller) on the io thread and finishes the call with its status.
   template <typename Fn>
   grpc::ServerUnaryReactor* on_io(grpc::CallbackServerContext* ctx, std::string_view method, Fn fn);
@@ -94,11 +106,8 @@ class Service final : public guff::v1::Guff::CallbackService {
 
   ServiceParts p_;
   std::vector<world::CharacterId> ids_;  // io thread (GetSnapshot)
-  struct SnapshotBucket {
-    double tokens = 0.0;
-    std::chrono::steady_clock::time_point last{};
-  };
-  std::unordered_map<std::string, SnapshotBucket> snapshot_buckets_;  // io thread: by caller label
+  SnapshotRateLimit snapshot_rate_;      // io thread
+  SnapshotEncoder snapshot_encoder_;     // last: its thread ends first
 };
 
 }  // namespace guff::server

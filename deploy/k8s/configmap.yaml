@@ -26,6 +26,7 @@ data:
       "snapshot_in": null,
       "snapshot_out": null,
       "snapshot_every": 0,
+      "snapshot_download_seconds": 120,
       "types": [],
       "http": null
     }

@@ -29,19 +29,6 @@ std::string length_problem(const char* field, const std::string& bytes, size_t s
 
 bool finite(const Vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
-const char* status_name(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    default: return "error";
-  }
-}
-
 Result<guff::v1::TypeAssets> call(const Connection& connection, std::string_view type, const uint64_t* if_hash,
                                   bool clips) {
   guff::v1::GetTypeAssetsRequest req;
@@ -51,10 +38,7 @@ Result<guff::v1::TypeAssets> call(const Connection& connection, std::string_view
   guff::v1::TypeAssets reply;
   const auto ctx = connection.context();
   const grpc::Status s = connection.stub().GetTypeAssets(ctx.get(), req, &reply);
-  if (!s.ok())
-    return Error{"", 0, 0,
-                 "GetTypeAssets \"" + std::string(type) + "\": " + status_name(s.error_code()) + " (" +
-                     std::to_string(static_cast<int>(s.error_code())) + "): " + s.error_message()};
+  if (!s.ok()) return Error{"", 0, 0, "GetTypeAssets \"" + std::string(type) + "\": " + status_text(s)};
   return reply;
 }
 

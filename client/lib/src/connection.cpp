@@ -6,6 +6,17 @@
 
 namespace guff::client {
 
+std::string status_text(const grpc::Status& status) {
+  static constexpr const char* kNames[] = {
+      "OK",        "CANCELLED",      "UNKNOWN",           "INVALID_ARGUMENT",   "DEADLINE_EXCEEDED",
+      "NOT_FOUND", "ALREADY_EXISTS", "PERMISSION_DENIED", "RESOURCE_EXHAUSTED", "FAILED_PRECONDITION",
+      "ABORTED",   "OUT_OF_RANGE",   "UNIMPLEMENTED",     "INTERNAL",           "UNAVAILABLE",
+      "DATA_LOSS", "UNAUTHENTICATED"};
+  const int code = static_cast<int>(status.error_code());
+  const std::string name = code >= 0 && code < static_cast<int>(std::size(kNames)) ? kNames[code] : "status";
+  return name + " (" + std::to_string(code) + "): " + status.error_message();
+}
+
 Result<std::string> read_tls_roots(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in.is_open()) return Error{path, 0, 0, "cannot read the file"};

@@ -282,6 +282,9 @@ void World::encode_snapshot(const SnapshotCopy& c, std::vector<uint8_t>& out) {
   out = encode(v, std::move(out));
 }
 
+uint64_t World::snapshot_tick(const SnapshotCopy& c) { return c.tick; }
+double World::snapshot_time(const SnapshotCopy& c) { return c.time; }
+
 Result<bool> World::load_snapshot_bytes(std::span<const uint8_t> bytes) {
   snapshot::Reader r(bytes);
   const auto bad = [&r](const std::string& what) {

@@ -29,6 +29,9 @@ struct ConnectOptions {
 // certificate.
 Result<std::string> read_tls_roots(const std::string& path);
 
+// "RESOURCE_EXHAUSTED (8): the server's message", for errors the SDK returns.
+std::string status_text(const grpc::Status& status);
+
 class Connection {
  public:
   // Checks the options (fails on a bad timeout) and opens a channel; connecting is lazy, as

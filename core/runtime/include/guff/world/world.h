@@ -317,6 +317,9 @@ class World {
   struct SnapshotCopy;
   void copy_snapshot(std::shared_ptr<SnapshotCopy>& copy) const;
   static void encode_snapshot(const SnapshotCopy& copy, std::vector<uint8_t>& out);
+  // The tick and world time a copy was taken at.
+  static uint64_t snapshot_tick(const SnapshotCopy& copy);
+  static double snapshot_time(const SnapshotCopy& copy);
 
   // ---- threads -----------------------------------------------------------------------------------
   // Threads tick() runs on: the pool's size, or 1 without a pool.
