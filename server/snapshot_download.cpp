@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <optional>
 #include <boost/asio/post.hpp>
+#include <optional>
 #include <utility>
 
 #include "guff/base/assert.h"
@@ -17,8 +17,8 @@ namespace guff::server {
 grpc::Status SnapshotRateLimit::take(const std::string& client, std::chrono::steady_clock::time_point now) {
   Bucket& b = buckets_[client];
   if (b.last.time_since_epoch().count() == 0) b = {limits::kBinarySnapshotBurst, now};
-  b.tokens = std::min(limits::kBinarySnapshotBurst,
-                      b.tokens + std::chrono::duration<double>(now - b.last).count() * limits::kBinarySnapshotsPerSecond);
+  b.tokens = std::min(limits::kBinarySnapshotBurst, b.tokens + std::chrono::duration<double>(now - b.last).count() *
+                                                                   limits::kBinarySnapshotsPerSecond);
   b.last = now;
   if (b.tokens < 1.0)
     return grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
@@ -178,7 +178,9 @@ class Download final : public grpc::ServerWriteReactor<guff::v1::SnapshotChunk> 
     grpc::CallbackServerContext* ctx = ctx_;
     // The watchdog may cancel only while the slot is held, and the slot is released in OnDone,
     // before this reactor goes: ctx is alive whenever cancel runs.
-    if (grpc::Status s = p_.encoder.take(p_.world, client_, [ctx] { ctx->TryCancel(); }, &slot); !s.ok())
+    if (grpc::Status s = p_.encoder.take(
+            p_.world, client_, [ctx] { ctx->TryCancel(); }, &slot);
+        !s.ok())
       return finish(s);
     slot_ = slot;
     p_.encoder.encode(slot, [this](const SnapshotEncoder::Encoded* e) { encoded(e); });
@@ -224,7 +226,7 @@ class Download final : public grpc::ServerWriteReactor<guff::v1::SnapshotChunk> 
   const std::string client_;
   const uint32_t chunk_bytes_;
   const std::string peer_;
-  std::optional<size_t> slot_;   // set on the io thread before encode(); read in OnDone
+  std::optional<size_t> slot_;  // set on the io thread before encode(); read in OnDone
   std::span<const uint8_t> bytes_;
   size_t offset_ = 0;
   guff::v1::SnapshotChunk chunk_;

@@ -30,14 +30,15 @@ Result<DownloadedSnapshot> download_snapshot(const Connection& connection, const
       out.time = chunk.time();
       out.crc32c = chunk.crc32c();
       if (chunk.offset() != 0) problem = "the first chunk starts at " + std::to_string(chunk.offset()) + ", not 0";
-      else if (total > (uint64_t{1} << 40)) problem = "the header's total of " + std::to_string(total) + " bytes is absurd";
+      else if (total > (uint64_t{1} << 40))
+        problem = "the header's total of " + std::to_string(total) + " bytes is absurd";
       else out.bytes.reserve(total);
     } else if (chunk.total_bytes() != 0 || chunk.crc32c() != 0) {
       problem = "chunk " + std::to_string(out.chunks) + " repeats the header";
     }
     if (problem.empty() && chunk.offset() != out.bytes.size())
-      problem = "chunk " + std::to_string(out.chunks) + " starts at " + std::to_string(chunk.offset()) +
-                ", expected " + std::to_string(out.bytes.size());
+      problem = "chunk " + std::to_string(out.chunks) + " starts at " + std::to_string(chunk.offset()) + ", expected " +
+                std::to_string(out.bytes.size());
     if (problem.empty() && options.chunk_bytes != 0 && chunk.data().size() > options.chunk_bytes)
       problem = "chunk " + std::to_string(out.chunks) + " holds " + std::to_string(chunk.data().size()) +
                 " bytes, more than the " + std::to_string(options.chunk_bytes) + " asked for";

@@ -28,8 +28,8 @@ struct DownloadOptions {
 
 struct DownloadedSnapshot {
   std::vector<uint8_t> bytes;
-  uint64_t tick = 0;   // the world tick it was taken after
-  double time = 0.0;   // world time then, seconds
+  uint64_t tick = 0;    // the world tick it was taken after
+  double time = 0.0;    // world time then, seconds
   uint32_t crc32c = 0;  // of `bytes`, as the server sent it and as checked
   int chunks = 0;
 };
