@@ -388,8 +388,10 @@ grpc::ServerUnaryReactor* Service::GetSnapshot(grpc::CallbackServerContext* ctx,
     // Cancelled only while the slot is held, which ends before the call is finished.
     if (grpc::Status s = snapshot_encoder_.take(
             p_.world, client, [ctx] { ctx->TryCancel(); }, &slot);
-        !s.ok())
+        !s.ok()) {
+      snapshot_rate_.refund(client);
       return finish(reactor, "GetSnapshot", peer, s);
+    }
     fill_snapshot(*reply);
     snapshot_encoder_.encode(slot, [this, reactor, reply, peer, slot](const SnapshotEncoder::Encoded* e) {
       grpc::Status status = grpc::Status::OK;

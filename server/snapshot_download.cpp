@@ -30,6 +30,11 @@ grpc::Status SnapshotRateLimit::take(const std::string& client, std::chrono::ste
   return grpc::Status::OK;
 }
 
+void SnapshotRateLimit::refund(const std::string& client) {
+  Bucket& b = buckets_[client];
+  b.tokens = std::min(limits::kBinarySnapshotBurst, b.tokens + 1.0);
+}
+
 SnapshotEncoder::SnapshotEncoder(size_t slots, double max_seconds, Log& log)
     : max_seconds_(max_seconds), log_(log), slots_(slots) {
   thread_ = std::thread([this] { run(); });
@@ -180,8 +185,10 @@ class Download final : public grpc::ServerWriteReactor<guff::v1::SnapshotChunk> 
     // before this reactor goes: ctx is alive whenever cancel runs.
     if (grpc::Status s = p_.encoder.take(
             p_.world, client_, [ctx] { ctx->TryCancel(); }, &slot);
-        !s.ok())
+        !s.ok()) {
+      p_.rate.refund(client_);
       return finish(s);
+    }
     slot_ = slot;
     p_.encoder.encode(slot, [this](const SnapshotEncoder::Encoded* e) { encoded(e); });
   }

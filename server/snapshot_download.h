@@ -50,6 +50,8 @@ class SnapshotRateLimit {
  public:
   // OK, taking a token, or RESOURCE_EXHAUSTED naming the limit and what to do.
   grpc::Status take(const std::string& client, std::chrono::steady_clock::time_point now);
+  // Gives back the token take() took (the call was refused for another reason: no slot).
+  void refund(const std::string& client);
 
  private:
   struct Bucket {

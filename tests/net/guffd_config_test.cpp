@@ -188,7 +188,7 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
   // Every setting has a flag: each key the printed config holds, with '-' for '_'.
   const auto values = server::guffd_value_flags();
   const auto bools = server::guffd_bool_flags();
-  EXPECT_EQ(values.size() + bools.size(), 19u);  // 17 with values, --demo and --no-demo
+  EXPECT_EQ(values.size() + bools.size(), 20u);  // 18 with values, --demo and --no-demo
   const std::string printed = server::guffd_config_json(GuffdConfig{});
   int keys = 0;
   for (size_t at = printed.find("\n  \""); at != std::string::npos; at = printed.find("\n  \"", at + 1)) {
@@ -200,7 +200,13 @@ TEST(GuffdConfig, FlagsOverrideWithTheSameChecks) {
                 std::find(bools.begin(), bools.end(), key) != bools.end())
         << key;
   }
-  EXPECT_EQ(keys, 18);
+  EXPECT_EQ(keys, 19);
+  // snapshot_download_seconds: 1 .. 3600 (a binary snapshot call still running then is cancelled).
+  EXPECT_EQ(bad("snapshot-download-seconds", "0.5"), "--snapshot-download-seconds: must be in [1, 3600], got 0.5");
+  EXPECT_EQ(bad("snapshot-download-seconds", "4000"), "--snapshot-download-seconds: must be in [1, 3600], got 4000");
+  ASSERT_TRUE(server::apply_guffd_flag(c, "snapshot-download-seconds", "30").ok());
+  EXPECT_EQ(server::to_server_options(c, {}).snapshot_download_seconds, 30.0);
+  EXPECT_EQ(GuffdConfig{}.snapshot_download_seconds, 120.0);
   // snapshot_every: seconds, 0 (off) .. 86400, and it needs snapshot_out.
   EXPECT_EQ(bad("snapshot-every", "-1"), "--snapshot-every: must be in [0, 86400], got -1");
   ASSERT_TRUE(server::apply_guffd_flag(c, "snapshot-every", "2.5").ok());

@@ -91,6 +91,8 @@ RawStream raw_bidi(const Guffd& server, const std::string& method, const std::ve
 
 std::string serialized(const google::protobuf::Message& m) { return m.SerializeAsString(); }
 
+// The methods that take one request: the unary ones and DownloadSnapshot (server streaming; a
+// unary call of it at the wire level is one request, and a refusal is a status without replies).
 const std::vector<std::pair<std::string, std::string>>& unary_methods() {
   // (method, its request type).
   static const std::vector<std::pair<std::string, std::string>> methods = {
@@ -101,6 +103,7 @@ const std::vector<std::pair<std::string, std::string>>& unary_methods() {
       {"Despawn", "guff.v1.DespawnRequest"},
       {"Command", "guff.v1.CommandRequest"},
       {"GetSnapshot", "guff.v1.GetSnapshotRequest"},
+      {"DownloadSnapshot", "guff.v1.DownloadSnapshotRequest"},
   };
   return methods;
 }
