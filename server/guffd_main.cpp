@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 #include <utility>
@@ -105,5 +106,11 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   server.run();
   std::printf("guffd: stopped\n");
-  return 0;
+  // Everything that must outlive the process is done: streams ended with a status, the snapshot
+  // written, the log flushed. Exit without destroying `server`: its gRPC server's destructor
+  // shuts gRPC's library down, which joins gRPC's executor thread, and that thread can sit in a
+  // poll until a transport timer of a client still connected fires (seen: 7-10 s after "stopped"
+  // on a loaded machine, so SIGTERM took over 10 s). std::exit flushes stdio and runs static
+  // destructors; `server` stays reachable from this stack, so LeakSanitizer reports no leak.
+  std::exit(0);
 }
