@@ -5,6 +5,7 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <grpcpp/impl/server_builder_option.h>
 #include <grpcpp/impl/server_builder_plugin.h>
+#include <grpcpp/support/server_interceptor.h>
 
 #include <algorithm>
 #include <atomic>
@@ -104,6 +105,25 @@ struct WithoutReflection final : grpc::ServerBuilderOption {
   }
 };
 
+// Counts the calls in progress: gRPC makes one interceptor per call and destroys it with the
+// call's context, after the call is done. run() waits on the count before shutting gRPC down.
+class CallCounter final : public grpc::experimental::ServerInterceptorFactoryInterface {
+ public:
+  explicit CallCounter(std::atomic<int>& live) : live_(live) {}
+  grpc::experimental::Interceptor* CreateServerInterceptor(grpc::experimental::ServerRpcInfo*) override {
+    return new Counted(live_);
+  }
+
+ private:
+  struct Counted final : grpc::experimental::Interceptor {
+    explicit Counted(std::atomic<int>& n) : live(n) { live.fetch_add(1, std::memory_order_relaxed); }
+    ~Counted() override { live.fetch_sub(1, std::memory_order_release); }
+    void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override { methods->Proceed(); }
+    std::atomic<int>& live;
+  };
+  std::atomic<int>& live_;
+};
+
 }  // namespace
 
 struct GuffServer::Impl {
@@ -132,7 +152,8 @@ struct GuffServer::Impl {
   std::shared_ptr<world::World::SnapshotCopy> snapshot_copy;  // reused; the writer's while it writes
   uint64_t snapshots_skipped = 0;
   asio::signal_set signals;
-  asio::signal_set hangup;  // SIGHUP: reload the token file
+  asio::signal_set hangup;         // SIGHUP: reload the token file
+  std::atomic<int> live_calls{0};  // CallCounter's (before `server`: it outlives every call)
   std::unique_ptr<grpc::Server> server;
   std::unique_ptr<HttpServer> http;  // the browsers' way in (after `server`: it calls it)
   std::thread io_thread;
@@ -426,6 +447,9 @@ Result<int> GuffServer::start() {
   grpc::ResourceQuota quota("guffd");
   quota.Resize(limits::kTransportMemoryBytes);
   builder.SetResourceQuota(quota);
+  std::vector<std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>> counters;
+  counters.push_back(std::make_unique<CallCounter>(m.live_calls));
+  builder.experimental().SetInterceptorCreators(std::move(counters));
   m.server = builder.BuildAndStart();
   if (!m.server || port == 0) return Error{"", 0, 0, "cannot listen on " + o.listen};
   if (auto* health = m.server->GetHealthCheckService()) {
@@ -507,7 +531,13 @@ void GuffServer::run() {
   streams_ended.get_future().wait();
   if (m.http) m.http->stop();  // closes the browsers' sockets and ends their in-process calls
   // From this thread (neither the io thread, which posted calls may still need, nor a reaction).
-  m.server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(3));
+  // gRPC's Shutdown(deadline) also waits for every connection to close, so one client that merely
+  // stays connected would hold it to the deadline: wait (up to 3 s) for the calls in progress,
+  // whose statuses are on their way (every stream was finished above), then shut down at once.
+  const auto grace = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+  while (m.live_calls.load(std::memory_order_acquire) > 0 && std::chrono::steady_clock::now() < grace)
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  m.server->Shutdown(std::chrono::system_clock::now());
   m.server->Wait();
   m.io.stop();
   m.io_thread.join();
