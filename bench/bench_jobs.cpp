@@ -71,14 +71,23 @@ void sample_random(benchmark::State& state, const Workload* w) {
   }
 }
 
+// The blend weight of iteration k: 0, 0.01, ..., 1, then again from 0. Computed from an integer
+// (not accumulated: 100 additions of 0.01f reach 1.0099994, which BlendJob refuses, so 1 in 102
+// iterations did no work).
+float sweep_weight(unsigned k) { return static_cast<float>(k % 101u) / 100.0f; }
+
+// BlendJob::run()'s result: a refused job would make the figure a lie.
+void must_run(benchmark::State& state, bool ran) {
+  if (!ran) state.SkipWithError("BlendJob refused its input");
+}
+
 void blend2(benchmark::State& state, const Workload* w) {
   Buffers buf(*w);
   SampleJob{w->a.get(), 3.3f, buf.a}.run();
   SampleJob{w->b.get(), 7.7f, buf.b}.run();
-  float weight = 0.0f;
+  unsigned k = 0;
   for (auto _ : state) {
-    weight = weight >= 1.0f ? 0.0f : weight + 0.01f;
-    BlendJob{buf.a, buf.b, weight, buf.blended}.run();
+    must_run(state, BlendJob{buf.a, buf.b, sweep_weight(k++), buf.blended}.run());
     keep(buf.blended);
   }
 }
@@ -116,12 +125,11 @@ void character_frame(benchmark::State& state, const Workload* w) {
   Clock ca(*w->a), cb(*w->b);
   cb.position = 0.37f * w->b->last_position();
   LocalToModelJob l2m{.skeleton = w->model.skeleton.get(), .local = buf.blended, .model = buf.model};
-  float weight = 0.0f;
+  unsigned k = 0;
   for (auto _ : state) {
-    weight = weight >= 1.0f ? 0.0f : weight + 0.01f;
     SampleJob{w->a.get(), ca.next(), buf.a}.run();
     SampleJob{w->b.get(), cb.next(), buf.b}.run();
-    BlendJob{buf.a, buf.b, weight, buf.blended}.run();
+    must_run(state, BlendJob{buf.a, buf.b, sweep_weight(k++), buf.blended}.run());
     l2m.run();
     keep(buf.model);
   }
