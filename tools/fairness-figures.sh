@@ -14,21 +14,10 @@ set -euo pipefail
 build=${1:-build/release}
 reps=${2:-5}
 bin="$build/bin"
-port=7871
-addr=127.0.0.1:$port
 work=$(mktemp -d)
-"$bin/guffd" --listen $addr --demo --demo-soldiers 2000 --tick-rate 30 --threads 2 --http off >"$work/guffd.log" 2>&1 &
-server=$!
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  kill "$server" 2>/dev/null || true
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-for _ in $(seq 1 120); do grep -q "listening on" "$work/guffd.log" && break; sleep 0.5; done
-grep -q "listening on" "$work/guffd.log" || { echo "guffd did not start" >&2; cat "$work/guffd.log" >&2; exit 1; }
+# shellcheck source=lib/guffd.sh
+source "$(dirname "$0")/lib/guffd.sh"
+start_guffd "$bin" --demo --demo-soldiers 2000 --tick-rate 30 --threads 2 --http off
 sleep 2
 
 printf 'abusive '

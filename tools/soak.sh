@@ -24,20 +24,10 @@ log="$work/guffd.log"
 errors="$work/errors"   # one line per failed churn command or stream
 : >"$errors"
 
-"$bin/guffd" --listen 127.0.0.1:0 --demo --demo-soldiers "$soldiers" --tick-rate 30 --threads 2 \
-  --snapshot-out "$work/soak.snap" --snapshot-every 30 >"$work/guffd.out" 2>"$log" &
-server=$!
-pids=()
-cleanup() {
-  for p in "${pids[@]}"; do kill "$p" 2>/dev/null || true; done
-  kill "$server" 2>/dev/null || true
-  wait 2>/dev/null || true
-  rm -rf "$work"
-}
-trap cleanup EXIT
-for _ in $(seq 1 240); do grep -q "listening on" "$work/guffd.out" && break; sleep 0.5; done
-addr=$(sed -n 's/^listening on //p' "$work/guffd.out")
-[ -n "$addr" ] || { echo "guffd did not start" >&2; cat "$log" >&2; exit 1; }
+# shellcheck source=lib/guffd.sh
+source "$(dirname "$0")/lib/guffd.sh"
+start_guffd "$bin" --demo --demo-soldiers "$soldiers" --tick-rate 30 --threads 2 \
+  --snapshot-out "$work/soak.snap" --snapshot-every 30
 g() { local cmd=$1; shift; "$bin/guff" "$cmd" --server "$addr" "$@"; }
 
 # Churn: spawn, command, damage and despawn characters, one after another, all the time.
