@@ -47,9 +47,14 @@ TEST(LoadEventLatency, ReportsCommandToFrameLatencyOfEveryKind) {
   EXPECT_EQ(kinds, samples);
   // The load itself ran as usual, and its probe's character is gone with the load's.
   EXPECT_EQ(number_at(*doc, "errors"), 0.0) << out;
+  // ServerStats are written once per tick: the count is read two ticks after the load ended (right
+  // after it, the tick that applies the last despawns may not have run yet; seen at idle).
   auto stub = server.stub();
   guff::v1::ServerInfo info;
   ASSERT_TRUE(stub->GetServerInfo(context().get(), {}, &info).ok());
+  const uint64_t ended = info.stats().tick();
+  ASSERT_TRUE(wait_until(
+      [&] { return stub->GetServerInfo(context().get(), {}, &info).ok() && info.stats().tick() >= ended + 2; }));
   EXPECT_EQ(info.stats().characters(), 0u);
   // Without the flag the summary has no such object (the output is as before).
   ASSERT_EQ(run_command(guff + "load --json --clients 1 --characters 1 --fps 30 --seconds 1 --server " +
