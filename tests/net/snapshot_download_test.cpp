@@ -42,7 +42,10 @@ client::Connection connection(const Guffd& server, const std::string& token = ""
   return std::move(*client::Connection::open(o));
 }
 
-// A download started with `token`, read up to its first chunk, then left unread.
+// A download started with `token`, read up to its first chunk, then left unread. Its channel does
+// not probe the bandwidth-delay product: with the probe, gRPC's client grows its receive window
+// and took the whole 6.7 MB without being read (seen once in 20 runs); without it the window stays
+// at 64 KiB and moves only as the test reads, so the server's writes stop.
 struct Stalled {
   std::unique_ptr<guff::v1::Guff::Stub> stub;
   std::unique_ptr<grpc::ClientContext> ctx;
@@ -52,7 +55,10 @@ struct Stalled {
 };
 Stalled stall(const Guffd& server, const std::string& token, uint32_t chunk_bytes = 4096) {
   Stalled s;
-  s.stub = server.stub();
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+  s.stub =
+      guff::v1::Guff::NewStub(grpc::CreateCustomChannel(server.address(), grpc::InsecureChannelCredentials(), args));
   s.ctx = context(300, token);
   guff::v1::DownloadSnapshotRequest req;
   req.set_chunk_bytes(chunk_bytes);
