@@ -91,11 +91,6 @@ void SnapshotEncoder::release(size_t slot) {
   }
 }
 
-size_t SnapshotEncoder::slots_in_use() const {
-  std::lock_guard lock(mu_);
-  return static_cast<size_t>(std::count_if(slots_.begin(), slots_.end(), [](const Slot& s) { return s.busy; }));
-}
-
 void SnapshotEncoder::stop() {
   {
     std::lock_guard lock(mu_);

@@ -88,8 +88,6 @@ class SnapshotEncoder {
   void release(size_t slot);
   void stop();
 
-  size_t slots_in_use() const;
-
  private:
   struct Slot {
     bool busy = false;
