@@ -329,7 +329,7 @@ void add_online(CLI::App& app, Command& chosen) {
     auto o = std::make_shared<WatchFlags>();
     CLI::App* cmd = add_command(app, "watch", "live view of one stream (--json: one JSON line per frame)", kOnline);
     add_fps(*cmd, o->fps, "frames per second asked for (default 30)");
-    add_format(*cmd, o->format, "pose format: none|local|model|quantized|vertices|vertices16 (default none)");
+    add_format(*cmd, o->format, "pose format: none|local|model|quantized|delta|vertices|vertices16 (default none)");
     add_ids(*cmd, o->ids, "watch only these characters");
     add_seconds(*cmd, o->seconds, "stop after S seconds (default: until Ctrl-C)");
     add_json(*cmd, o->json, "one JSON line per frame");

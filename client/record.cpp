@@ -480,7 +480,7 @@ void add_record(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<RecordFlags>();
   CLI::App* cmd = add_command(app, "record", kRecordAbout, kOnline);
   add_fps(*cmd, o->fps, "frames per second asked for (default 30)");
-  add_format(*cmd, o->format, "pose format: none|local|model|quantized|vertices|vertices16 (default quantized)");
+  add_format(*cmd, o->format, "pose format: none|local|model|quantized|delta|vertices|vertices16 (default quantized)");
   add_ids(*cmd, o->ids, "record only these characters");
   add_seconds(*cmd, o->seconds, "stop after S seconds");
   add_integer(*cmd, "frames", o->frames,

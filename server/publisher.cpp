@@ -39,8 +39,11 @@ bool sees_own_pose(const world::CharacterView& v, double fps) {
 }
 
 bool joint_format(PoseFormat f) {
-  return f == guff::v1::POSE_LOCAL_F32 || f == guff::v1::POSE_MODEL_F32 || f == guff::v1::POSE_JOINTS_QUANTIZED;
+  return f == guff::v1::POSE_LOCAL_F32 || f == guff::v1::POSE_MODEL_F32 || f == guff::v1::POSE_JOINTS_QUANTIZED ||
+         f == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
 }
+
+constexpr uint32_t kNoSlot = UINT32_MAX;
 
 void set_vec(guff::v1::Vec3* out, const Vec3& v) {
   out->set_x(v.x);
@@ -244,7 +247,10 @@ size_t Publisher::estimate(const world::CharacterView& v, PoseFormat format) con
   switch (format) {
     case guff::v1::POSE_LOCAL_F32:
     case guff::v1::POSE_MODEL_F32: return kFixed + joints * 28;
-    case guff::v1::POSE_JOINTS_QUANTIZED: return kFixed + joints * 4;  // ~3.99 bytes per joint
+    case guff::v1::POSE_JOINTS_QUANTIZED:
+      return kFixed + joints * 4;  // ~3.99 bytes per joint
+    // Keys are about POSE_JOINTS_QUANTIZED's size, deltas 0.3 to 1.3 bytes per joint.
+    case guff::v1::POSE_JOINTS_QUANTIZED_DELTA: return kFixed + joints * 2;
     case guff::v1::POSE_VERTICES_F32:
     case guff::v1::POSE_VERTICES_Q16: {
       const Mesh* mesh = v.type->mesh();
@@ -376,8 +382,8 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
   due_streams_.resize(kept);
 }
 
-void Publisher::encode(const world::World& world, const Job& job, Scratch& scratch,
-                       guff::v1::CharacterFrame& out) const {
+void Publisher::encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out,
+                       std::span<net::JointCode> codes) const {
   const world::CharacterView v = world.view(job.id);
   const PoseFormat format = job.format;
   // Every field is set below; no Clear(), which would free the position (the message is reused).
@@ -412,6 +418,11 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
     case guff::v1::POSE_LOCAL_F32: net::encode_joints_f32(local, *pose); break;
     case guff::v1::POSE_MODEL_F32: net::encode_joints_f32(model, *pose); break;
     case guff::v1::POSE_JOINTS_QUANTIZED: net::encode_joints_quantized(local, types_.bind_local(type), *pose); break;
+    // The codes only, shared by every delta stream; each stream's record is made against its own
+    // baseline (encode_deltas).
+    case guff::v1::POSE_JOINTS_QUANTIZED_DELTA:
+      net::quantize_joints(local, types_.bind_local(type), types_.delta_step(type), codes);
+      break;
     case guff::v1::POSE_VERTICES_F32:
     case guff::v1::POSE_VERTICES_Q16: {
       // World::skin honours a transition's per-vertex cross-fade (both sides skinned, lerped)
@@ -435,6 +446,44 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
     }
     default: break;
   }
+}
+
+void Publisher::encode_deltas(const world::World& world, size_t k) {
+  const Due& due = due_[k];
+  StreamDesc& desc = *due_streams_[k];
+  DeltaHistory& h = desc.delta;
+  const int64_t t0 = now_ns();
+  if (desc.missing_baselines != h.missing_seen) {  // the client lacks a baseline: forget them all
+    h.missing_seen = desc.missing_baselines;
+    h.sent.clear();
+  }
+  const uint64_t tick = world.tick_count();
+  const uint64_t base = desc.ack_tick;
+  const bool usable = base != 0 && base < tick && tick - base <= net::kMaxJointsDeltaTicks && h.sent.holds(base);
+  h.sent.begin_frame(tick);
+  for (uint32_t p = due.begin; p < due.end; ++p) {
+    const uint32_t j = picks_[p];
+    guff::v1::CharacterFrame& rec = pick_frames_[pick_slot_[p]];
+    copy_character_frame(encodings_[j], rec);  // every field; the shared encoding's pose is empty
+    const uint32_t type = rec.type_index();
+    const std::span<const net::JointCode> codes(job_codes_.data() + job_code_offset_[j],
+                                                types_.bind_local(type).size());
+    const float step = types_.delta_step(type);
+    net::JointsHistory::Found b;
+    std::string* pose = rec.mutable_pose();
+    if (usable && h.sent.find(base, rec.id(), b) && b.codes.size() == codes.size() && b.step == step) {
+      net::encode_joints_delta(codes, b.codes, step, static_cast<uint32_t>(tick - base), *pose);
+      ++h.deltas;
+    } else {
+      net::encode_joints_key(codes, step, *pose);
+      ++h.keys;
+    }
+    h.sent.add(rec.id(), codes, step);  // beyond the history's bound: a key next time
+    const size_t size = rec.ByteSizeLong();
+    pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
+  }
+  h.sent.commit();
+  desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
 }
 
 void Publisher::build(const world::World& world, size_t k, int64_t sampled_unix_ns, Scratch& scratch, FrameSink& sink) {
@@ -462,7 +511,9 @@ void Publisher::build(const world::World& world, size_t k, int64_t sampled_unix_
   double encode_ns = 0.0;
   for (uint32_t p = due.begin; p < due.end; ++p) {
     const uint32_t j = picks_[p];
-    const size_t offset = record_offset_[j], length = record_length_[j];
+    const uint32_t slot = pick_slot_[p];
+    const size_t offset = slot == kNoSlot ? record_offset_[j] : pick_offset_[slot];
+    const size_t length = slot == kNoSlot ? record_length_[j] : pick_length_[slot];
     size += length;
     encode_ns += static_cast<double>(job_ns_[j]) / static_cast<double>(sharers_[j]);
     if (r->offset + r->length == offset && r != first) {
@@ -508,6 +559,26 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   sharers_.assign(jobs, 0);
   for (uint32_t j : picks_) ++sharers_[j];
   encodes_ += jobs;
+  // Delta jobs' codes, and a record slot for each pick of a delta stream.
+  job_code_offset_.resize(jobs);
+  size_t codes = 0;
+  for (size_t i = 0; i < jobs; ++i) {
+    job_code_offset_[i] = static_cast<uint32_t>(codes);
+    if (jobs_[i].format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA)
+      codes += static_cast<size_t>(world.view(jobs_[i].id).type->num_joints());
+  }
+  if (job_codes_.size() < codes) job_codes_.resize(codes);
+  pick_slot_.assign(picks_.size(), kNoSlot);
+  delta_due_.clear();
+  uint32_t slots = 0;
+  for (size_t k = 0; k < due_.size(); ++k) {
+    if (due_streams_[k]->settings.format != guff::v1::POSE_JOINTS_QUANTIZED_DELTA) continue;
+    delta_due_.push_back(static_cast<uint32_t>(k));
+    for (uint32_t p = due_[k].begin; p < due_[k].end; ++p) pick_slot_[p] = slots++;
+  }
+  if (pick_frames_.size() < slots) pick_frames_.resize(slots);
+  pick_offset_.resize(slots);
+  pick_length_.resize(slots);
   struct Ctx {
     Publisher* self;
     const world::World* world;
@@ -524,9 +595,14 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
     Scratch& scratch = self.scratch_[static_cast<size_t>(thread)];
     for (size_t i = static_cast<size_t>(thread); i < self.jobs_.size(); i += threads) {
       const int64_t t0 = now_ns();
-      self.encode(*c->world, self.jobs_[i], scratch, self.encodings_[i]);
+      const bool delta = self.jobs_[i].format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
+      const size_t n =
+          delta ? self.types_.bind_local(self.types_.index_of(c->world->view(self.jobs_[i].id).type)).size() : 0;
+      self.encode(*c->world, self.jobs_[i], scratch, self.encodings_[i],
+                  std::span<net::JointCode>(self.job_codes_.data() + self.job_code_offset_[i], n));
       const size_t size = self.encodings_[i].ByteSizeLong();  // caches the sizes serialize uses
-      self.record_length_[i] = 1 + varint_size(size) + size;
+      // A delta job's encoding is never a record of its own: each stream makes its records from it.
+      self.record_length_[i] = delta ? 0 : 1 + varint_size(size) + size;
       const uint64_t ns = static_cast<uint64_t>(now_ns() - t0);
       self.job_ns_[i] = ns;
       const size_t f = std::min<size_t>(static_cast<size_t>(self.jobs_[i].format), kPoseFormats - 1);
@@ -539,12 +615,24 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
     const size_t threads = self.scratch_.size();
     uint8_t* const base = self.bytes_->bytes_.data();
     for (size_t i = static_cast<size_t>(thread); i < self.jobs_.size(); i += threads) {
+      if (self.record_length_[i] == 0) continue;
       const guff::v1::CharacterFrame& e = self.encodings_[i];
       uint8_t* out = base + self.record_offset_[i];
       *out++ = kCharactersTag;
       out = put_varint(static_cast<uint64_t>(e.GetCachedSize()), out);
       e.SerializeWithCachedSizesToArray(out);
     }
+    for (size_t i = static_cast<size_t>(thread); i < self.pick_offset_.size(); i += threads) {
+      const guff::v1::CharacterFrame& e = self.pick_frames_[i];
+      uint8_t* out = base + self.pick_offset_[i];
+      *out++ = kCharactersTag;
+      out = put_varint(static_cast<uint64_t>(e.GetCachedSize()), out);
+      e.SerializeWithCachedSizesToArray(out);
+    }
+  };
+  auto delta_one = [](void* p, int task, int) {
+    auto* c = static_cast<Ctx*>(p);
+    c->self->encode_deltas(*c->world, c->self->delta_due_[static_cast<size_t>(task)]);
   };
   auto build_one = [](void* p, int task, int thread) {
     auto* c = static_cast<Ctx*>(p);
@@ -553,12 +641,24 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   };
   if (pool_ != nullptr && !jobs_.empty()) pool_->run_each(encode_strided, &ctx);
   if (pool_ == nullptr) encode_strided(0, &ctx);
+  if (!delta_due_.empty()) {
+    if (pool_ != nullptr) {
+      pool_->run(static_cast<int>(delta_due_.size()), delta_one, &ctx);
+    } else {
+      for (size_t k = 0; k < delta_due_.size(); ++k) delta_one(&ctx, static_cast<int>(k), 0);
+    }
+  }
   // The layout: the records in job order (the first stream's picks, and every stream that picks
-  // in the same order, are one range), then each frame's head area.
+  // in the same order, are one range), then the delta streams' own records, then each frame's
+  // head area.
   size_t offset = 0;
   for (size_t i = 0; i < jobs; ++i) {
     record_offset_[i] = offset;
     offset += record_length_[i];
+  }
+  for (size_t i = 0; i < pick_offset_.size(); ++i) {
+    pick_offset_[i] = offset;
+    offset += pick_length_[i];
   }
   bytes_ = bytes_pool_->acquire();
   std::vector<uint8_t>& bytes = bytes_->bytes_;

@@ -34,7 +34,10 @@
 #include "guff/base/math.h"
 #include "guff/base/thread_pool.h"
 #include "guff/v1/guff.pb.h"
+#include "guff/wire/joints_delta_codec.h"
+#include "guff/wire/joints_history.h"
 #include "guff/world/world.h"
+#include "server_limits.h"
 #include "type_catalogue.h"
 
 namespace guff::server {
@@ -72,11 +75,25 @@ struct StreamSchedule {
   uint64_t encode_ns = 0;         // encode CPU of its picks, each encoding's time split among its sharers
   uint32_t characters = 0;        // its picks the last time it was due
 };
+// A delta stream's record of what it sent (docs/network.md "Acknowledgements"): its last
+// limits::kDeltaHistoryFrames frames' codes (at most limits::kMaxDeltaHistoryJoints joints per
+// frame), so that a frame the client acknowledges can be the baseline of the next ones.
+struct DeltaHistory {
+  net::JointsHistory sent{limits::kDeltaHistoryFrames, limits::kMaxDeltaHistoryJoints};
+  uint64_t missing_seen = 0;  // the client's missing-baseline reports acted on
+  uint64_t keys = 0;          // records sent as keys / as deltas (tests, stats)
+  uint64_t deltas = 0;
+};
+
 // One stream as the publisher sees it.
 struct StreamDesc {
   StreamSettings settings;
   uint64_t drops = 0;  // frames the transport dropped so far (reported in its frames, with schedule.skipped)
+  // Delta formats: the client's newest acknowledged tick and its missing-baseline reports so far.
+  uint64_t ack_tick = 0;
+  uint64_t missing_baselines = 0;
   StreamSchedule schedule;
+  DeltaHistory delta;
 };
 
 // One publish()'s bytes, shared by every frame of that tick: each distinct encoding serialized
@@ -252,7 +269,11 @@ class Publisher {
 
   void plan(const world::World& world, std::span<StreamDesc> streams, FrameSink& sink);
   size_t estimate(const world::CharacterView& v, guff::v1::PoseFormat format) const;
-  void encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out) const;
+  void encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out,
+              std::span<net::JointCode> codes) const;
+  // A delta stream's records (due_[k]): each pick a key or a delta against its acknowledged
+  // baseline, into pick_frames_; then this frame goes into the stream's history.
+  void encode_deltas(const world::World& world, size_t k);
   void build(const world::World& world, size_t k, int64_t sampled_unix_ns, Scratch& scratch, FrameSink& sink);
 
   const TypeCatalogue& types_;
@@ -269,6 +290,15 @@ class Publisher {
   std::vector<uint64_t> job_ns_;                     // jobs_[i]'s encode time
   std::vector<size_t> record_offset_;                // jobs_[i]'s record in the tick's bytes
   std::vector<size_t> record_length_;
+  // Delta formats: each delta job's codes (job_codes_[job_code_offset_[i], + joints)), and the
+  // per-stream records of delta streams' picks (pick_slot_[p] indexes pick_frames_ and the
+  // pick_offset_ / pick_length_ of its record in the tick's bytes; kNoSlot for a shared record).
+  std::vector<net::JointCode> job_codes_;
+  std::vector<uint32_t> job_code_offset_;
+  std::vector<uint32_t> pick_slot_;
+  std::vector<guff::v1::CharacterFrame> pick_frames_;  // grows only
+  std::vector<size_t> pick_offset_, pick_length_;
+  std::vector<uint32_t> delta_due_;  // the due_ indices of delta streams
   std::vector<uint32_t> picks_;
   std::vector<Due> due_;
   std::vector<ByteRange> ranges_;  // due_[k]'s ranges start at due_[k].begin + 2 k

@@ -36,6 +36,12 @@ inline constexpr size_t kMaxVertexCharacters = 256;
 // The fair share: the estimated bytes of all frames of one tick. When the due frames need more,
 // the streams that ask for the most skip frames (deficit round robin) and the rest are served.
 inline constexpr size_t kFanOutBytesPerTick = 8u * 1024u * 1024u;
+// Delta formats: per stream, the codes of its last kDeltaHistoryFrames frames are kept (a
+// baseline the client acknowledges must be one of them: at 30 fps, acknowledgements up to ~530 ms
+// late still find theirs), of at most kMaxDeltaHistoryJoints joints per frame (16 bytes each:
+// at most 2 MiB per stream). A frame's characters beyond that are sent as keys.
+inline constexpr size_t kDeltaHistoryFrames = 16;
+inline constexpr size_t kMaxDeltaHistoryJoints = 8192;
 // GetSnapshot with include_binary, per client (token; all anonymous callers are one client): a
 // token bucket of this burst refilled at this rate; beyond it RESOURCE_EXHAUSTED.
 inline constexpr double kBinarySnapshotBurst = 2.0;

@@ -123,14 +123,21 @@ void StreamReactor::OnReadDone(bool ok) {
     finish(invalid("a report does not parse as guff.v1.ClientReport (protobuf wire format)"));
     return;
   }
+  // Acknowledgements are not settings: they go straight to the publisher's view (refresh), and a
+  // report of nothing else (the usual one, after every frame) copies no settings.
+  if (report_.ack_tick() != 0) ack_tick_.store(report_.ack_tick(), std::memory_order_relaxed);
+  if (report_.missing_baseline()) missing_baselines_.fetch_add(1, std::memory_order_relaxed);
+  const bool only_acks = report_.fps() == 0.0 && !report_.has_interest() && !report_.has_format();
   StreamSettings next;
   grpc::Status s;
   {
     std::lock_guard lock(mu_);
-    s = apply_report(report_, registry_->max_fps(), settings_, next);
-    if (s.ok()) {
-      settings_ = std::move(next);
-      ++settings_version_;
+    if (!only_acks || settings_.fps <= 0.0) {  // (a first report must set fps: apply_report says so)
+      s = apply_report(report_, registry_->max_fps(), settings_, next);
+      if (s.ok()) {
+        settings_ = std::move(next);
+        ++settings_version_;
+      }
     }
   }
   if (!s.ok()) {
@@ -263,6 +270,8 @@ std::span<StreamDesc> StreamRegistry::refresh() {
   for (size_t i = 0; i < streams_.size(); ++i) {
     streams_[i]->refresh(descs_[i].settings);
     descs_[i].drops = streams_[i]->drops();
+    descs_[i].ack_tick = streams_[i]->ack_tick();
+    descs_[i].missing_baselines = streams_[i]->missing_baselines();
   }
   return descs_;
 }

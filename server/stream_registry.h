@@ -49,6 +49,10 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
   // reuses out's storage); the frames dropped so far.
   void refresh(StreamSettings& out);
   uint64_t drops() const { return drops_.load(std::memory_order_relaxed); }
+  // Delta formats: the newest tick the client acknowledged, and how many times it reported a
+  // missing baseline (ClientReport.ack_tick, missing_baseline).
+  uint64_t ack_tick() const { return ack_tick_.load(std::memory_order_relaxed); }
+  uint64_t missing_baselines() const { return missing_baselines_.load(std::memory_order_relaxed); }
 
   // Pool thread (FrameSink, one call per publish): the frame (its body: sub-slices of `tick_bytes`,
   // the tick's shared bytes, for every range but the head) written now or queued (a full queue
@@ -110,6 +114,8 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
   grpc::Status final_status_;
   uint64_t written_ = 0;
   std::atomic<uint64_t> drops_{0};
+  std::atomic<uint64_t> ack_tick_{0};
+  std::atomic<uint64_t> missing_baselines_{0};
 };
 
 // A Stream reactor that only finishes with `status` (gRPC still needs one to deliver it).

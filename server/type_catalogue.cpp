@@ -6,6 +6,7 @@
 #include "guff/rig/mesh.h"
 #include "guff/rig/skeleton.h"
 #include "guff/sample/soldier.h"
+#include "guff/wire/joints_delta_codec.h"
 #include "type_assets.h"
 
 namespace guff::server {
@@ -29,6 +30,7 @@ void TypeCatalogue::describe(const world::World& world) {
   reply_.Clear();
   index_.clear();
   bind_local_.clear();
+  delta_step_.clear();
   assets_.clear();
   with_clips_.clear();
   assets_ms_.clear();
@@ -48,6 +50,12 @@ void TypeCatalogue::describe(const world::World& world) {
         info->add_bind_local(f);
     }
     bind_local_.emplace_back(sk.bind_local().begin(), sk.bind_local().end());
+    // The delta format's translation grid: its range covers the bind pose and every clip key
+    // (blends lie between keys), so every pose's error is that range / 65535.
+    float range = net::largest_translation(sk.bind_local());
+    for (const playback::Sequence& seq : type->sequences())
+      for (int f = 0; f < seq.clip().num_frames(); ++f) range = net::largest_translation(seq.clip().keyframe(f), range);
+    delta_step_.push_back(net::joints_delta_step(range));
     for (const behaviour::StateDef& s : type->fsm().states()) info->add_states(s.name);
     for (const playback::Sequence& s : type->sequences()) info->add_sequences(s.name());
     for (const std::string& e : type->fsm().events()) info->add_events(e);

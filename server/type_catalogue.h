@@ -33,6 +33,9 @@ class TypeCatalogue {
   uint32_t index_of(const world::CharacterType* type) const { return index_.at(type); }
   // The bind pose of the type at `index` (the quantized joint codec's reference).
   std::span<const Transform> bind_local(uint32_t index) const { return bind_local_[index]; }
+  // The translation step of POSE_JOINTS_QUANTIZED_DELTA for the type at `index`
+  // (net::joints_delta_step of its bind pose's and clips' largest translation component).
+  float delta_step(uint32_t index) const { return delta_step_[index]; }
   // GetTypeAssets's reply for the type called `name`, or null; with `clips`, the reply that also
   // carries the type's clips payload (and its own content hash).
   const guff::v1::TypeAssets* assets(std::string_view name, bool clips = false) const;
@@ -46,6 +49,7 @@ class TypeCatalogue {
   guff::v1::ListTypesReply reply_;
   std::unordered_map<const world::CharacterType*, uint32_t> index_;
   std::vector<std::vector<Transform>> bind_local_;
+  std::vector<float> delta_step_;
   std::vector<guff::v1::TypeAssets> assets_;      // ListTypes order
   std::vector<guff::v1::TypeAssets> with_clips_;  // the same with the clips payload (ListTypes order)
   std::vector<double> assets_ms_;

@@ -77,6 +77,16 @@ const report = proto.encodeClientReport({ format: 0 });
 ++checked;
 if (report.length !== 2 || report[0] !== (proto.SCHEMA.ClientReport.format << 3) || report[1] !== 0)
   fail(`ClientReport{format: POSE_NONE} encodes as ${Array.from(report)}`);
+// An acknowledgement (delta formats) carries only ack_tick and, when set, missing_baseline.
+for (const [args, want] of [
+  [{ ackTick: 300 }, [proto.SCHEMA.ClientReport.ack_tick << 3, 0xac, 0x02]],
+  [{ ackTick: 300, missingBaseline: true }, [proto.SCHEMA.ClientReport.ack_tick << 3, 0xac, 0x02, proto.SCHEMA.ClientReport.missing_baseline << 3, 1]],
+  [{ ackTick: 2 ** 40 + 7 }, [proto.SCHEMA.ClientReport.ack_tick << 3, 0x87, 0x80, 0x80, 0x80, 0x80, 0x20]],
+]) {
+  ++checked;
+  const got = Array.from(proto.encodeClientReport(args));
+  if (got.join() !== want.join()) fail(`ClientReport${JSON.stringify(args)} encodes as ${got}, expected ${want}`);
+}
 // Truncated messages are errors, not silent zeros.
 ++checked;
 try {

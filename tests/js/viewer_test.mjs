@@ -243,7 +243,7 @@ try {
         'quantized joints are drawn GPU-skinned');
   // Each character framed on its own: two of them patrol, and over a slow run (minutes on a loaded
   // machine) they walk far enough apart that a view of all four leaves each a few pixels.
-  for (const [format, kinds] of [['4', ['vertices-mesh']], ['5', ['vertices-mesh']], ['1', ['skinned']], ['3', ['skinned']]]) {
+  for (const [format, kinds] of [['4', ['vertices-mesh']], ['5', ['vertices-mesh']], ['1', ['skinned']], ['3', ['skinned']], ['6', ['skinned']]]) {
     await page.select('#format', format);
     const ok = await until(page, (k) => window.guffViewer.characters().every((c) => k.includes(c.drawn)), kinds, `format ${format}`);
     if (!ok) console.log(`  at the timeout: ${JSON.stringify(await page.evaluate(() => [window.guffViewer.stats(),

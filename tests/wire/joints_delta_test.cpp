@@ -480,6 +480,9 @@ std::vector<Vector> make_vectors() {
          std::string("\x02\x00", 2) + check1_bytes + std::string("\x00\x00", 2), base1);
   reject("reject_delta_overlong_ticks", "ticks = 1 as two varint bytes (not minimal)", JointsDecode::kMalformed, 1,
          std::string("\x02\x81\x00", 3) + check1_bytes + std::string("\x00\x00", 2), base1);
+  reject("reject_delta_wrapping_ticks", "ticks = 2^32 + 1 as a 5-byte varint (would read as 1 in 32 bits)",
+         JointsDecode::kMalformed, 1,
+         std::string("\x02\x81\x80\x80\x80\x10", 6) + check1_bytes + std::string("\x00\x00", 2), base1);
   reject("reject_delta_too_many_ticks", "ticks = 4097", JointsDecode::kMalformed, 1,
          std::string("\x02\x81\x20", 3) + check1_bytes + std::string("\x00\x00", 2), base1);
   // changed, not raw, residual of code 0 = +300 (zigzag 600 with kr 0 is 10 zeros... ) pushes 256 out of range.

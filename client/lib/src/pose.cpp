@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/pose_codec.h"
 
 namespace guff::client {
@@ -36,6 +37,7 @@ const char* to_string(DecodeStatus status) {
     case DecodeStatus::kNonFinite: return "the decoded pose holds a NaN or an infinity";
     case DecodeStatus::kUnknownFormat: return "unknown pose format";
     case DecodeStatus::kBadBuffer: return "the output buffer does not hold the type's joint or vertex count";
+    case DecodeStatus::kNeedsBaseline: return "a delta record: the frame was not resolved against its baselines";
   }
   return "unknown decode status";
 }
@@ -59,6 +61,14 @@ DecodeStatus decode_local(const TypeInfo& type, const guff::v1::CharacterFrame& 
       if (ok) model_to_local(type.parents, local, local);
       break;
     case guff::v1::POSE_JOINTS_QUANTIZED: ok = net::decode_joints_quantized(c.pose(), type.bind_local, local); break;
+    case guff::v1::POSE_JOINTS_QUANTIZED_DELTA: {
+      // Keys only: a delta needs the stream's baselines (DeltaResolver, guff/client/delta.h, which a
+      // Subscription applies to every frame before handing it over).
+      const net::JointsDecode d = net::decode_joints_key(c.pose(), type.bind_local, local);
+      if (d == net::JointsDecode::kNoBaseline) return DecodeStatus::kNeedsBaseline;
+      ok = d == net::JointsDecode::kOk;
+      break;
+    }
     default: return DecodeStatus::kNoJoints;
   }
   if (!ok) return DecodeStatus::kMalformed;

@@ -14,6 +14,7 @@
 #include <random>
 #include <thread>
 
+#include "guff/client/delta.h"
 #include "guff/client/subscription.h"
 #include "guff/v1/guff.grpc.pb.h"
 
@@ -85,6 +86,8 @@ class Subscription::Impl {
   // The library thread's own.
   std::atomic<bool> stopping_{false};  // stop_requested_, readable without the lock per frame
   guff::v1::Frame frame_;              // Read's target, recycled through the queue by swaps
+  DeltaResolver resolver_;             // the current stream's delta baselines (reset per stream)
+  guff::v1::ClientReport ack_;         // the acknowledgement sent after each resolved frame
   std::minstd_rand jitter_rng_;
   std::thread thread_;
   std::mutex join_mu_;

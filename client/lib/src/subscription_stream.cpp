@@ -87,11 +87,21 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
     writer_ = stream.get();
   }
   bool delivered = false;
+  resolver_.reset();  // a new stream: the server holds none of the old one's baselines
   while (stream->Read(&frame_)) {
     FrameMeta meta;
     meta.received_steady_ns = steady_ns();
     meta.received_unix_ns = unix_ns();
     meta.wire_bytes = frame_.ByteSizeLong();
+    // Delta records become keys before anyone sees the frame (the queue may drop frames; the
+    // baselines must not miss one), and the frame is acknowledged at once.
+    const DeltaResolution resolved = resolver_.resolve(frame_);
+    if (resolved.ack_tick != 0) {
+      std::lock_guard lock(write_mu_);
+      ack_.set_ack_tick(resolved.ack_tick);
+      ack_.set_missing_baseline(resolved.missing);
+      (void)stream->Write(ack_);  // a failure shows as the stream's status
+    }
     const bool first = !delivered;
     if (first) ++session;
     delivered = true;

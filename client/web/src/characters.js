@@ -6,6 +6,8 @@
 //   joint formats, no geometry the skeleton as lines (joint to parent)
 //   vertex formats + geometry  the mesh with the streamed (server-skinned) positions
 //   vertex formats, no geometry the streamed vertices as points
+// POSE_JOINTS_QUANTIZED_DELTA is a joint format whose records main.js resolves first (wire.js
+// DeltaResolver: c.resolved).
 import * as THREE from 'three';
 import { CSS2DObject } from 'three/addons/renderers/CSS2DRenderer.js';
 
@@ -104,6 +106,15 @@ export class CharacterView {
       this.labelElement.textContent = text;
     }
     if (c.format === PoseFormat.POSE_NONE || c.pose.length === 0) return;
+    if (c.format === PoseFormat.POSE_JOINTS_QUANTIZED_DELTA) {
+      // Resolved against the stream's earlier frames by main.js's DeltaResolver (wire.js) before
+      // this. A delta whose baseline is not held keeps the last pose drawn: the viewer reports
+      // missing_baseline and keys follow. A record that does not decode is an error.
+      const r = c.resolved;
+      if (r?.status === 'ok') this.drawJoints(r.joints, false);
+      else if (r?.error) throw r.error;
+      return;
+    }
     const pose = decodePose(c.format, c.pose, this.type.decodeInfo);
     if (pose.joints) this.drawJoints(pose.joints, c.format === PoseFormat.POSE_MODEL_F32);
     else if (pose.vertices) this.drawVertices(pose.vertices);

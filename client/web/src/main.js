@@ -8,6 +8,7 @@ import { Connection, CallError } from './connection.js';
 import { Hud } from './hud.js';
 import * as proto from './proto.js';
 import { Scene } from './scene.js';
+import { DeltaResolver } from './wire.js';
 
 const $ = (id) => document.getElementById(id);
 const SNAPSHOT_PERIOD_MS = 250;
@@ -17,6 +18,8 @@ const app = {
   scene: null,
   hud: null,
   types: [],
+  decodeInfos: [], // per type index, TypeModel.decodeInfo: what the delta resolver's poses need
+  resolver: new DeltaResolver(), // POSE_JOINTS_QUANTIZED_DELTA baselines of the current stream
   views: new Map(), // character id -> CharacterView
   frame: proto.newFrame(),
   frames: 0, // frames received on this page
@@ -78,7 +81,9 @@ async function connect(token) {
   select(0);
   const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/guff`;
   const conn = new Connection(url, token, {
-    onFrame: (bytes) => onFrame(bytes),
+    onFrame: (bytes) => {
+      if (app.conn === conn) onFrame(bytes); // not a replaced connection's late frames (its baselines)
+    },
     onStreamEnd: (code, message) => {
       if (app.conn !== conn) return;
       refused(new CallError('Stream', code, message));
@@ -94,12 +99,14 @@ async function connect(token) {
     app.serverInfo = proto.decodeServerInfo(await conn.call('GetServerInfo', proto.EMPTY_MESSAGE));
     const types = proto.decodeListTypes(await conn.call('ListTypes', proto.EMPTY_MESSAGE));
     app.types = types.map((info, i) => new TypeModel(info, i));
+    app.decodeInfos = app.types.map((t) => t.decodeInfo);
     await loadAssets(conn, app.types);
   } catch (e) {
     refused(e);
     return;
   }
   hideError();
+  app.resolver.reset(); // a new stream: the server holds none of the old one's baselines
   conn.report(proto.encodeClientReport({ fps: app.fps, format: app.format, all: true }));
   clearInterval(app.snapshotTimer);
   app.snapshotTimer = setInterval(pollSnapshot, SNAPSHOT_PERIOD_MS);
@@ -110,6 +117,13 @@ function onFrame(bytes) {
   const t0 = performance.now();
   const f = proto.decodeFrame(bytes, app.frame);
   ++app.frames;
+  // Delta records against this stream's earlier frames (every frame, before anything may skip a
+  // character), then the acknowledgement: a report of only ack_tick (and missing_baseline when a
+  // delta named a baseline we do not hold, after which the server sends keys).
+  const resolved = app.resolver.resolve(f, app.decodeInfos);
+  if (resolved.ackTick !== 0) {
+    app.conn.report(proto.encodeClientReport({ ackTick: resolved.ackTick, missingBaseline: resolved.missing }));
+  }
   for (let i = 0; i < f.count; ++i) {
     const c = f.characters[i];
     let view = app.views.get(c.id);

@@ -7,6 +7,8 @@
 // Each decoder takes the pose bytes (a Uint8Array) and the count the character type gives
 // (ListTypes: joint_names.length or num_vertices), and returns a Float32Array, or throws a
 // WireError when the bytes do not match the format (never reads out of bounds).
+// POSE_JOINTS_QUANTIZED_DELTA records may depend on earlier frames: decodeJointCodes decodes one
+// against a given baseline, DeltaResolver does a stream's frames and says what to acknowledge.
 
 const f = Math.fround;
 
@@ -17,12 +19,19 @@ export const PoseFormat = Object.freeze({
   POSE_JOINTS_QUANTIZED: 3,
   POSE_VERTICES_F32: 4,
   POSE_VERTICES_Q16: 5,
+  POSE_JOINTS_QUANTIZED_DELTA: 6,
+  POSE_STATE: 7, // the animation state: needs the type's clips and a local sampler (C++ SDK); not decoded here
 });
 
+// status: what went wrong, as the C++ decoders' statuses name it: 'malformed' (not the format),
+// and for POSE_JOINTS_QUANTIZED_DELTA also 'no_baseline' (a delta and no baseline given),
+// 'baseline_mismatch' (a delta whose check is not the baseline's) and 'count_mismatch' (the
+// record's or the baseline's joint count is not the type's).
 export class WireError extends Error {
-  constructor(message) {
+  constructor(message, status = 'malformed') {
     super(message);
     this.name = 'WireError';
+    this.status = status;
   }
 }
 
@@ -37,6 +46,25 @@ function view(bytes) {
 // lo + (hi - lo) * q / steps in float32, one rounding per operation, in this order.
 function gridValue(q, lo, hi, steps) {
   return f(lo + f(f(f(hi - lo) * q) / steps));
+}
+
+// The smallest-three rotation of `largest` (0..3, the dropped component) and the three kept codes
+// in index order (docs/wire-format.md "Rotation grid"), written as qx qy qz qw at out[at..at+3]:
+// the kept components on the grid, the dropped one rebuilt >= 0, then all four divided by the
+// length. C++ rotation_of_codes (core/wire/src/smallest_three.h), operation for operation.
+const rotationScratch = [0, 0, 0, 0];
+function rotationOfCodes(largest, q0, q1, q2, out, at) {
+  const c = rotationScratch;
+  let sum = 0;
+  for (let i = 0, k = 0; i < 4; ++i) {
+    if (i === largest) continue;
+    c[i] = gridValue(k === 0 ? q0 : k === 1 ? q1 : q2, -INV_SQRT2, INV_SQRT2, ROTATION_MAX);
+    ++k;
+    sum = f(sum + f(c[i] * c[i]));
+  }
+  c[largest] = f(Math.sqrt(Math.max(0, f(1 - sum))));
+  const len = f(Math.sqrt(f(f(f(f(c[0] * c[0]) + f(c[1] * c[1])) + f(c[2] * c[2])) + f(c[3] * c[3]))));
+  for (let i = 0; i < 4; ++i) out[at + i] = f(c[i] / len);
 }
 
 // `items` little-endian runs of `perItem` float32, the whole payload; the error names the pose's
@@ -78,19 +106,13 @@ export function decodeJointsQuantized(bytes, joints, bindLocal) {
     return value >>> 0;
   };
   const out = new Float32Array(joints * 7);
-  const c = [0, 0, 0, 0];
   for (let j = 0; j < joints; ++j) {
     const sent = bits(1);
     const largest = bits(2);
-    let sum = 0;
-    for (let i = 0; i < 4; ++i) {
-      if (i === largest) continue;
-      c[i] = gridValue(bits(ROTATION_BITS), -INV_SQRT2, INV_SQRT2, ROTATION_MAX);
-      sum = f(sum + f(c[i] * c[i]));
-    }
-    c[largest] = f(Math.sqrt(Math.max(0, f(1 - sum))));
-    const len = f(Math.sqrt(f(f(f(f(c[0] * c[0]) + f(c[1] * c[1])) + f(c[2] * c[2])) + f(c[3] * c[3]))));
-    for (let i = 0; i < 4; ++i) out[7 * j + 3 + i] = f(c[i] / len);
+    const q0 = bits(ROTATION_BITS);
+    const q1 = bits(ROTATION_BITS);
+    const q2 = bits(ROTATION_BITS);
+    rotationOfCodes(largest, q0, q1, q2, out, 7 * j + 3);
     for (let k = 0; k < 3; ++k) {
       if (sent) {
         out[7 * j + k] = gridValue(bits(16), -r, r, 65535);
@@ -131,6 +153,425 @@ export function decodeVerticesQ16(bytes, vertices) {
   return out;
 }
 
+// ---- POSE_JOINTS_QUANTIZED_DELTA --------------------------------------------------------------
+// docs/wire-format.md "POSE_JOINTS_QUANTIZED_DELTA"; C++ core/wire/src/joints_delta_codec.cpp. A
+// record is a key (against a fixed reference) or a delta against the same character's record of
+// an earlier frame. Records decode to *codes*: an Int32Array of 4 per joint, [rotation word, k0,
+// k1, k2], the rotation word as in C++ JointCode (bits 0-1 largest, bits 2-28 the three kept
+// 9-bit codes, the first at bit 2, bit 29 sent; always < 2^30, so non-negative), k the
+// translation codes (value f32(k) * step) when sent, else 0. The golden vectors' "codes" are
+// exactly these four numbers per joint.
+
+export const JOINTS_KEY = 1;
+export const JOINTS_DELTA = 2;
+export const MAX_JOINTS_DELTA_TICKS = 4096;
+export const JOINT_SENT_BIT = 1 << 29;
+export const MAX_TRANSLATION_CODE = (1 << 24) - 1;
+const MAX_ROTATION_ORDER = 9;
+const RAW_ROTATION_BITS = 29;
+const FLT_MIN = 2 ** -126;
+// The key's reference joint: largest 3 (w), codes 256 256 256, not sent, translation codes 0.
+const KEY_REFERENCE = (3 | (256 << 2) | (256 << 11) | (256 << 20)) >>> 0; // 268960771
+
+const f32Bits = new Float32Array(1);
+const u32OfF32 = new Uint32Array(f32Bits.buffer);
+
+// A record's header: { delta, ticks, check, joints, step, size } (size: the header's bytes, before
+// the orders byte; joints and step for a key only), or null when it is malformed (an unknown kind,
+// truncated, ticks 0, above 4096 or not a minimal varint, a step that is not a normal positive
+// float). C++ read_joints_record_header, except for a 5-byte ticks whose value passes 32 bits (e.g.
+// 81 80 80 80 10, 2^32 + 1): rejected here (above 4096), where the C++ accumulates in 32 bits and
+// reads 1.
+export function readJointsRecordHeader(bytes, out = {}) {
+  if (bytes.length === 0) return null;
+  const kind = bytes[0];
+  if (kind === JOINTS_KEY) {
+    if (bytes.length < 8) return null;
+    u32OfF32[0] = (bytes[3] | (bytes[4] << 8) | (bytes[5] << 16) | (bytes[6] << 24)) >>> 0;
+    const step = f32Bits[0];
+    if (!(step >= FLT_MIN) || step === Infinity) return null; // NaN, <= 0, subnormal, infinite
+    out.delta = false;
+    out.ticks = 0;
+    out.check = 0;
+    out.joints = bytes[1] | (bytes[2] << 8);
+    out.step = step;
+    out.size = 7;
+    return out;
+  }
+  if (kind !== JOINTS_DELTA) return null;
+  let ticks = 0;
+  let i = 1;
+  for (let shift = 0; ; shift += 7) {
+    if (i >= bytes.length || shift > 28) return null;
+    const b = bytes[i++];
+    ticks += (b & 0x7f) * 2 ** shift; // a double: no wrap-around
+    if (!(b & 0x80)) {
+      if (b === 0 && shift > 0) return null; // not minimal
+      break;
+    }
+  }
+  if (ticks === 0 || ticks > MAX_JOINTS_DELTA_TICKS || bytes.length < i + 2) return null;
+  out.delta = true;
+  out.ticks = ticks;
+  out.check = bytes[i] | (bytes[i + 1] << 8);
+  out.joints = 0;
+  out.step = 0;
+  out.size = i + 2;
+  return out;
+}
+
+// The 16-bit check of `joints` joints' codes with `step` (FNV-1a over 32-bit words: the step's
+// float32 bits, the joint count, then per joint the rotation word and k0 k1 k2 as two's
+// complement; the hash's halves xor-ed). C++ joint_codes_check.
+export function jointCodesCheck(codes, step, joints = codes.length >> 2) {
+  let h = 2166136261 | 0;
+  f32Bits[0] = step;
+  h = Math.imul(h ^ u32OfF32[0], 16777619);
+  h = Math.imul(h ^ joints, 16777619);
+  for (let i = 0, n = 4 * joints; i < n; ++i) h = Math.imul(h ^ codes[i], 16777619);
+  h >>>= 0;
+  return ((h >>> 16) ^ (h & 0xffff)) >>> 0;
+}
+
+const headerScratch = {};
+
+// Decodes a record into codes. joints: the type's joint count (the receiver's n). baseline: for a
+// delta, the codes and step of the character's record in the frame `ticks` before this one,
+// { codes: Int32Array (4 per joint), step }; null or undefined: none held (a delta then throws
+// 'no_baseline'). out: an optional Int32Array of at least 4 × joints to write into (it may be
+// baseline.codes). Returns { codes, step } (codes: `out` when given), or throws a WireError whose
+// status is 'malformed', 'no_baseline', 'baseline_mismatch' or 'count_mismatch', in C++
+// decode_joint_codes' order (the header, then the baseline and count, then the bit stream).
+export function decodeJointCodes(bytes, joints, baseline, out) {
+  const h = readJointsRecordHeader(bytes, headerScratch);
+  if (h === null || bytes.length < h.size + 1) throw new WireError(`delta joints record with a malformed header`);
+  let step;
+  let base = null;
+  if (h.delta) {
+    if (!baseline || !baseline.codes || baseline.codes.length === 0) {
+      throw new WireError(`delta joints record ${h.ticks} ticks back, and no baseline held`, 'no_baseline');
+    }
+    if (baseline.codes.length !== 4 * joints) {
+      throw new WireError(`delta's baseline has ${baseline.codes.length / 4} joints, the type ${joints}`, 'count_mismatch');
+    }
+    step = f(baseline.step);
+    if (jointCodesCheck(baseline.codes, step, joints) !== h.check) {
+      throw new WireError(`delta joints record against a different baseline (check ${h.check})`, 'baseline_mismatch');
+    }
+    base = baseline.codes;
+  } else {
+    if (h.joints !== joints) throw new WireError(`joints key holds ${h.joints} joints, the type has ${joints}`, 'count_mismatch');
+    step = h.step;
+  }
+  const orders = bytes[h.size];
+  const kr = orders & 15;
+  const kt = orders >> 4;
+  if (kr > MAX_ROTATION_ORDER) throw new WireError(`joints record with rotation order ${kr}`);
+  const codes = out ?? new Int32Array(4 * joints);
+  if (codes.length < 4 * joints) throw new RangeError(`codes array of ${codes.length} for ${joints} joints`);
+
+  // LSB-first bit stream after the orders byte: bit b is bit (b & 7) of byte start + (b >> 3).
+  const start = h.size + 1;
+  const total = (bytes.length - start) * 8;
+  let pos = 0;
+  const truncated = () => new WireError(`joints record truncated at bit ${pos} of ${total}`);
+  const bits = (count) => {
+    if (pos + count > total) throw truncated();
+    let value = 0;
+    for (let k = 0; k < count; ++k, ++pos) value |= ((bytes[start + (pos >> 3)] >> (pos & 7)) & 1) << k;
+    return value >>> 0;
+  };
+  // Exp-Golomb of order k (at most 27 leading zeros), then zigzag-decoded: a signed residual.
+  // Values reach 2^43: plain arithmetic, no 32-bit operators.
+  const residual = (k) => {
+    let z = 0;
+    for (;;) {
+      if (pos >= total) throw truncated();
+      if ((bytes[start + (pos >> 3)] >> (pos & 7)) & 1) break;
+      ++pos;
+      if (++z > 27) throw new WireError(`joints record: an Exp-Golomb code with more than 27 leading zeros`);
+    }
+    ++pos; // the one
+    const low = z > 0 ? bits(z) : 0;
+    const rest = k > 0 ? bits(k) : 0;
+    const v = (2 ** z + low - 1) * 2 ** k + rest;
+    return v % 2 === 1 ? -(v - 1) / 2 - 1 : v / 2;
+  };
+
+  for (let j = 0; j < joints; ++j) {
+    // The reference, read before codes[4j..] is written (out may be the baseline).
+    let rRot = KEY_REFERENCE;
+    let r0 = 0;
+    let r1 = 0;
+    let r2 = 0;
+    if (base !== null) {
+      rRot = base[4 * j] >>> 0;
+      r0 = base[4 * j + 1];
+      r1 = base[4 * j + 2];
+      r2 = base[4 * j + 3];
+    }
+    if (!bits(1)) { // unchanged: the reference's codes
+      codes[4 * j] = rRot;
+      codes[4 * j + 1] = r0;
+      codes[4 * j + 2] = r1;
+      codes[4 * j + 3] = r2;
+      continue;
+    }
+    let rotation;
+    if (bits(1)) { // raw: largest and the three codes
+      rotation = bits(RAW_ROTATION_BITS);
+    } else {
+      rotation = rRot & 3;
+      for (let i = 0; i < 3; ++i) {
+        const shift = 2 + i * ROTATION_BITS;
+        const q = ((rRot >>> shift) & ROTATION_MAX) + residual(kr);
+        if (q < 0 || q > ROTATION_MAX) throw new WireError(`joints record: joint ${j}'s rotation code ${q} leaves [0, 511]`);
+        rotation |= q << shift;
+      }
+    }
+    const sent = bits(1);
+    codes[4 * j] = (rotation | (sent ? JOINT_SENT_BIT : 0)) >>> 0;
+    if (sent) {
+      for (let i = 1; i <= 3; ++i) {
+        const t = (i === 1 ? r0 : i === 2 ? r1 : r2) + residual(kt);
+        if (t < -MAX_TRANSLATION_CODE || t > MAX_TRANSLATION_CODE) {
+          throw new WireError(`joints record: joint ${j}'s translation code ${t} leaves ±(2^24 - 1)`);
+        }
+        codes[4 * j + i] = t;
+      }
+    } else {
+      codes[4 * j + 1] = codes[4 * j + 2] = codes[4 * j + 3] = 0;
+    }
+  }
+  // Only the last byte's padding may remain, and it must be zero.
+  const used = (pos + 7) >> 3;
+  if (used !== bytes.length - start) {
+    throw new WireError(`joints record has ${bytes.length - start - used} bytes after its bit stream`);
+  }
+  if ((pos & 7) !== 0 && bytes[start + (pos >> 3)] >> (pos & 7) !== 0) throw new WireError('joints record: a padding bit is set');
+  return { codes, step };
+}
+
+// The pose of codes: 7 floats per joint (tx ty tz qx qy qz qw), the rotation exactly as
+// POSE_JOINTS_QUANTIZED decodes it, a sent translation f32(f32(k) · step), an unsent one the bind
+// pose's (bindLocal: 7 floats per joint). C++ joints_of_codes. out: an optional Float32Array of
+// at least 7 × joints. Throws a WireError ('malformed') for an unsent joint without a bind pose.
+export function jointsOfCodes(codes, step, bindLocal, joints = codes.length >> 2, out = new Float32Array(7 * joints)) {
+  const s = f(step);
+  for (let j = 0; j < joints; ++j) {
+    const rot = codes[4 * j] >>> 0;
+    rotationOfCodes(rot & 3, (rot >>> 2) & ROTATION_MAX, (rot >>> 11) & ROTATION_MAX, (rot >>> 20) & ROTATION_MAX, out, 7 * j + 3);
+    if (rot & JOINT_SENT_BIT) {
+      for (let k = 0; k < 3; ++k) out[7 * j + k] = f(f(codes[4 * j + 1 + k]) * s);
+    } else {
+      if (!bindLocal || bindLocal.length < 7 * (j + 1)) throw new WireError(`joint ${j} is not sent and the type has no bind pose for it`);
+      for (let k = 0; k < 3; ++k) out[7 * j + k] = bindLocal[7 * j + k];
+    }
+  }
+  return out;
+}
+
+// POSE_JOINTS_QUANTIZED_DELTA without a history: a key to the pose; a delta throws 'no_baseline'
+// (use a DeltaResolver). C++ decode_joints_key.
+export function decodeJointsDeltaKey(bytes, joints, bindLocal) {
+  const { codes, step } = decodeJointCodes(bytes, joints, null);
+  return jointsOfCodes(codes, step, bindLocal, joints);
+}
+
+// The codes of the last `frames` frames that held delta records, by tick and character id: the
+// receiver's side of C++ JointsHistory (core/wire/include/guff/wire/joints_history.h). A frame is
+// staged (beginFrame, add) while its records decode against the committed entries, then commit()
+// makes it the newest entry and drops the oldest. Storage is reused: once warm, a frame of the
+// same characters allocates nothing.
+export class JointsHistory {
+  constructor(frames = 32, maxJoints = 1 << 16) {
+    this.entries = [];
+    for (let i = 0; i < Math.max(frames, 1) + 1; ++i) this.entries.push({ tick: 0, serial: 0, joints: 0, characters: new Map() });
+    this.staged = 0;
+    this.maxJoints = maxJoints;
+    this.serial = 0;
+  }
+  get frames() {
+    return this.entries.length - 1;
+  }
+  // { codes: Int32Array (4 per joint, exactly), step } of character id in the committed frame of
+  // `tick`, or null. Valid until that entry is overwritten (frames commits later).
+  find(tick, id) {
+    if (!tick) return null;
+    for (let i = 0; i < this.entries.length; ++i) {
+      const e = this.entries[i];
+      if (i === this.staged || e.tick !== tick) continue;
+      const c = e.characters.get(id);
+      return c && c.serial === e.serial ? c : null;
+    }
+    return null;
+  }
+  holds(tick) {
+    if (!tick) return false;
+    return this.entries.some((e, i) => i !== this.staged && e.tick === tick);
+  }
+  beginFrame(tick) {
+    const e = this.entries[this.staged];
+    e.tick = tick;
+    e.serial = ++this.serial;
+    e.joints = 0;
+  }
+  // Copies a character's codes (the first 4 × joints of `codes`) into the staged frame; false
+  // (nothing added) beyond maxJoints joints in the frame.
+  add(id, codes, step, joints = codes.length >> 2) {
+    const e = this.entries[this.staged];
+    if (e.joints + joints > this.maxJoints) return false;
+    e.joints += joints;
+    let c = e.characters.get(id);
+    if (!c) e.characters.set(id, (c = { codes: null, step: 0, serial: 0 }));
+    if (!c.codes || c.codes.length !== 4 * joints) c.codes = new Int32Array(4 * joints);
+    c.codes.set(codes.length === 4 * joints ? codes : codes.subarray(0, 4 * joints));
+    c.step = step;
+    c.serial = e.serial;
+    return true;
+  }
+  commit() {
+    const e = this.entries[this.staged];
+    for (const [id, c] of e.characters) if (c.serial !== e.serial) e.characters.delete(id);
+    // A frame of a tick already held replaces it (a stream's ticks only grow; a resolver used
+    // across streams without reset() would otherwise find either).
+    for (let i = 0; i < this.entries.length; ++i) if (i !== this.staged && this.entries[i].tick === e.tick) this.entries[i].tick = 0;
+    // The oldest committed entry (the smallest tick; an empty one first) is staged next.
+    let oldest = this.staged === 0 ? 1 : 0;
+    for (let i = 0; i < this.entries.length; ++i) {
+      if (i !== this.staged && this.entries[i].tick < this.entries[oldest].tick) oldest = i;
+    }
+    this.staged = oldest;
+    this.entries[oldest].tick = 0; // never found while staged
+  }
+  clear() {
+    for (const e of this.entries) e.tick = 0;
+  }
+}
+
+// POSE_JOINTS_QUANTIZED_DELTA on the receiving side, as the C++ SDK's guff::client::DeltaResolver
+// (client/lib/src/delta.cpp): keeps the codes of the last `frames` frames it resolved and decodes
+// each record of a frame against the right baseline. Resolve every frame, in the order they arrive
+// (a frame skipped is simply never a baseline), then acknowledge: send a ClientReport with
+// ack_tick = ackTick (when non-zero) and missing_baseline = missing. reset() for a new stream.
+//
+// resolve(frame, types): frame as proto.js decodeFrame gives it ({ tick, count, characters: [{ id,
+// typeIndex, format, pose }] }); types[typeIndex] = { joints, bindLocal } (TypeModel.decodeInfo),
+// for the poses. Every character of format 6 gets `c.resolved` = { status, joints, key, error }:
+//   status 'ok'          joints: its pose, 7 floats per joint (tx ty tz qx qy qz qw); key: it
+//                        arrived as a key
+//   'no_baseline', 'baseline_mismatch'   a delta whose baseline is not held (a reconnect, a
+//                        history too short): unresolved, the frame's result says missing; keep the
+//                        last pose, keys follow
+//   'malformed', 'count_mismatch'        the record (or its pose: a count other than the type's,
+//                        an unsent joint without bind pose, an unknown type) does not decode;
+//                        error: the WireError
+// The resolved objects, their joints arrays and the returned result are the resolver's, reused
+// by the next resolve() (per character id). Returns { keys, deltas, unresolved, malformed,
+// ackTick, missing } (ackTick 0 and the history untouched for a frame without format-6 records).
+export class DeltaResolver {
+  constructor(frames = 32, maxJoints = 1 << 16) {
+    this.history = new JointsHistory(frames, maxJoints);
+    this.scratch = new Int32Array(4 * 64);
+    this.poses = new Map(); // id -> the resolved object of its last format-6 record
+    this.serial = 0;
+    this.result = { keys: 0, deltas: 0, unresolved: 0, malformed: 0, ackTick: 0, missing: false };
+    this.header = {};
+  }
+
+  // Forgets every baseline (a new stream: the server holds none of the old one's).
+  reset() {
+    this.history.clear();
+  }
+
+  resolve(frame, types) {
+    const r = this.result;
+    r.keys = r.deltas = r.unresolved = r.malformed = r.ackTick = 0;
+    r.missing = false;
+    const serial = ++this.serial;
+    let any = false;
+    for (let i = 0; i < frame.count; ++i) {
+      const c = frame.characters[i];
+      if (c.format !== PoseFormat.POSE_JOINTS_QUANTIZED_DELTA) continue;
+      if (!any) this.history.beginFrame(frame.tick); // frames without delta records leave the history alone
+      any = true;
+      const out = this.slot(c.id, serial);
+      c.resolved = out;
+      const h = readJointsRecordHeader(c.pose, this.header);
+      if (h === null) {
+        this.fail(out, 'malformed', new WireError(`character ${c.id}: delta joints record with a malformed header`));
+        ++r.malformed;
+        continue;
+      }
+      let base = null;
+      let n;
+      if (h.delta) {
+        base = h.ticks <= frame.tick ? this.history.find(frame.tick - h.ticks, c.id) : null;
+        if (base === null) {
+          this.fail(out, 'no_baseline', null);
+          ++r.unresolved;
+          continue;
+        }
+        n = base.codes.length >> 2;
+      } else {
+        n = h.joints;
+      }
+      if (this.scratch.length < 4 * n) this.scratch = new Int32Array(Math.max(4 * n, 2 * this.scratch.length));
+      let decoded;
+      try {
+        decoded = decodeJointCodes(c.pose, n, base, this.scratch);
+      } catch (e) {
+        if (!(e instanceof WireError)) throw e;
+        const unresolved = e.status === 'no_baseline' || e.status === 'baseline_mismatch';
+        this.fail(out, e.status, unresolved ? null : e);
+        if (unresolved) ++r.unresolved;
+        else ++r.malformed;
+        continue;
+      }
+      if (h.delta) ++r.deltas;
+      else ++r.keys;
+      this.history.add(c.id, this.scratch, decoded.step, n);
+      out.key = !h.delta;
+      // The pose, from the type (the codes are a baseline whatever the type says).
+      const type = types?.[c.typeIndex];
+      if (!type || type.joints !== n) {
+        this.fail(out, 'count_mismatch', new WireError(`character ${c.id}: a record of ${n} joints, its type has ${type ? type.joints : 'no type'}`, 'count_mismatch'));
+        continue;
+      }
+      if (!out.joints || out.joints.length !== 7 * n) out.joints = new Float32Array(7 * n);
+      try {
+        jointsOfCodes(this.scratch, decoded.step, type.bindLocal, n, out.joints);
+      } catch (e) {
+        if (!(e instanceof WireError)) throw e;
+        this.fail(out, e.status, e);
+        continue;
+      }
+      out.status = 'ok';
+      out.error = null;
+    }
+    if (any) {
+      this.history.commit();
+      r.ackTick = frame.tick;
+      r.missing = r.unresolved > 0;
+    }
+    for (const [id, p] of this.poses) if (p.serial !== serial) this.poses.delete(id);
+    return r;
+  }
+
+  slot(id, serial) {
+    let p = this.poses.get(id);
+    if (!p) this.poses.set(id, (p = { status: '', joints: null, key: false, error: null, serial: 0 }));
+    p.serial = serial;
+    return p;
+  }
+
+  fail(out, status, error) {
+    out.status = status;
+    out.error = error;
+    out.key = false;
+  }
+}
+
 // Any format. type: { joints, vertices, bindLocal } from ListTypes (joint_names.length,
 // num_vertices, bind_local). Returns { joints: Float32Array } (7 per joint), { vertices:
 // Float32Array } (3 per vertex) or {} for POSE_NONE.
@@ -148,6 +589,11 @@ export function decodePose(format, bytes, type) {
       return { vertices: decodeVerticesF32(bytes, type.vertices) };
     case PoseFormat.POSE_VERTICES_Q16:
       return { vertices: decodeVerticesQ16(bytes, type.vertices) };
+    case PoseFormat.POSE_JOINTS_QUANTIZED_DELTA:
+      // Stateless: keys only (a delta throws 'no_baseline'); a stream goes through a DeltaResolver.
+      return { joints: decodeJointsDeltaKey(bytes, type.joints, type.bindLocal) };
+    case PoseFormat.POSE_STATE:
+      throw new WireError('POSE_STATE is sampled from the type\'s clips (the C++ SDK\'s LocalSampler); this decoder does not');
     default:
       throw new WireError(`unknown pose format ${format}`);
   }

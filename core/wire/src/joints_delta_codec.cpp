@@ -263,12 +263,12 @@ size_t parse_header(std::string_view in, JointsRecordHeader& h) {
     return 7;
   }
   if (kind != kJointsDelta) return 0;
-  uint32_t ticks = 0;
+  uint64_t ticks = 0;  // 64 bits: a 5-byte varint's top bits must not wrap away unseen
   size_t i = 1;
   for (int shift = 0;; shift += 7) {
     if (i >= in.size() || shift > 28) return 0;
     const uint8_t b = static_cast<uint8_t>(in[i++]);
-    ticks |= static_cast<uint32_t>(b & 0x7f) << shift;
+    ticks |= static_cast<uint64_t>(b & 0x7f) << shift;
     if (!(b & 0x80)) {
       if (b == 0 && shift > 0) return 0;  // not minimal
       break;
@@ -276,7 +276,7 @@ size_t parse_header(std::string_view in, JointsRecordHeader& h) {
   }
   if (ticks == 0 || ticks > kMaxJointsDeltaTicks || in.size() < i + 2) return 0;
   h.delta = true;
-  h.ticks = ticks;
+  h.ticks = static_cast<uint32_t>(ticks);
   h.check = get_u16(in.data() + i);
   h.joints = 0;
   h.step = 0.0f;

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/pose_codec.h"
 
 namespace guff::rec {
@@ -388,16 +389,20 @@ bool decode_pose(const guff::v1::CharacterTypeInfo& type, const guff::v1::Charac
         return false;
       }
       return check_joints(out.joints, why);
-    case guff::v1::POSE_JOINTS_QUANTIZED: {
+    case guff::v1::POSE_JOINTS_QUANTIZED:
+    case guff::v1::POSE_JOINTS_QUANTIZED_DELTA: {
       if (type.bind_local_size() != static_cast<int>(7 * joints)) {
         why = "the type's bind pose has " + std::to_string(type.bind_local_size()) + " floats, expected 7 per joint";
         return false;
       }
-      const int sent = net::joints_in_quantized(pose);
-      if (sent != static_cast<int>(joints)) {
-        why =
-            bytes + "quantized pose holds " + std::to_string(sent) + " joints, the type has " + std::to_string(joints);
-        return false;
+      const bool delta_format = ch.format() == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
+      if (!delta_format) {
+        const int sent = net::joints_in_quantized(pose);
+        if (sent != static_cast<int>(joints)) {
+          why = bytes + "quantized pose holds " + std::to_string(sent) + " joints, the type has " +
+                std::to_string(joints);
+          return false;
+        }
       }
       std::vector<Transform> bind(joints);
       const auto& b = type.bind_local();
@@ -407,7 +412,15 @@ bool decode_pose(const guff::v1::CharacterTypeInfo& type, const guff::v1::Charac
         bind[j].rotation = Quat(b[at + 6], b[at + 3], b[at + 4], b[at + 5]);
       }
       out.joints.resize(joints);
-      if (!net::decode_joints_quantized(pose, bind, out.joints)) {
+      if (delta_format) {
+        // A recording holds frames as the SDK resolved them: keys (guff/client/delta.h).
+        const net::JointsDecode d = net::decode_joints_key(pose, bind, out.joints);
+        if (d != net::JointsDecode::kOk) {
+          why = bytes + "quantized delta record: " + net::to_string(d) +
+                (d == net::JointsDecode::kNoBaseline ? " (a recording holds keys only)" : "");
+          return false;
+        }
+      } else if (!net::decode_joints_quantized(pose, bind, out.joints)) {
         why = bytes + "quantized pose is malformed";
         return false;
       }

@@ -43,11 +43,13 @@ enum class DecodeStatus : uint8_t {
   kNonFinite,      // decoded, but a value is NaN or infinite
   kUnknownFormat,  // a PoseFormat value this SDK does not know
   kBadBuffer,      // the caller's span does not hold exactly the type's joint / vertex count
+  kNeedsBaseline,  // a POSE_JOINTS_QUANTIZED_DELTA delta record: resolve the frame first (guff/client/delta.h)
 };
 const char* to_string(DecodeStatus status);
 
 inline bool is_joint_format(guff::v1::PoseFormat f) {
-  return f == guff::v1::POSE_LOCAL_F32 || f == guff::v1::POSE_MODEL_F32 || f == guff::v1::POSE_JOINTS_QUANTIZED;
+  return f == guff::v1::POSE_LOCAL_F32 || f == guff::v1::POSE_MODEL_F32 || f == guff::v1::POSE_JOINTS_QUANTIZED ||
+         f == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
 }
 inline bool is_vertex_format(guff::v1::PoseFormat f) {
   return f == guff::v1::POSE_VERTICES_F32 || f == guff::v1::POSE_VERTICES_Q16;
@@ -56,9 +58,9 @@ inline bool is_vertex_format(guff::v1::PoseFormat f) {
 // The character's model space -> world space transform: position, then heading about +Z.
 Transform world_transform(const guff::v1::CharacterFrame& c);
 
-// Parent-relative joints from any joint format: POSE_LOCAL_F32 as sent, POSE_JOINTS_QUANTIZED with
-// the type's bind_local for the translations it does not send, POSE_MODEL_F32 converted with
-// model_to_local. `local` must hold type.num_joints().
+// Parent-relative joints from any joint format: POSE_LOCAL_F32 as sent, POSE_JOINTS_QUANTIZED (and
+// POSE_JOINTS_QUANTIZED_DELTA keys) with the type's bind_local for the translations it does not send, POSE_MODEL_F32
+// converted with model_to_local. `local` must hold type.num_joints().
 DecodeStatus decode_local(const TypeInfo& type, const guff::v1::CharacterFrame& c, std::span<Transform> local);
 // Model-space vertices from a vertex format (POSE_VERTICES_F32 exact, POSE_VERTICES_Q16 within
 // guff::net::vertex_q16_error_bound). `vertices` must hold type.num_vertices. A type the server
