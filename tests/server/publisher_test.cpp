@@ -10,8 +10,10 @@
 #include <optional>
 #include <vector>
 
+#include "guff/client/delta.h"
 #include "guff/playback/timing.h"
 #include "guff/rig/mesh.h"
+#include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/pose_codec.h"
 #include "support/alloc_counter.h"
 #include "type_catalogue.h"
@@ -349,23 +351,97 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED));
   streams.back().settings.interest.kind = Interest::Kind::kRadius;
   streams.back().settings.interest.radius = 350.0f;
+  // Delta streams acknowledging every frame (so their records are deltas against a history).
+  const size_t first_delta = streams.size();
+  streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA));
+  streams.push_back(stream(24, v1::POSE_JOINTS_QUANTIZED_DELTA));
   RecordingSink sink(streams.size());
+  const auto acknowledge = [&] {
+    for (size_t k = first_delta; k < streams.size(); ++k)
+      if (!sink.ticks(k).empty()) streams[k].ack_tick = sink.ticks(k).back();
+  };
   PoolCounters counters(b.pool);
   // Control: the first publish builds its buffers, and the counters see it on the pool.
   b.world.tick(1.0 / kTickRate);
   counters.start();
   b.publisher.publish(b.world, streams, 1, sink);
   EXPECT_GT(counters.stop(), 0u) << "the counters cannot see the publisher's allocations";
-  for (int t = 0; t < 60; ++t) b.step(streams, sink);  // warm-up: every buffer at its size
+  for (int t = 0; t < 60; ++t) {  // warm-up: every buffer at its size
+    acknowledge();
+    b.step(streams, sink);
+  }
   size_t allocations = 0;
   for (int t = 0; t < 120; ++t) {
+    acknowledge();
     b.world.tick(1.0 / kTickRate);
     counters.start();
     b.publisher.publish(b.world, streams, 1, sink);
     allocations += counters.stop();
   }
   EXPECT_EQ(allocations, 0u);
-  EXPECT_EQ(sink.ticks(0).size(), 181u);  // and the frames did go out
+  EXPECT_EQ(sink.ticks(0).size(), 181u);                    // and the frames did go out
+  EXPECT_GT(streams[first_delta].delta.deltas, 170u * 8u);  // as deltas
+  EXPECT_GT(streams[first_delta + 1].delta.deltas, 60u * 8u);
+}
+
+// A delta stream (docs/network.md "Acknowledgements"): keys until a frame is acknowledged, then
+// deltas against it that resolve (client::DeltaResolver) to the poses of keys; keys again once the
+// acknowledged frame has left the 16-frame history or the client reports a missing baseline.
+TEST(Publisher, DeltaStreamsDeltaAgainstTheAcknowledgedFrameWhileTheyHoldIt) {
+  Bench b(3, 1, "patrol");
+  std::vector<StreamDesc> streams = {stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA)};
+  RecordingSink sink(1);
+  client::DeltaResolver resolver;
+  struct Kinds {
+    size_t keys = 0, deltas = 0;
+  };
+  const auto publish = [&] {
+    b.step(streams, sink);
+    v1::Frame f = sink.last(0);
+    Kinds k;
+    for (const auto& c : f.characters()) {
+      net::JointsRecordHeader h;
+      EXPECT_TRUE(net::read_joints_record_header(c.pose(), h));
+      if (h.delta) {
+        ++k.deltas;
+        EXPECT_EQ(f.tick() - h.ticks, streams[0].ack_tick) << "the baseline is the acknowledged frame";
+      } else {
+        ++k.keys;
+      }
+    }
+    const client::DeltaResolution r = resolver.resolve(f);
+    EXPECT_EQ(r.unresolved, 0u);
+    EXPECT_EQ(r.malformed, 0u);
+    return std::make_pair(k, f.tick());
+  };
+  auto [k0, t0] = publish();
+  EXPECT_EQ(k0.keys, 3u) << "nothing acknowledged yet";
+  EXPECT_EQ(publish().first.keys, 3u);
+  streams[0].ack_tick = t0;
+  for (int i = 0; i < 15; ++i) {  // t0 stays one of the last 16 frames for 15 more frames
+    const Kinds k = publish().first;
+    EXPECT_EQ(k.deltas, 3u) << "frame " << i << " after the acknowledgement";
+  }
+  EXPECT_EQ(publish().first.keys, 3u) << "t0 has left the history: keys";
+  auto [k1, t1] = publish();
+  streams[0].ack_tick = t1;
+  EXPECT_EQ(publish().first.deltas, 3u);
+  streams[0].missing_baselines = 1;  // the client says it lacks one
+  EXPECT_EQ(publish().first.keys, 3u) << "a missing baseline forgets them all";
+  EXPECT_EQ(publish().first.keys, 3u) << "still nothing acknowledged since";
+  auto [k2, t2] = publish();
+  streams[0].ack_tick = t2;
+  EXPECT_EQ(publish().first.deltas, 3u);
+  // A resolved delta decodes to exactly the key of the same pose: publish a key stream beside it.
+  streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA));  // never acknowledged: keys
+  RecordingSink two(2);
+  b.world.tick(1.0 / kTickRate);
+  b.publisher.publish(b.world, streams, 1, two);
+  v1::Frame delta = two.last(0), key = two.last(1);
+  ASSERT_EQ(resolver.resolve(delta).deltas, 3u);
+  ASSERT_EQ(delta.characters_size(), key.characters_size());
+  for (int i = 0; i < delta.characters_size(); ++i)
+    EXPECT_EQ(delta.characters(i).pose(), key.characters(i).pose()) << "character " << i;
 }
 
 TEST(Publisher, FramesAreTheBytesProtobufSerializes) {
@@ -376,10 +452,11 @@ TEST(Publisher, FramesAreTheBytesProtobufSerializes) {
   Bench b(6, 2, "patrol");
   std::vector<StreamDesc> streams;
   for (PoseFormat f : {v1::POSE_NONE, v1::POSE_LOCAL_F32, v1::POSE_MODEL_F32, v1::POSE_JOINTS_QUANTIZED,
-                       v1::POSE_VERTICES_F32, v1::POSE_VERTICES_Q16}) {
+                       v1::POSE_VERTICES_F32, v1::POSE_VERTICES_Q16, v1::POSE_JOINTS_QUANTIZED_DELTA}) {
     streams.push_back(stream(60, f));
     streams.push_back(stream(24, f));
   }
+  streams[12].ack_tick = 1;  // a delta stream whose acknowledgement names the first tick (deltas, then keys)
   streams.push_back(stream(30, v1::POSE_JOINTS_QUANTIZED));  // ids out of update order: one range each
   streams.back().settings.interest.kind = Interest::Kind::kIds;
   streams.back().settings.interest.ids = {b.ids[5], b.ids[0], b.ids[3]};
@@ -417,7 +494,7 @@ TEST(Publisher, FramesAreTheBytesProtobufSerializes) {
     }
   }
   EXPECT_GT(checked, 12u * 10u);
-  EXPECT_EQ(ids_of(sink.last(12)), (std::vector<uint32_t>{b.ids[0], b.ids[3], b.ids[5]}));
+  EXPECT_EQ(ids_of(sink.last(14)), (std::vector<uint32_t>{b.ids[0], b.ids[3], b.ids[5]}));
 }
 
 TEST(Publisher, AGreedyStreamSkipsFramesAndTheOthersKeepTheirRate) {
