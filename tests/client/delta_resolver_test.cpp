@@ -105,7 +105,9 @@ TEST(DeltaResolver, AWarmResolverAllocatesNothing) {
     f.CopyFrom(m.frames[i]);  // (the copy may allocate; only resolve() is counted)
     test::AllocationCounter counter;
     const DeltaResolution res = r.resolve(f);
-    if (i == 0) EXPECT_GT(counter.count(), 0u) << "control: the counter sees the history's first allocations";
+    if (i == 0) {
+      EXPECT_GT(counter.count(), 0u) << "control: the counter sees the history's first allocations";
+    }
     if (i >= 40) allocations += counter.count();
     ASSERT_EQ(res.unresolved, 0u);
   }
