@@ -126,7 +126,14 @@ int load(const LoadFlags& o) {
       ids.push_back(pool[(static_cast<size_t>(client) * k + j) % pool.size()]);
     return ids;
   };
-  std::atomic<uint64_t> frames_seen{0}, bytes{0}, character_frames{0};
+  std::atomic<uint64_t> frames_seen{0}, bytes{0}, character_frames{0}, pose_bytes{0}, pose_joints{0};
+  // Joints per type (ListTypes order), for bytes_per_joint.
+  std::vector<uint32_t> type_joints;
+  {
+    guff::v1::ListTypesReply types;
+    if (c.stub().ListTypes(c.context().get(), {}, &types).ok())
+      for (const auto& t : types.types()) type_joints.push_back(static_cast<uint32_t>(t.joint_names_size()));
+  }
   std::atomic<bool> measuring{false};
   const auto n = static_cast<size_t>(clients);
   std::vector<LoadClient> state(n);
@@ -152,6 +159,12 @@ int load(const LoadFlags& o) {
                                       me.counted = true;
                                       me.drops_now = f.drops();
                                       bytes.fetch_add(m.wire_bytes);
+                                      pose_bytes.fetch_add(m.wire_pose_bytes);
+                                      uint64_t joints = 0;
+                                      for (const auto& ch : f.characters())
+                                        if (ch.type_index() < type_joints.size())
+                                          joints += type_joints[ch.type_index()];
+                                      pose_joints.fetch_add(joints);
                                       frames_seen.fetch_add(1);
                                       character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
                                       me.latencies.push_back(
@@ -220,19 +233,29 @@ int load(const LoadFlags& o) {
   const double fps_median = percentile(client_fps, 0.5);
   const double per_character =
       character_frames.load() ? static_cast<double>(bytes.load()) / static_cast<double>(character_frames.load()) : 0.0;
+  // The pose bytes as the network carried them (deltas before they were resolved) per joint; the
+  // count-only clients do not decode, so they do not say.
+  char per_joint_text[32] = "null";
+  if (!o.count_only && pose_joints.load() > 0)
+    std::snprintf(per_joint_text, sizeof per_joint_text, "%.3f",
+                  static_cast<double>(pose_bytes.load()) / static_cast<double>(pose_joints.load()));
+  const std::string per_joint = per_joint_text;
   char buf[1024];
-  std::snprintf(buf, sizeof buf,
-                "{\"clients\": %d, \"characters\": %d, \"watch\": %d, \"fps\": %g, \"format\": \"%s\", "
-                "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
-                "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
-                "\"bytes_per_second\": %.0f, \"bytes_per_character_frame\": %.1f, "
-                "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, "
-                "\"decoded\": %s, ",
-                static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps,
-                format_name(format), elapsed, static_cast<unsigned long long>(frames), fps_total, fps_min, fps_median,
-                static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
-                static_cast<double>(bytes.load()) / elapsed, per_character, p50, p90, p99, mx,
-                o.count_only ? "false" : "true");
+  std::snprintf(
+      buf, sizeof buf,
+      "{\"clients\": %d, \"characters\": %d, \"watch\": %d, \"fps\": %g, \"format\": \"%s\", "
+      "\"seconds\": %.2f, \"frames\": %llu, \"frames_per_second\": %.2f, "
+      "\"client_fps\": {\"min\": %.2f, \"median\": %.2f}, \"drops\": %llu, \"errors\": %llu, "
+      "\"bytes_per_second\": %.0f, \"kbit_per_second_per_client\": %.1f, \"bytes_per_character_frame\": %.1f, "
+      "\"bytes_per_joint\": %s, "
+      "\"latency_ms\": {\"p50\": %.3f, \"p90\": %.3f, \"p99\": %.3f, \"max\": %.3f}, "
+      "\"decoded\": %s, ",
+      static_cast<int>(clients), static_cast<int>(characters), static_cast<int>(watch), fps, format_name(format),
+      elapsed, static_cast<unsigned long long>(frames), fps_total, fps_min, fps_median,
+      static_cast<unsigned long long>(drops), static_cast<unsigned long long>(errors),
+      static_cast<double>(bytes.load()) / elapsed,
+      clients > 0 ? static_cast<double>(bytes.load()) * 8.0 / 1000.0 / elapsed / static_cast<double>(clients) : 0.0,
+      per_character, per_joint.c_str(), p50, p90, p99, mx, o.count_only ? "false" : "true");
   std::string line = buf;
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
   std::snprintf(buf, sizeof buf,

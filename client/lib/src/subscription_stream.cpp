@@ -93,6 +93,7 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
     meta.received_steady_ns = steady_ns();
     meta.received_unix_ns = unix_ns();
     meta.wire_bytes = frame_.ByteSizeLong();
+    for (const auto& c : frame_.characters()) meta.wire_pose_bytes += c.pose().size();
     // Delta records become keys before anyone sees the frame (the queue may drop frames; the
     // baselines must not miss one), and the frame is acknowledged at once.
     const DeltaResolution resolved = resolver_.resolve(frame_);

@@ -121,7 +121,10 @@ struct FrameMeta {
   int64_t received_steady_ns = 0;  // std::chrono::steady_clock when Read returned it
   int64_t received_unix_ns = 0;    // the system clock at the same moment (Frame.sampled_unix_ns is the server's)
   size_t wire_bytes = 0;           // Frame.ByteSizeLong(): the message's size on the wire, framing excluded
-  uint64_t session = 0;            // 1 for the first stream that delivered frames, +1 for each later one
+  // The characters' pose bytes as they arrived (POSE_JOINTS_QUANTIZED_DELTA records before the
+  // subscription resolved them to keys: what the network carried).
+  size_t wire_pose_bytes = 0;
+  uint64_t session = 0;  // 1 for the first stream that delivered frames, +1 for each later one
 };
 
 // A snapshot of the subscription's counters. Counts are since start(), over every session.
