@@ -64,45 +64,62 @@ struct Plan {
 
 bool changed(const JointCode& c, const JointCode& ref) { return !(c == ref); }
 
+uint32_t rotation_zigzag(const JointCode& c, const JointCode& ref, int i) {
+  return zigzag(static_cast<int32_t>(code_of(c.rotation, i)) - static_cast<int32_t>(code_of(ref.rotation, i)));
+}
+
 uint32_t rotation_residual_bits(const JointCode& c, const JointCode& ref, int k) {
   uint32_t bits = 0;
-  for (int i = 0; i < 3; ++i)
-    bits +=
-        eg_bits(zigzag(static_cast<int32_t>(code_of(c.rotation, i)) - static_cast<int32_t>(code_of(ref.rotation, i))),
-                k);
+  for (int i = 0; i < 3; ++i) bits += eg_bits(rotation_zigzag(c, ref, i), k);
   return bits;
 }
 
+// eg_bits of the small values (most residuals are) for every order, so that the plan's search
+// over orders is table lookups: the plan is the encoder's main cost.
+constexpr int kTableValues = 128;
+struct EgTable {
+  uint8_t bits[kTableValues][kMaxTranslationOrder + 1];
+};
+constexpr EgTable make_eg_table() {
+  EgTable t{};
+  for (uint32_t v = 0; v < kTableValues; ++v)
+    for (int k = 0; k <= kMaxTranslationOrder; ++k) {
+      const uint32_t m = (v >> k) + 1u;
+      t.bits[v][k] = static_cast<uint8_t>(2 * (31 - std::countl_zero(m)) + 1 + k);
+    }
+  return t;
+}
+constexpr EgTable kEgTable = make_eg_table();
+uint32_t eg_bits_fast(uint32_t v, int k) { return v < kTableValues ? kEgTable.bits[v][k] : eg_bits(v, k); }
+
+// The first order with the least total (the rule the golden vectors fix).
+template <size_t N>
+int first_minimum(const uint64_t (&total)[N]) {
+  int best = 0;
+  for (int k = 1; k < static_cast<int>(N); ++k)
+    if (total[k] < total[best]) best = k;
+  return best;
+}
+
 Plan plan(std::span<const JointCode> codes, std::span<const JointCode> ref, bool key) {
-  const auto ref_of = [&](size_t j) -> const JointCode& { return key ? kKeyReference : ref[j]; };
-  Plan p;
-  uint64_t best = UINT64_MAX;
-  for (int k = 0; k <= kMaxRotationOrder; ++k) {
-    uint64_t total = 0;
-    for (size_t j = 0; j < codes.size(); ++j) {
-      const JointCode& r = ref_of(j);
-      if (!changed(codes[j], r) || largest_of(codes[j].rotation) != largest_of(r.rotation)) continue;
-      total += std::min(rotation_residual_bits(codes[j], r, k), kRawRotationBits);
+  uint64_t rot[kMaxRotationOrder + 1] = {};
+  uint64_t tra[kMaxTranslationOrder + 1] = {};
+  for (size_t j = 0; j < codes.size(); ++j) {
+    const JointCode& c = codes[j];
+    const JointCode& r = key ? kKeyReference : ref[j];
+    if (!changed(c, r)) continue;
+    if (largest_of(c.rotation) == largest_of(r.rotation)) {
+      const uint32_t v0 = rotation_zigzag(c, r, 0), v1 = rotation_zigzag(c, r, 1), v2 = rotation_zigzag(c, r, 2);
+      for (int k = 0; k <= kMaxRotationOrder; ++k)
+        rot[k] += std::min(eg_bits_fast(v0, k) + eg_bits_fast(v1, k) + eg_bits_fast(v2, k), kRawRotationBits);
     }
-    if (total < best) {
-      best = total;
-      p.kr = k;
-    }
-  }
-  best = UINT64_MAX;
-  for (int k = 0; k <= kMaxTranslationOrder; ++k) {
-    uint64_t total = 0;
-    for (size_t j = 0; j < codes.size(); ++j) {
-      const JointCode& r = ref_of(j);
-      if (!changed(codes[j], r) || !sent_of(codes[j].rotation)) continue;
-      for (int c = 0; c < 3; ++c) total += eg_bits(zigzag(codes[j].t[c] - r.t[c]), k);
-    }
-    if (total < best) {
-      best = total;
-      p.kt = k;
+    if (sent_of(c.rotation)) {
+      const uint32_t t0 = zigzag(c.t[0] - r.t[0]), t1 = zigzag(c.t[1] - r.t[1]), t2 = zigzag(c.t[2] - r.t[2]);
+      for (int k = 0; k <= kMaxTranslationOrder; ++k)
+        tra[k] += eg_bits_fast(t0, k) + eg_bits_fast(t1, k) + eg_bits_fast(t2, k);
     }
   }
-  return p;
+  return Plan{first_minimum(rot), first_minimum(tra)};
 }
 
 void put_u16(std::string& out, uint16_t v) {
