@@ -4,6 +4,7 @@
 #include <chrono>
 #include <deque>
 
+#include "guff/v1/guff.pb.h"
 #include "web_protocol.h"
 
 namespace guff::server {
@@ -77,14 +78,21 @@ class WebStreamBridge final : public grpc::ClientBidiReactor<grpc::ByteBuffer, g
     StartCall();
   }
 
-  // io thread: another report; false when too many wait (the caller ends the stream).
-  bool report(grpc::ByteBuffer report) {
+  // io thread: another report; false when too many wait (the caller ends the stream). A plain
+  // acknowledgement (ack_tick only) waits in a slot of its own that the next one replaces: the
+  // viewer acknowledges every delta frame, and only the newest matters.
+  bool report(grpc::ByteBuffer report, bool plain_ack = false) {
     std::lock_guard lock(mu_);
     if (!held_ || closing_) return true;
     if (!writing_) {
       writing_ = true;
       write_buf_ = std::move(report);
       StartWrite(&write_buf_);
+      return true;
+    }
+    if (plain_ack) {
+      ack_ = std::move(report);
+      has_ack_ = true;
       return true;
     }
     if (waiting_.size() >= static_cast<size_t>(kMaxReportsWaiting)) return false;
@@ -139,13 +147,19 @@ class WebStreamBridge final : public grpc::ClientBidiReactor<grpc::ByteBuffer, g
   void OnWriteDone(bool ok) override {
     std::lock_guard lock(mu_);
     writing_ = false;
-    if (!ok || closing_ || waiting_.empty()) {
+    if (!ok || closing_ || (waiting_.empty() && !has_ack_)) {
       waiting_.clear();
+      has_ack_ = false;
       return;
     }
     writing_ = true;
-    write_buf_ = std::move(waiting_.front());
-    waiting_.pop_front();
+    if (!waiting_.empty()) {
+      write_buf_ = std::move(waiting_.front());
+      waiting_.pop_front();
+    } else {
+      write_buf_ = std::move(ack_);
+      has_ack_ = false;
+    }
     StartWrite(&write_buf_);
   }
 
@@ -172,6 +186,8 @@ class WebStreamBridge final : public grpc::ClientBidiReactor<grpc::ByteBuffer, g
   std::mutex mu_;  // the io thread and gRPC's reactions
   grpc::ByteBuffer write_buf_;
   std::deque<grpc::ByteBuffer> waiting_;
+  grpc::ByteBuffer ack_;  // the newest plain acknowledgement not yet written
+  bool has_ack_ = false;
   bool held_ = false, reading_ = false, writing_ = false, closing_ = false;
   grpc::Status override_;
 };
@@ -257,7 +273,12 @@ void WebPeer::send_report(std::string_view report) {
     stream_->start(stream_, token_, bytes_of(report));
     return;
   }
-  if (!stream_->report(bytes_of(report)))
+  // A plain acknowledgement (delta formats: only ack_tick set) may replace an older one waiting.
+  guff::v1::ClientReport parsed;
+  const bool plain_ack = parsed.ParseFromArray(report.data(), static_cast<int>(report.size())) &&
+                         parsed.ack_tick() != 0 && !parsed.missing_baseline() && parsed.fps() == 0.0 &&
+                         !parsed.has_interest() && !parsed.has_format();
+  if (!stream_->report(bytes_of(report), plain_ack))
     stream_->cancel(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                                  "more than " + std::to_string(kMaxReportsWaiting) + " reports waiting"));
 }

@@ -5,8 +5,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "guff/wire/joints_delta_codec.h"
 #include "net/net_support.h"
 #include "net/web_support.h"
+#include "web_stream.h"
 
 namespace guff::test {
 namespace {
@@ -169,6 +171,49 @@ TEST(WebViewer, TheStreamIsOneMoreStreamOfTheRegistry) {
     if (f.fps() == 15.0) marks.push_back({f.tick(), f.drops()});
   ASSERT_EQ(marks.size(), 16u);
   EXPECT_TRUE(on_frame_grid(marks, 4));  // 15 fps: every fourth tick
+  web.close();
+  EXPECT_EQ(server.stop(), 0);
+}
+
+// The viewer acknowledges every delta frame (docs/network.md "Acknowledgements"): a burst of plain
+// acknowledgements, far more than the reports that may wait, replaces one another instead of
+// ending the stream, and the frames after it are deltas against the acknowledged frame.
+TEST(WebViewer, PlainAcknowledgementsCoalesceAndBringDeltas) {
+  Guffd server({"--demo", "--http", "127.0.0.1:0"});
+  ASSERT_GT(server.http_port(), 0);
+  WebClient web;
+  ASSERT_EQ(web.connect(server.http_port()), "");
+  ASSERT_TRUE(web.send(web::hello("")));
+  ASSERT_TRUE(web.send(report_bytes(30, guff::v1::POSE_JOINTS_QUANTIZED_DELTA)));
+  guff::v1::Frame f;
+  ASSERT_TRUE(web.read_frame(f));
+  ASSERT_EQ(f.characters_size(), 12);
+  const auto deltas_in = [](const guff::v1::Frame& frame) {
+    size_t n = 0;
+    for (const auto& c : frame.characters()) {
+      net::JointsRecordHeader h;
+      EXPECT_TRUE(net::read_joints_record_header(c.pose(), h));
+      n += h.delta ? 1 : 0;
+    }
+    return n;
+  };
+  EXPECT_EQ(deltas_in(f), 0u) << "nothing acknowledged yet";
+  guff::v1::ClientReport ack;
+  ack.set_ack_tick(f.tick());
+  const std::string ack_message = web::report(ack.SerializeAsString());
+  for (int i = 0; i < 125 * server::kMaxReportsWaiting; ++i) ASSERT_TRUE(web.send(ack_message));
+  size_t frames = 0, with_deltas = 0;
+  while (frames < 20) {
+    auto m = web.read();  // not read_frame: a STREAM_END must end the loop, not be skipped
+    ASSERT_TRUE(m) << "the socket closed";
+    ASSERT_NE(m->kind, web::Kind::kStreamEnd) << "the stream ended: " << m->message;
+    if (m->kind != web::Kind::kFrame) continue;
+    ASSERT_TRUE(f.ParseFromString(m->payload));
+    ++frames;
+    if (deltas_in(f) == 12u) ++with_deltas;
+  }
+  EXPECT_EQ(frames, 20u) << "the stream went on";
+  EXPECT_GT(with_deltas, 0u) << "the acknowledged frame became the baseline";
   web.close();
   EXPECT_EQ(server.stop(), 0);
 }
