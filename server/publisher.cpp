@@ -383,7 +383,7 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
 }
 
 void Publisher::encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out,
-                       std::span<net::JointCode> codes) const {
+                       std::span<net::JointCode> codes, world::AnimState* state, bool* state_ok) const {
   const world::CharacterView v = world.view(job.id);
   const PoseFormat format = job.format;
   // Every field is set below; no Clear(), which would free the position (the message is reused).
@@ -435,15 +435,12 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
       else net::encode_vertices_q16(scratch.vertices, *pose);
       break;
     }
-    case guff::v1::POSE_STATE: {
+    case guff::v1::POSE_STATE:
       // The animation state as this observer sees it (its `back` on the stream's grid): the
-      // client's sample_local_pose of it is this stream's POSE_LOCAL_F32 pose bit for bit.
-      // Absolute records: without acknowledgements there is no baseline the client is known to hold.
-      world::AnimState state;
-      if (world.anim_state(v.id, job.own_pose ? 0.0 : job.fps, state))
-        net::encode_anim_state(v.type->sequences(), state, *pose);
+      // client's sample_local_pose of it is this stream's POSE_LOCAL_F32 pose bit for bit. Kept
+      // for the streams' own records (encode_deltas: absolute, or deltas against what they hold).
+      *state_ok = world.anim_state(v.id, job.own_pose ? 0.0 : job.fps, *state);
       break;
-    }
     default: break;
   }
 }
@@ -456,9 +453,38 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
   if (desc.missing_baselines != h.missing_seen) {  // the client lacks a baseline: forget them all
     h.missing_seen = desc.missing_baselines;
     h.sent.clear();
+    h.states.clear();
   }
   const uint64_t tick = world.tick_count();
   const uint64_t base = desc.ack_tick;
+  if (desc.settings.format == guff::v1::POSE_STATE) {
+    const bool usable = base != 0 && base < tick && tick - base <= net::kMaxDeltaTicks && h.states.holds(base);
+    h.states.begin_frame(tick);
+    world::AnimState baseline;
+    for (uint32_t p = due.begin; p < due.end; ++p) {
+      const uint32_t j = picks_[p];
+      guff::v1::CharacterFrame& rec = pick_frames_[pick_slot_[p]];
+      copy_character_frame(encodings_[j], rec);  // every field; the shared encoding's pose is empty
+      if (job_state_ok_[j]) {                    // (else a character the World does not know: an empty pose)
+        const world::AnimState& state = job_states_[j];
+        const auto& seqs = world.view(rec.id()).type->sequences();
+        std::string* pose = rec.mutable_pose();
+        if (usable && h.states.find(base, rec.id(), baseline) &&
+            net::encode_anim_state_delta(seqs, state, baseline, static_cast<uint32_t>(tick - base), *pose)) {
+          ++h.deltas;
+        } else {
+          net::encode_anim_state(seqs, state, *pose);
+          ++h.keys;
+        }
+        h.states.add(rec.id(), state);  // beyond the history's bound: absolute next time
+      }
+      const size_t size = rec.ByteSizeLong();
+      pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
+    }
+    h.states.commit();
+    desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
+    return;
+  }
   const bool usable = base != 0 && base < tick && tick - base <= net::kMaxJointsDeltaTicks && h.sent.holds(base);
   h.sent.begin_frame(tick);
   for (uint32_t p = due.begin; p < due.end; ++p) {
@@ -559,7 +585,9 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   sharers_.assign(jobs, 0);
   for (uint32_t j : picks_) ++sharers_[j];
   encodes_ += jobs;
-  // Delta jobs' codes, and a record slot for each pick of a delta stream.
+  // Delta jobs' codes and state jobs' states, and a record slot for each pick of those streams.
+  if (job_states_.size() < jobs) job_states_.resize(jobs);
+  job_state_ok_.assign(jobs, 0);
   job_code_offset_.resize(jobs);
   size_t codes = 0;
   for (size_t i = 0; i < jobs; ++i) {
@@ -572,7 +600,8 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   delta_due_.clear();
   uint32_t slots = 0;
   for (size_t k = 0; k < due_.size(); ++k) {
-    if (due_streams_[k]->settings.format != guff::v1::POSE_JOINTS_QUANTIZED_DELTA) continue;
+    const PoseFormat f = due_streams_[k]->settings.format;
+    if (f != guff::v1::POSE_JOINTS_QUANTIZED_DELTA && f != guff::v1::POSE_STATE) continue;
     delta_due_.push_back(static_cast<uint32_t>(k));
     for (uint32_t p = due_[k].begin; p < due_[k].end; ++p) pick_slot_[p] = slots++;
   }
@@ -596,13 +625,17 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
     for (size_t i = static_cast<size_t>(thread); i < self.jobs_.size(); i += threads) {
       const int64_t t0 = now_ns();
       const bool delta = self.jobs_[i].format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
+      const bool per_stream = delta || self.jobs_[i].format == guff::v1::POSE_STATE;
       const size_t n =
           delta ? self.types_.bind_local(self.types_.index_of(c->world->view(self.jobs_[i].id).type)).size() : 0;
+      bool state_ok = false;
       self.encode(*c->world, self.jobs_[i], scratch, self.encodings_[i],
-                  std::span<net::JointCode>(self.job_codes_.data() + self.job_code_offset_[i], n));
+                  std::span<net::JointCode>(self.job_codes_.data() + self.job_code_offset_[i], n), &self.job_states_[i],
+                  &state_ok);
+      self.job_state_ok_[i] = state_ok ? 1 : 0;
       const size_t size = self.encodings_[i].ByteSizeLong();  // caches the sizes serialize uses
-      // A delta job's encoding is never a record of its own: each stream makes its records from it.
-      self.record_length_[i] = delta ? 0 : 1 + varint_size(size) + size;
+      // A delta or state job's encoding is never a record of its own: each stream makes its own from it.
+      self.record_length_[i] = per_stream ? 0 : 1 + varint_size(size) + size;
       const uint64_t ns = static_cast<uint64_t>(now_ns() - t0);
       self.job_ns_[i] = ns;
       const size_t f = std::min<size_t>(static_cast<size_t>(self.jobs_[i].format), kPoseFormats - 1);

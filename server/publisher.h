@@ -34,6 +34,7 @@
 #include "guff/base/math.h"
 #include "guff/base/thread_pool.h"
 #include "guff/v1/guff.pb.h"
+#include "guff/wire/anim_state_history.h"
 #include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/joints_history.h"
 #include "guff/world/world.h"
@@ -80,6 +81,8 @@ struct StreamSchedule {
 // frame), so that a frame the client acknowledges can be the baseline of the next ones.
 struct DeltaHistory {
   net::JointsHistory sent{limits::kDeltaHistoryFrames, limits::kMaxDeltaHistoryJoints};
+  // POSE_STATE's: the states sent (at most limits::kMaxStateHistoryCharacters per frame).
+  net::AnimStateHistory states{limits::kDeltaHistoryFrames, limits::kMaxStateHistoryCharacters};
   uint64_t missing_seen = 0;  // the client's missing-baseline reports acted on
   uint64_t keys = 0;          // records sent as keys / as deltas (tests, stats)
   uint64_t deltas = 0;
@@ -270,9 +273,10 @@ class Publisher {
   void plan(const world::World& world, std::span<StreamDesc> streams, FrameSink& sink);
   size_t estimate(const world::CharacterView& v, guff::v1::PoseFormat format) const;
   void encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out,
-              std::span<net::JointCode> codes) const;
+              std::span<net::JointCode> codes, world::AnimState* state, bool* state_ok) const;
   // A delta stream's records (due_[k]): each pick a key or a delta against its acknowledged
-  // baseline, into pick_frames_; then this frame goes into the stream's history.
+  // baseline, into pick_frames_; then this frame goes into the stream's history. POSE_STATE
+  // streams likewise (absolute records or deltas against the acknowledged frame's states).
   void encode_deltas(const world::World& world, size_t k);
   void build(const world::World& world, size_t k, int64_t sampled_unix_ns, Scratch& scratch, FrameSink& sink);
 
@@ -294,6 +298,8 @@ class Publisher {
   // per-stream records of delta streams' picks (pick_slot_[p] indexes pick_frames_ and the
   // pick_offset_ / pick_length_ of its record in the tick's bytes; kNoSlot for a shared record).
   std::vector<net::JointCode> job_codes_;
+  std::vector<world::AnimState> job_states_;  // POSE_STATE jobs' states (frozen poses view the World)
+  std::vector<uint8_t> job_state_ok_;
   std::vector<uint32_t> job_code_offset_;
   std::vector<uint32_t> pick_slot_;
   std::vector<guff::v1::CharacterFrame> pick_frames_;  // grows only

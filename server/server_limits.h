@@ -42,6 +42,10 @@ inline constexpr size_t kFanOutBytesPerTick = 8u * 1024u * 1024u;
 // at most 2 MiB per stream). A frame's characters beyond that are sent as keys.
 inline constexpr size_t kDeltaHistoryFrames = 16;
 inline constexpr size_t kMaxDeltaHistoryJoints = 8192;
+// POSE_STATE streams keep the states of their last kDeltaHistoryFrames frames likewise, at most
+// this many characters per frame (an animation state is about 500 bytes; a raw frozen pose, rare,
+// adds 28 bytes per joint); the others are sent as absolute records.
+inline constexpr size_t kMaxStateHistoryCharacters = 1024;
 // GetSnapshot with include_binary, per client (token; all anonymous callers are one client): a
 // token bucket of this burst refilled at this rate; beyond it RESOURCE_EXHAUSTED.
 inline constexpr double kBinarySnapshotBurst = 2.0;

@@ -11,6 +11,7 @@
 
 #include "guff/client/assets.h"
 #include "guff/client/sample_locally.h"
+#include "guff/client/subscription.h"
 #include "guff/client/types.h"
 #include "guff/wire/anim_clips_codec.h"
 #include "guff/wire/anim_state_codec.h"
@@ -141,7 +142,7 @@ TEST(PoseState, LocallySampledPosesAreTheStreamedLocalF32PosesBitForBit) {
         ASSERT_EQ(sc->clock(), lc.clock());
         net::AnimStateHeader h;
         ASSERT_TRUE(net::read_anim_state_header(sc->pose(), h));
-        EXPECT_FALSE(h.delta);  // guffd sends absolute records (no acknowledgements yet)
+        EXPECT_FALSE(h.delta);  // these raw streams never acknowledge: absolute records
         ASSERT_EQ(own.receive(sc->type_index(), sc->id(), tick, sc->pose()), net::StateDecode::kOk)
             << p.fps << " fps, tick " << tick << " id " << sc->id();
         ASSERT_TRUE(net::decode_joints_f32(lc.pose(), streamed));
@@ -173,6 +174,83 @@ TEST(PoseState, LocallySampledPosesAreTheStreamedLocalF32PosesBitForBit) {
   // grid falls between a character's clocks depends on the tick it was spawned at: printed, not
   // asserted; the in-process tests cover back > 0 deterministically.)
   EXPECT_GE(compared, 2u * 45u * 5u);
+}
+
+// The SDK end to end with acknowledgements: a POSE_STATE Subscription in poll mode acknowledges the
+// frames it gives out, so guffd sends deltas against them; the LocalSampler fed every frame decodes
+// each one and samples exactly the POSE_LOCAL_F32 pose of the same tick.
+TEST(PoseState, ASubscriptionAcknowledgesAndGetsDeltasThatSampleExactly) {
+  Guffd server({});
+  ASSERT_GT(server.port(), 0);
+  auto stub = server.stub();
+  for (const char* state : {"patrol", "attack", "flee", "death", "alert"}) {
+    guff::v1::SpawnRequest req;
+    req.set_type("soldier");
+    req.set_state(state);
+    guff::v1::SpawnReply reply;
+    ASSERT_TRUE(stub->Spawn(context().get(), req, &reply).ok()) << state;
+  }
+  guff::v1::ListTypesReply list;
+  ASSERT_TRUE(stub->ListTypes(context().get(), guff::v1::ListTypesRequest(), &list).ok());
+  auto table = client::TypeTable::build(list);
+  ASSERT_TRUE(table.ok());
+  const client::TypeInfo* soldier = table->find("soldier");
+  ASSERT_NE(soldier, nullptr);
+  const client::Connection conn = connect_to(server);
+  auto assets = client::fetch_type_assets(conn, "soldier", true);
+  ASSERT_TRUE(assets.ok()) << assets.error().to_string();
+  client::LocalSampler sampler;
+  ASSERT_TRUE(sampler.add_type(*soldier, assets->clips).ok());
+  client::SubscribeOptions so;
+  so.fps = 30.0;
+  so.queue_frames = 512;  // nothing dropped locally: every frame reaches the sampler
+  so.format = guff::v1::POSE_STATE;
+  auto state_sub = client::Subscription::start(conn, so);
+  so.format = guff::v1::POSE_LOCAL_F32;
+  auto local_sub = client::Subscription::start(conn, so);
+  ASSERT_TRUE(state_sub.ok() && local_sub.ok());
+  std::map<uint64_t, guff::v1::Frame> local_frames;
+  size_t decoded = 0, deltas = 0, delta_bytes = 0, compared = 0;
+  guff::v1::Frame f;
+  std::vector<Transform> streamed(soldier->num_joints());
+  std::map<uint64_t, std::map<uint32_t, std::vector<Transform>>> sampled;
+  while (decoded < 5u * 90u) {
+    ASSERT_TRUE((*state_sub)->wait_for(f, std::chrono::seconds(30))) << "after " << decoded;
+    for (const auto& c : f.characters()) {
+      net::AnimStateHeader h;
+      ASSERT_TRUE(net::read_anim_state_header(c.pose(), h));
+      if (h.delta) {
+        ++deltas;
+        delta_bytes += c.pose().size();
+      }
+      ASSERT_EQ(sampler.receive(c.type_index(), c.id(), f.tick(), c.pose()), net::StateDecode::kOk)
+          << "tick " << f.tick() << " id " << c.id();
+      const auto l = sampler.local();
+      sampled[f.tick()][c.id()].assign(l.begin(), l.end());
+      ++decoded;
+    }
+  }
+  (*state_sub)->stop();
+  while ((*local_sub)->poll(f)) local_frames[f.tick()] = f;
+  (*local_sub)->stop();
+  for (const auto& [tick, lf] : local_frames) {
+    const auto it = sampled.find(tick);
+    if (it == sampled.end()) continue;
+    for (const auto& lc : lf.characters()) {
+      const auto s = it->second.find(lc.id());
+      if (s == it->second.end()) continue;
+      ASSERT_TRUE(net::decode_joints_f32(lc.pose(), streamed));
+      std::string mine, theirs;
+      net::encode_joints_f32(s->second, mine);
+      ASSERT_EQ(mine, lc.pose()) << "tick " << tick << " id " << lc.id() << ": the sampled pose differs";
+      ++compared;
+    }
+  }
+  std::printf(
+      "[ state    ] Subscription: %zu records decoded, %zu deltas (%.2f bytes each), %zu compared bit for bit\n",
+      decoded, deltas, deltas ? double(delta_bytes) / double(deltas) : 0.0, compared);
+  EXPECT_GT(deltas, decoded / 2) << "acknowledged frames become baselines";
+  EXPECT_GT(compared, 100u);
 }
 
 }  // namespace

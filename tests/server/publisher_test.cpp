@@ -7,12 +7,14 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
 #include <optional>
 #include <vector>
 
 #include "guff/client/delta.h"
 #include "guff/playback/timing.h"
 #include "guff/rig/mesh.h"
+#include "guff/wire/anim_state_codec.h"
 #include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/pose_codec.h"
 #include "support/alloc_counter.h"
@@ -355,6 +357,8 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   const size_t first_delta = streams.size();
   streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA));
   streams.push_back(stream(24, v1::POSE_JOINTS_QUANTIZED_DELTA));
+  streams.push_back(stream(60, v1::POSE_STATE));  // state deltas against acknowledged frames too
+  streams.push_back(stream(24, v1::POSE_STATE));
   RecordingSink sink(streams.size());
   const auto acknowledge = [&] {
     for (size_t k = first_delta; k < streams.size(); ++k)
@@ -382,6 +386,55 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   EXPECT_EQ(sink.ticks(0).size(), 181u);                    // and the frames did go out
   EXPECT_GT(streams[first_delta].delta.deltas, 170u * 8u);  // as deltas
   EXPECT_GT(streams[first_delta + 1].delta.deltas, 60u * 8u);
+  EXPECT_GT(streams[first_delta + 2].delta.deltas, 170u * 8u);
+  EXPECT_GT(streams[first_delta + 3].delta.deltas, 60u * 8u);
+}
+
+// POSE_STATE streams that acknowledge get delta records against the acknowledged frame's states;
+// decoded against the states the client holds they are exactly the absolute records' states (a
+// stream that never acknowledges gets those).
+TEST(Publisher, StateStreamsDeltaAgainstTheAcknowledgedFrame) {
+  Bench b(4, 1, "patrol");
+  std::vector<StreamDesc> streams = {stream(30, v1::POSE_STATE), stream(30, v1::POSE_STATE)};
+  RecordingSink sink(2);
+  const auto& seqs = b.world.view(b.ids[0]).type->sequences();
+  std::map<std::pair<uint64_t, uint32_t>, world::AnimState> held;  // the client's: (tick, id) -> state
+  size_t deltas = 0, absolute = 0, delta_bytes = 0;
+  std::vector<Transform> frozen(64);
+  for (int t = 0; t < 120; ++t) {
+    b.step(streams, sink);
+    if (sink.ticks(0).empty() || sink.ticks(0).back() != b.world.tick_count()) continue;
+    const v1::Frame acked = sink.last(0), plain = sink.last(1);
+    ASSERT_EQ(acked.characters_size(), plain.characters_size());
+    for (int i = 0; i < acked.characters_size(); ++i) {
+      const auto& a = acked.characters(i);
+      const auto& p = plain.characters(i);
+      net::AnimStateHeader h, hp;
+      ASSERT_TRUE(net::read_anim_state_header(a.pose(), h));
+      ASSERT_TRUE(net::read_anim_state_header(p.pose(), hp));
+      EXPECT_FALSE(hp.delta) << "never acknowledged: absolute";
+      const world::AnimState* base = nullptr;
+      if (h.delta) {
+        const auto it = held.find({acked.tick() - h.ticks, a.id()});
+        ASSERT_NE(it, held.end()) << "a delta against a frame the client does not hold";
+        base = &it->second;
+        ++deltas;
+        delta_bytes += a.pose().size();
+      } else {
+        ++absolute;
+      }
+      world::AnimState got, want;
+      ASSERT_EQ(net::decode_anim_state(a.pose(), seqs, base, got, frozen), net::StateDecode::kOk);
+      ASSERT_EQ(net::decode_anim_state(p.pose(), seqs, nullptr, want, frozen), net::StateDecode::kOk);
+      EXPECT_TRUE(world::same_anim_state(got, want)) << "tick " << acked.tick() << " id " << a.id();
+      held[{acked.tick(), a.id()}] = got;
+    }
+    streams[0].ack_tick = acked.tick();  // acknowledged at once
+  }
+  EXPECT_EQ(absolute, 4u) << "only the first frame has no acknowledged baseline";
+  EXPECT_GT(deltas, 50u * 4u);
+  std::printf("[ state    ] publisher: %zu delta records, %.2f bytes each\n", deltas,
+              deltas ? double(delta_bytes) / double(deltas) : 0.0);
 }
 
 // A delta stream (docs/network.md "Acknowledgements"): keys until a frame is acknowledged, then

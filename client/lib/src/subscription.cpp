@@ -115,6 +115,20 @@ void Subscription::Impl::send_locked(const guff::v1::ClientReport& delta) {
   if (writer_ != nullptr) (void)writer_->Write(delta);
 }
 
+void Subscription::Impl::acknowledge_state(const guff::v1::Frame& frame, const FrameMeta& meta, bool now) {
+  bool state = false;
+  for (const auto& c : frame.characters()) state = state || c.format() == guff::v1::POSE_STATE;
+  // A frame of an earlier stream names ticks the open stream never sent: nothing to acknowledge.
+  if (!state || meta.session != session_.load(std::memory_order_relaxed)) return;
+  if (!now) {  // poll mode: the library thread sends it (the application's thread never writes)
+    pending_state_ack_.store(frame.tick(), std::memory_order_relaxed);
+    return;
+  }
+  std::lock_guard lock(write_mu_);
+  state_ack_.set_ack_tick(frame.tick());
+  send_locked(state_ack_);
+}
+
 // ---- Subscription --------------------------------------------------------------------------------
 
 Subscription::Subscription(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -146,15 +160,34 @@ Result<std::unique_ptr<Subscription>> Subscription::start(const Connection& conn
 void Subscription::stop() { impl_->stop(); }
 
 bool Subscription::poll(guff::v1::Frame& out, FrameMeta* meta) {
-  std::lock_guard lock(impl_->mu_);
-  return impl_->pop_locked(out, meta);
+  FrameMeta m;
+  {
+    std::lock_guard lock(impl_->mu_);
+    if (!impl_->pop_locked(out, &m)) return false;
+  }
+  impl_->acknowledge_state(out, m, false);
+  if (meta != nullptr) *meta = m;
+  return true;
 }
 
 bool Subscription::wait_for(guff::v1::Frame& out, std::chrono::nanoseconds timeout, FrameMeta* meta) {
-  std::unique_lock lock(impl_->mu_);
-  impl_->cv_.wait_for(lock, timeout,
-                      [&] { return impl_->queue_size_ > 0 || impl_->state_ == SubscriptionState::kStopped; });
-  return impl_->pop_locked(out, meta);
+  FrameMeta m;
+  {
+    std::unique_lock lock(impl_->mu_);
+    impl_->cv_.wait_for(lock, timeout,
+                        [&] { return impl_->queue_size_ > 0 || impl_->state_ == SubscriptionState::kStopped; });
+    if (!impl_->pop_locked(out, &m)) return false;
+  }
+  impl_->acknowledge_state(out, m, false);
+  if (meta != nullptr) *meta = m;
+  return true;
+}
+
+void Subscription::report_missing_baseline() {
+  std::lock_guard lock(impl_->write_mu_);
+  guff::v1::ClientReport r;
+  r.set_missing_baseline(true);
+  impl_->send_locked(r);
 }
 
 bool Subscription::wait_stopped(std::chrono::nanoseconds timeout) const {

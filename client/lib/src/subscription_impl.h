@@ -57,6 +57,9 @@ class Subscription::Impl {
 
   bool pop_locked(guff::v1::Frame& out, FrameMeta* meta);  // under mu_
   void send_locked(const guff::v1::ClientReport& delta);   // under write_mu_: to the open stream, if any
+  // Under no lock: acknowledges a POSE_STATE frame handed over (of the current session): at once
+  // (`now`, the library thread) or by the library thread after its next Read (poll mode).
+  void acknowledge_state(const guff::v1::Frame& frame, const FrameMeta& meta, bool now);
 
   // Fixed at start.
   const Connection connection_;
@@ -84,10 +87,13 @@ class Subscription::Impl {
   size_t queue_head_ = 0, queue_size_ = 0;
 
   // The library thread's own.
-  std::atomic<bool> stopping_{false};  // stop_requested_, readable without the lock per frame
-  guff::v1::Frame frame_;              // Read's target, recycled through the queue by swaps
-  DeltaResolver resolver_;             // the current stream's delta baselines (reset per stream)
-  guff::v1::ClientReport ack_;         // the acknowledgement sent after each resolved frame
+  std::atomic<bool> stopping_{false};           // stop_requested_, readable without the lock per frame
+  std::atomic<uint64_t> session_{0};            // the open stream's session (FrameMeta::session), for acknowledgements
+  guff::v1::ClientReport state_ack_;            // under write_mu_
+  std::atomic<uint64_t> pending_state_ack_{0};  // poll mode: the newest frame given out, not yet acknowledged
+  guff::v1::Frame frame_;                       // Read's target, recycled through the queue by swaps
+  DeltaResolver resolver_;                      // the current stream's delta baselines (reset per stream)
+  guff::v1::ClientReport ack_;                  // the acknowledgement sent after each resolved frame
   std::minstd_rand jitter_rng_;
   std::thread thread_;
   std::mutex join_mu_;

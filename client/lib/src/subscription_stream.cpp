@@ -88,6 +88,7 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
   }
   bool delivered = false;
   resolver_.reset();  // a new stream: the server holds none of the old one's baselines
+  pending_state_ack_.store(0, std::memory_order_relaxed);
   while (stream->Read(&frame_)) {
     FrameMeta meta;
     meta.received_steady_ns = steady_ns();
@@ -96,6 +97,11 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
     for (const auto& c : frame_.characters()) meta.wire_pose_bytes += c.pose().size();
     // Delta records become keys before anyone sees the frame (the queue may drop frames; the
     // baselines must not miss one), and the frame is acknowledged at once.
+    if (const uint64_t given = pending_state_ack_.exchange(0, std::memory_order_relaxed); given != 0) {
+      std::lock_guard lock(write_mu_);  // POSE_STATE frames poll() gave out since the last Read
+      state_ack_.set_ack_tick(given);
+      (void)stream->Write(state_ack_);
+    }
     const DeltaResolution resolved = resolver_.resolve(frame_);
     if (resolved.ack_tick != 0) {
       std::lock_guard lock(write_mu_);
@@ -107,6 +113,7 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
     if (first) ++session;
     delivered = true;
     meta.session = session;
+    session_.store(session, std::memory_order_relaxed);
     deliver(meta, first);
   }
   {
@@ -132,6 +139,7 @@ void Subscription::Impl::deliver(const FrameMeta& meta, bool first) {
       stats_.on_frame(frame_, meta);
     }
     on_frame_(frame_, meta);
+    acknowledge_state(frame_, meta, true);  // handed over: the application has seen it
     return;
   }
   {

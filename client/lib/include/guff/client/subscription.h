@@ -181,6 +181,15 @@ class Subscription {
   // As poll(), waiting up to `timeout` for a frame; false on timeout or once the subscription has
   // stopped and the queue is empty.
   bool wait_for(guff::v1::Frame& out, std::chrono::nanoseconds timeout, FrameMeta* meta = nullptr);
+
+  // POSE_STATE acknowledgements (docs/sdk.md "Sampling locally"). A frame holding POSE_STATE
+  // records is acknowledged when it is handed over — once the callback returns, or (sent by the
+  // library thread after its next read) once poll() / wait_for() gives it out — so the server
+  // deltas against frames the application has seen; feed
+  // every frame you get to your LocalSampler. When LocalSampler::receive says kNoBaseline, call
+  // report_missing_baseline(): the server sends absolute records until a newer frame is
+  // acknowledged. (POSE_JOINTS_QUANTIZED_DELTA needs none of this: the subscription resolves it.)
+  void report_missing_baseline();
   // Waits up to `timeout` for the subscription to stop; whether it has.
   bool wait_stopped(std::chrono::nanoseconds timeout) const;
 
