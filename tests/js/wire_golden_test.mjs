@@ -10,8 +10,9 @@ import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 import {
-  DeltaResolver, PoseFormat, WireError, decodeJointCodes, decodePose, jointCodesCheck, jointsOfCodes,
+  PoseFormat, WireError, decodeJointCodes, decodePose, jointCodesCheck, jointsOfCodes,
 } from '../../client/web/src/wire.js';
+import { DeltaResolver } from '../../client/web/src/delta.js';
 
 const root = join(dirname(fileURLToPath(import.meta.url)), '..', '..');
 const dir = process.argv[2] ?? join(root, 'tests', 'data', 'wire');

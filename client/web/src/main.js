@@ -8,7 +8,7 @@ import { Connection, CallError } from './connection.js';
 import { Hud } from './hud.js';
 import * as proto from './proto.js';
 import { Scene } from './scene.js';
-import { DeltaResolver } from './wire.js';
+import { DeltaResolver } from './delta.js';
 
 const $ = (id) => document.getElementById(id);
 const SNAPSHOT_PERIOD_MS = 250;

@@ -1,36 +1,23 @@
 #include "guff/wire/anim_state_history.h"
 
-#include <algorithm>
-
 namespace guff::net {
 
 AnimStateHistory::AnimStateHistory(size_t frames, size_t max_characters)
-    : entries_(std::max<size_t>(frames, 1) + 1), max_characters_(max_characters) {}
+    : ring_(frames), max_characters_(max_characters) {}
 
-bool AnimStateHistory::holds(uint64_t tick) const {
-  if (tick == 0) return false;
-  for (size_t i = 0; i < entries_.size(); ++i)
-    if (i != staged_ && entries_[i].tick == tick) return true;
-  return false;
-}
+bool AnimStateHistory::holds(uint64_t tick) const { return ring_.committed(tick) != nullptr; }
 
 bool AnimStateHistory::find(uint64_t tick, uint32_t id, world::AnimState& out) const {
-  if (tick == 0) return false;
-  for (size_t i = 0; i < entries_.size(); ++i) {
-    const Entry& e = entries_[i];
-    if (i == staged_ || e.tick != tick) continue;
-    const auto it = std::lower_bound(e.characters.begin(), e.characters.end(), id,
-                                     [](const Character& c, uint32_t v) { return c.id < v; });
-    if (it == e.characters.end() || it->id != id) return false;
-    out = e.states[it->index];
-    out.frozen_pose = std::span<const Transform>(e.poses.data() + it->pose_offset, it->pose_size);
-    return true;
-  }
-  return false;
+  const Entry* e = ring_.committed(tick);
+  const Character* c = e != nullptr ? FrameRing<Entry>::character(*e, id) : nullptr;
+  if (c == nullptr) return false;
+  out = e->states[c->index];
+  out.frozen_pose = std::span<const Transform>(e->poses.data() + c->pose_offset, c->pose_size);
+  return true;
 }
 
 void AnimStateHistory::begin_frame(uint64_t tick) {
-  Entry& e = entries_[staged_];
+  Entry& e = ring_.staged();
   e.tick = tick;
   e.characters.clear();
   e.states.clear();
@@ -38,7 +25,7 @@ void AnimStateHistory::begin_frame(uint64_t tick) {
 }
 
 bool AnimStateHistory::add(uint32_t id, const world::AnimState& state) {
-  Entry& e = entries_[staged_];
+  Entry& e = ring_.staged();
   if (e.characters.size() >= max_characters_) return false;
   e.characters.push_back(Character{id, static_cast<uint32_t>(e.states.size()), static_cast<uint32_t>(e.poses.size()),
                                    static_cast<uint32_t>(state.frozen_pose.size())});
@@ -48,19 +35,8 @@ bool AnimStateHistory::add(uint32_t id, const world::AnimState& state) {
   return true;
 }
 
-void AnimStateHistory::commit() {
-  Entry& e = entries_[staged_];
-  std::sort(e.characters.begin(), e.characters.end(),
-            [](const Character& a, const Character& b) { return a.id < b.id; });
-  size_t oldest = staged_ == 0 ? 1 : 0;
-  for (size_t i = 0; i < entries_.size(); ++i)
-    if (i != staged_ && entries_[i].tick < entries_[oldest].tick) oldest = i;
-  staged_ = oldest;
-  entries_[staged_].tick = 0;
-}
+void AnimStateHistory::commit() { ring_.commit(); }
 
-void AnimStateHistory::clear() {
-  for (Entry& e : entries_) e.tick = 0;
-}
+void AnimStateHistory::clear() { ring_.clear(); }
 
 }  // namespace guff::net

@@ -1,43 +1,29 @@
 #include "guff/wire/joints_history.h"
 
-#include <algorithm>
-
 namespace guff::net {
 
-JointsHistory::JointsHistory(size_t frames, size_t max_joints)
-    : entries_(std::max<size_t>(frames, 1) + 1), max_joints_(max_joints) {}
+JointsHistory::JointsHistory(size_t frames, size_t max_joints) : ring_(frames), max_joints_(max_joints) {}
 
-bool JointsHistory::holds(uint64_t tick) const {
-  if (tick == 0) return false;
-  for (size_t i = 0; i < entries_.size(); ++i)
-    if (i != staged_ && entries_[i].tick == tick) return true;
-  return false;
-}
+bool JointsHistory::holds(uint64_t tick) const { return ring_.committed(tick) != nullptr; }
 
 bool JointsHistory::find(uint64_t tick, uint32_t id, Found& out) const {
-  if (tick == 0) return false;
-  for (size_t i = 0; i < entries_.size(); ++i) {
-    const Entry& e = entries_[i];
-    if (i == staged_ || e.tick != tick) continue;
-    const auto it = std::lower_bound(e.characters.begin(), e.characters.end(), id,
-                                     [](const Character& c, uint32_t v) { return c.id < v; });
-    if (it == e.characters.end() || it->id != id) return false;
-    out.codes = std::span<const JointCode>(e.codes.data() + it->offset, it->joints);
-    out.step = it->step;
-    return true;
-  }
-  return false;
+  const Entry* e = ring_.committed(tick);
+  const Character* c = e != nullptr ? FrameRing<Entry>::character(*e, id) : nullptr;
+  if (c == nullptr) return false;
+  out.codes = std::span<const JointCode>(e->codes.data() + c->offset, c->joints);
+  out.step = c->step;
+  return true;
 }
 
 void JointsHistory::begin_frame(uint64_t tick) {
-  Entry& e = entries_[staged_];
+  Entry& e = ring_.staged();
   e.tick = tick;
   e.characters.clear();
   e.codes.clear();
 }
 
 bool JointsHistory::add(uint32_t id, std::span<const JointCode> codes, float step) {
-  Entry& e = entries_[staged_];
+  Entry& e = ring_.staged();
   if (e.codes.size() + codes.size() > max_joints_) return false;
   e.characters.push_back(
       Character{id, static_cast<uint32_t>(e.codes.size()), static_cast<uint32_t>(codes.size()), step});
@@ -45,20 +31,8 @@ bool JointsHistory::add(uint32_t id, std::span<const JointCode> codes, float ste
   return true;
 }
 
-void JointsHistory::commit() {
-  Entry& e = entries_[staged_];
-  std::sort(e.characters.begin(), e.characters.end(),
-            [](const Character& a, const Character& b) { return a.id < b.id; });
-  // The oldest committed entry (the smallest tick; an empty one first) is staged next.
-  size_t oldest = staged_ == 0 ? 1 : 0;
-  for (size_t i = 0; i < entries_.size(); ++i)
-    if (i != staged_ && entries_[i].tick < entries_[oldest].tick) oldest = i;
-  staged_ = oldest;
-  entries_[staged_].tick = 0;  // never found while staged
-}
+void JointsHistory::commit() { ring_.commit(); }
 
-void JointsHistory::clear() {
-  for (Entry& e : entries_) e.tick = 0;
-}
+void JointsHistory::clear() { ring_.clear(); }
 
 }  // namespace guff::net

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "guff/base/math.h"
+#include "guff/wire/frame_ring.h"
 #include "guff/world/anim_state.h"
 
 namespace guff::net {
@@ -42,8 +43,7 @@ class AnimStateHistory {
     std::vector<world::AnimState> states;
     std::vector<Transform> poses;
   };
-  std::vector<Entry> entries_;
-  size_t staged_ = 0;
+  FrameRing<Entry> ring_;
   size_t max_characters_;
 };
 

@@ -15,6 +15,7 @@
 #include <span>
 #include <vector>
 
+#include "guff/wire/frame_ring.h"
 #include "guff/wire/joints_delta_codec.h"
 
 namespace guff::net {
@@ -41,7 +42,7 @@ class JointsHistory {
   // Forgets every entry (a reconnect; a receiver's missing-baseline report).
   void clear();
 
-  size_t frames() const { return entries_.size() - 1; }
+  size_t frames() const { return ring_.frames(); }
 
  private:
   struct Character {
@@ -55,8 +56,7 @@ class JointsHistory {
     std::vector<Character> characters;  // ascending id after commit
     std::vector<JointCode> codes;
   };
-  std::vector<Entry> entries_;  // frames + 1: the committed ones and the staged one
-  size_t staged_ = 0;           // the staged entry's index
+  FrameRing<Entry> ring_;
   size_t max_joints_;
 };
 

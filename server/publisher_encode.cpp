@@ -1,0 +1,151 @@
+// The publisher's encode phase (publisher.h, phase 2): one shared encoding per job, and the delta
+// and state streams' own records against their acknowledged baselines.
+#include <algorithm>
+
+#include "guff/playback/timing.h"
+#include "guff/rig/mesh.h"
+#include "guff/wire/anim_state_codec.h"
+#include "guff/wire/joints_delta_codec.h"
+#include "guff/wire/pose_codec.h"
+#include "guff/world/anim_state.h"
+#include "publisher.h"
+#include "publisher_internal.h"
+#include "server_limits.h"
+
+namespace guff::server {
+
+using namespace detail;  // publisher_internal.h
+
+using guff::v1::PoseFormat;
+
+void Publisher::encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out,
+                       std::span<net::JointCode> codes, world::AnimState* state, bool* state_ok) const {
+  const world::CharacterView v = world.view(job.id);
+  const PoseFormat format = job.format;
+  // Every field is set below; no Clear(), which would free the position (the message is reused).
+  out.mutable_pose()->clear();
+  const uint32_t type = types_.index_of(v.type);
+  out.set_id(v.id);
+  out.set_type_index(type);
+  out.set_state_index(static_cast<uint32_t>(std::max(0, v.type->fsm().find_state(v.state))));
+  out.set_sequence_index(static_cast<uint32_t>(std::max(0, v.type->find_sequence(v.sequence))));
+  out.set_following_index(v.following.empty() ? -1 : v.type->find_sequence(v.following));
+  out.set_blend_weight(v.blend_weight);
+  set_vec(out.mutable_position(), v.world.translation);
+  out.set_heading(net::heading_of(v.world.rotation));
+  out.set_format(format);
+  std::span<const Transform> local = v.local, model = v.model;
+  double clock = job.own_pose ? v.clock : playback::ObserverClock(job.fps, v.type->fps_ref()).quantise(v.clock);
+  if (!job.own_pose && joint_format(format)) {
+    const size_t joints = static_cast<size_t>(v.type->num_joints());
+    scratch.local.resize(joints);
+    scratch.model.resize(joints);
+    world::ObservedInfo info;
+    if (world.sample_observed(v.id, job.fps, scratch.observe, scratch.local, scratch.model, &info)) {
+      local = scratch.local;
+      model = scratch.model;
+      clock = info.clock;
+    }
+  }
+  out.set_clock(clock);
+  out.set_frame(std::max(0.0, v.frame - (v.clock - clock)));
+  std::string* pose = out.mutable_pose();
+  switch (format) {
+    case guff::v1::POSE_LOCAL_F32: net::encode_joints_f32(local, *pose); break;
+    case guff::v1::POSE_MODEL_F32: net::encode_joints_f32(model, *pose); break;
+    case guff::v1::POSE_JOINTS_QUANTIZED: net::encode_joints_quantized(local, types_.bind_local(type), *pose); break;
+    // The codes only, shared by every delta stream; each stream's record is made against its own
+    // baseline (encode_deltas).
+    case guff::v1::POSE_JOINTS_QUANTIZED_DELTA:
+      net::quantize_joints(local, types_.bind_local(type), types_.delta_step(type), codes);
+      break;
+    case guff::v1::POSE_VERTICES_F32:
+    case guff::v1::POSE_VERTICES_Q16: {
+      // World::skin honours a transition's per-vertex cross-fade (both sides skinned, lerped)
+      // and samples the observer's clock itself.
+      const Mesh* mesh = v.type->mesh();
+      if (mesh == nullptr) break;
+      scratch.vertices.resize(static_cast<size_t>(mesh->num_vertices()));
+      if (!world.skin(v.id, job.own_pose ? 0.0 : job.fps, scratch.vertices, scratch.skin)) break;
+      if (format == guff::v1::POSE_VERTICES_F32) net::encode_vertices_f32(scratch.vertices, *pose);
+      else net::encode_vertices_q16(scratch.vertices, *pose);
+      break;
+    }
+    case guff::v1::POSE_STATE:
+      // The animation state as this observer sees it (its `back` on the stream's grid): the
+      // client's sample_local_pose of it is this stream's POSE_LOCAL_F32 pose bit for bit. Kept
+      // for the streams' own records (encode_deltas: absolute, or deltas against what they hold).
+      *state_ok = world.anim_state(v.id, job.own_pose ? 0.0 : job.fps, *state);
+      break;
+    default: break;
+  }
+}
+
+void Publisher::encode_deltas(const world::World& world, size_t k) {
+  const Due& due = due_[k];
+  StreamDesc& desc = *due_streams_[k];
+  DeltaHistory& h = desc.delta;
+  const int64_t t0 = now_ns();
+  if (desc.missing_baselines != h.missing_seen) {  // the client lacks a baseline: forget them all
+    h.missing_seen = desc.missing_baselines;
+    h.sent.clear();
+    h.states.clear();
+  }
+  const uint64_t tick = world.tick_count();
+  const uint64_t base = desc.ack_tick;
+  if (desc.settings.format == guff::v1::POSE_STATE) {
+    const bool usable = base != 0 && base < tick && tick - base <= net::kMaxDeltaTicks && h.states.holds(base);
+    h.states.begin_frame(tick);
+    world::AnimState baseline;
+    for (uint32_t p = due.begin; p < due.end; ++p) {
+      const uint32_t j = picks_[p];
+      guff::v1::CharacterFrame& rec = pick_frames_[pick_slot_[p]];
+      copy_character_frame(encodings_[j], rec);  // every field; the shared encoding's pose is empty
+      if (job_state_ok_[j]) {                    // (else a character the World does not know: an empty pose)
+        const world::AnimState& state = job_states_[j];
+        const auto& seqs = world.view(rec.id()).type->sequences();
+        std::string* pose = rec.mutable_pose();
+        if (usable && h.states.find(base, rec.id(), baseline) &&
+            net::encode_anim_state_delta(seqs, state, baseline, static_cast<uint32_t>(tick - base), *pose)) {
+          ++h.deltas;
+        } else {
+          net::encode_anim_state(seqs, state, *pose);
+          ++h.keys;
+        }
+        h.states.add(rec.id(), state);  // beyond the history's bound: absolute next time
+      }
+      const size_t size = rec.ByteSizeLong();
+      pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
+    }
+    h.states.commit();
+    desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
+    return;
+  }
+  const bool usable = base != 0 && base < tick && tick - base <= net::kMaxJointsDeltaTicks && h.sent.holds(base);
+  h.sent.begin_frame(tick);
+  for (uint32_t p = due.begin; p < due.end; ++p) {
+    const uint32_t j = picks_[p];
+    guff::v1::CharacterFrame& rec = pick_frames_[pick_slot_[p]];
+    copy_character_frame(encodings_[j], rec);  // every field; the shared encoding's pose is empty
+    const uint32_t type = rec.type_index();
+    const std::span<const net::JointCode> codes(job_codes_.data() + job_code_offset_[j],
+                                                types_.bind_local(type).size());
+    const float step = types_.delta_step(type);
+    net::JointsHistory::Found b;
+    std::string* pose = rec.mutable_pose();
+    if (usable && h.sent.find(base, rec.id(), b) && b.codes.size() == codes.size() && b.step == step) {
+      net::encode_joints_delta(codes, b.codes, step, static_cast<uint32_t>(tick - base), *pose);
+      ++h.deltas;
+    } else {
+      net::encode_joints_key(codes, step, *pose);
+      ++h.keys;
+    }
+    h.sent.add(rec.id(), codes, step);  // beyond the history's bound: a key next time
+    const size_t size = rec.ByteSizeLong();
+    pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
+  }
+  h.sent.commit();
+  desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
+}
+
+}  // namespace guff::server
