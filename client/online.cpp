@@ -230,8 +230,8 @@ int watch(const WatchFlags& o) {
       client::Stats st;
       if (client::Subscription* s = self.load()) st = s->stats();
       // A live view: redraw in place (ANSI home + clear).
-      std::printf("\x1b[H\x1b[2Jguff watch %s  tick %llu  %.1f fps  %.1f KiB/s  latency %.2f ms  drops %llu",
-                  o.server.server.c_str(), static_cast<unsigned long long>(f.tick()), st.fps,
+      std::printf("\x1b[H\x1b[2Jguff watch %s  %s  tick %llu  %.1f fps  %.1f KiB/s  latency %.2f ms  drops %llu",
+                  o.server.server.c_str(), format_name(o.format), static_cast<unsigned long long>(f.tick()), st.fps,
                   st.bytes_per_second / 1024.0, lat,
                   static_cast<unsigned long long>(std::max<uint64_t>(st.server_drops, f.drops())));
       if (st.reconnects > 0) std::printf("  reconnects %llu", static_cast<unsigned long long>(st.reconnects));
@@ -329,7 +329,8 @@ void add_online(CLI::App& app, Command& chosen) {
     auto o = std::make_shared<WatchFlags>();
     CLI::App* cmd = add_command(app, "watch", "live view of one stream (--json: one JSON line per frame)", kOnline);
     add_fps(*cmd, o->fps, "frames per second asked for (default 30)");
-    add_format(*cmd, o->format, "pose format: none|local|model|quantized|delta|vertices|vertices16 (default none)");
+    add_format(*cmd, o->format,
+               "pose format: none|local|model|quantized|delta|state|vertices|vertices16 (default none)");
     add_ids(*cmd, o->ids, "watch only these characters");
     add_seconds(*cmd, o->seconds, "stop after S seconds (default: until Ctrl-C)");
     add_json(*cmd, o->json, "one JSON line per frame");

@@ -54,11 +54,12 @@ CLI::Option* add_format(CLI::App& app, guff::v1::PoseFormat& format, const std::
             else if (s == "model") format = guff::v1::POSE_MODEL_F32;
             else if (s == "quantized") format = guff::v1::POSE_JOINTS_QUANTIZED;
             else if (s == "delta") format = guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
+            else if (s == "state") format = guff::v1::POSE_STATE;
             else if (s == "vertices") format = guff::v1::POSE_VERTICES_F32;
             else if (s == "vertices16") format = guff::v1::POSE_VERTICES_Q16;
             else
-              throw CLI::ValidationError("--format is none|local|model|quantized|delta|vertices|vertices16, got '" + s +
-                                         "'");
+              throw CLI::ValidationError(
+                  "--format is none|local|model|quantized|delta|state|vertices|vertices16, got '" + s + "'");
           },
           help)
       ->type_name("F")
@@ -86,6 +87,7 @@ const char* format_name(guff::v1::PoseFormat f) {
     case guff::v1::POSE_MODEL_F32: return "model";
     case guff::v1::POSE_JOINTS_QUANTIZED: return "quantized";
     case guff::v1::POSE_JOINTS_QUANTIZED_DELTA: return "delta";
+    case guff::v1::POSE_STATE: return "state";
     case guff::v1::POSE_VERTICES_F32: return "vertices";
     case guff::v1::POSE_VERTICES_Q16: return "vertices16";
     default: return "unknown";

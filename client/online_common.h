@@ -33,7 +33,7 @@ void add_server_flags(CLI::App& app, ServerFlags& flags);
 // certificate is reported on stderr ("guff: --tls-ca 'FILE': ...") and gives nullopt.
 std::optional<client::Connection> connect(const ServerFlags& flags);
 
-// --format none|local|model|quantized|delta|vertices|vertices16 into `format`.
+// --format none|local|model|quantized|delta|state|vertices|vertices16 into `format`.
 CLI::Option* add_format(CLI::App& app, guff::v1::PoseFormat& format, const std::string& help);
 // --ids 1,2,3 into `ids` (checked as it is read: "bad --ids '1,x' (expected ids like 1,2,3)").
 CLI::Option* add_ids(CLI::App& app, std::vector<uint32_t>& ids, const std::string& help);

@@ -85,6 +85,13 @@ int record(const RecordFlags& o) {
   const double fps = o.fps, seconds = o.seconds;
   const auto max_frames = static_cast<uint64_t>(o.frames);
   const guff::v1::PoseFormat format = o.format;
+  if (format == guff::v1::POSE_STATE) {
+    // A state record needs the type's clips to become a pose, and recordings do not hold them yet.
+    std::fprintf(stderr,
+                 "guff record: --format state cannot be recorded yet (a recording does not hold the clips "
+                 "its states need): record joints (--format quantized or delta)\n");
+    return 2;
+  }
   guff::v1::ClientReport report;
   report.set_fps(fps);
   report.set_format(format);
@@ -480,7 +487,8 @@ void add_record(CLI::App& app, Command& chosen) {
   auto o = std::make_shared<RecordFlags>();
   CLI::App* cmd = add_command(app, "record", kRecordAbout, kOnline);
   add_fps(*cmd, o->fps, "frames per second asked for (default 30)");
-  add_format(*cmd, o->format, "pose format: none|local|model|quantized|delta|vertices|vertices16 (default quantized)");
+  add_format(*cmd, o->format,
+             "pose format: none|local|model|quantized|delta|vertices|vertices16 (default quantized; not state)");
   add_ids(*cmd, o->ids, "record only these characters");
   add_seconds(*cmd, o->seconds, "stop after S seconds");
   add_integer(*cmd, "frames", o->frames,
