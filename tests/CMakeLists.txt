@@ -62,6 +62,15 @@ add_test(NAME check_layers_selftest
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools/check_layers_test.sh ${CMAKE_SOURCE_DIR}/tools/check-layers.sh)
 set_tests_properties(check_layers check_layers_selftest PROPERTIES TIMEOUT 300 LABELS layers)
 
+# A shaped link (tools/shaped-links.sh --check): guffd in a network namespace of its own behind a
+# veth pair shaped with tc tbf to 2 Mbit/s each way, one guff load client watching 50 soldiers at
+# 30 fps: delta keeps >= 28 fps, quantized (4.2 Mbit/s of demand) falls to <= 22. Needs root
+# (ip netns, tc); skipped otherwise. Alone (RUN_SERIAL): it measures frame rates.
+add_test(NAME ShapedLinks.DeltaFitsTwoMegabits
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tools/shaped-links.sh ${CMAKE_BINARY_DIR}/bin --check --seconds 3)
+set_tests_properties(ShapedLinks.DeltaFitsTwoMegabits PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
+  LABELS shaped)
+
 # Header self-containment (cmake/GuffHeaderCheck.cmake): built with the tests, one OBJECT library
 # per layer; each public header compiles alone with its own layer's link interface.
 include(${CMAKE_SOURCE_DIR}/cmake/GuffHeaderCheck.cmake)

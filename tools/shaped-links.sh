@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# Shaped links (issue 12 item 4, bandwidth part): guffd in a network namespace of its own, reached
+# over a veth pair whose two ends are each shaped with `tc tbf` to RATE (this kernel has no netem),
+# and one `guff load` client watching 50 soldiers at 30 fps over it, per format. Prints one table
+# row per rate and format: the client's median fps, p99 latency, bytes/s and kbit/s.
+#
+#   sudo tools/shaped-links.sh [BIN_DIR] [--rates "10mbit 2mbit 1mbit 500kbit"] [--formats "quantized delta"]
+#                              [--seconds S] [--check]
+#
+# --check (ctest ShapedLinks.DeltaFitsTwoMegabits): at 2 Mbit/s only, exits 1 unless delta keeps
+# >= 28 fps and quantized (4.2 Mbit/s of demand) falls to <= 22 fps. Needs root (ip netns, tc);
+# without it prints why and exits 77 (ctest's SKIP_RETURN_CODE).
+set -euo pipefail
+bin=build/release/bin
+if [ $# -gt 0 ] && [[ "$1" != --* ]]; then
+  bin=$1
+  shift
+fi
+rates="10mbit 2mbit 1mbit 500kbit"
+formats="quantized delta"
+seconds=5
+check=0
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --rates) rates=$2; shift 2 ;;
+    --formats) formats=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
+    --check) check=1; rates="2mbit"; shift ;;
+    *) echo "shaped-links: unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+if [ "$(id -u)" != 0 ] || ! command -v ip >/dev/null || ! command -v tc >/dev/null; then
+  echo "shaped-links: SKIPPED: needs root with ip and tc (iproute2) to make a network namespace" >&2
+  exit 77
+fi
+tag=g$$
+ns=$tag
+a=${tag}a
+b=${tag}b
+net=10.$(( ($$ >> 8) % 200 + 20 )).$(( $$ % 250 ))
+work=$(mktemp -d)
+server=
+cleanup() {
+  [ -n "$server" ] && kill "$server" 2>/dev/null || true
+  wait 2>/dev/null || true
+  ip link del "$a" 2>/dev/null || true
+  ip netns del "$ns" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+if ! ip netns add "$ns" 2>"$work/err"; then
+  echo "shaped-links: SKIPPED: cannot make a network namespace here: $(cat "$work/err")" >&2
+  exit 77
+fi
+ip netns exec "$ns" ip link set lo up
+ip link add "$a" type veth peer name "$b"
+ip link set "$b" netns "$ns"
+ip addr add "$net.1/24" dev "$a"
+ip link set "$a" up
+ip netns exec "$ns" ip addr add "$net.2/24" dev "$b"
+ip netns exec "$ns" ip link set "$b" up
+
+ip netns exec "$ns" "$bin/guffd" --listen "$net.2:7777" >"$work/guffd.out" 2>"$work/guffd.log" &
+server=$!
+for _ in $(seq 1 240); do grep -q "listening on" "$work/guffd.out" && break; sleep 0.5; done
+grep -q "listening on" "$work/guffd.out" || { echo "guffd did not start" >&2; cat "$work/guffd.log" >&2; exit 1; }
+
+shape() {  # both directions: the client's egress on $a, the server's on $b
+  local rate=$1
+  for dev in "$a" "ns:$b"; do
+    if [[ "$dev" == ns:* ]]; then
+      ip netns exec "$ns" tc qdisc replace dev "${dev#ns:}" root tbf rate "$rate" burst 32kbit latency 200ms
+    else
+      tc qdisc replace dev "$dev" root tbf rate "$rate" burst 32kbit latency 200ms
+    fi
+  done
+}
+
+printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s |\n|---|---|---|---|---|---|\n'
+status=0
+for rate in $rates; do
+  shape "$rate"
+  for format in $formats; do
+    "$bin/guff" load --any-host --server "$net.2:7777" --clients 1 --characters 50 --watch 50 --fps 30 \
+      --seconds "$seconds" --format "$format" --json >"$work/load.json" 2>"$work/load.err" || true
+    row=$(python3 - "$work/load.json" "$rate" "$format" <<'EOF'
+import json, sys
+try:
+    r = json.load(open(sys.argv[1]))
+except Exception:
+    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | |")
+    sys.exit(0)
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {r['client_fps']['median']:.2f} | {r['latency_ms']['p99']:.1f} | "
+      f"{r['bytes_per_second']:.0f} | {r['bytes_per_second'] * 8 / 1000:.0f} |")
+EOF
+)
+    echo "$row"
+    if [ "$check" = 1 ]; then
+      fps=$(echo "$row" | awk -F'|' '{print $4}' | tr -d ' ')
+      case "$format" in
+        delta) python3 -c "import sys; sys.exit(0 if float('$fps' or 0) >= 28 else 1)" ||
+                 { echo "delta at $rate: $fps fps (expected >= 28)" >&2; status=1; } ;;
+        quantized) python3 -c "import sys; sys.exit(0 if float('$fps' or 99) <= 22 else 1)" ||
+                     { echo "quantized at $rate: $fps fps (expected <= 22: it needs 4.2 Mbit/s)" >&2; status=1; } ;;
+      esac
+    fi
+  done
+done
+exit $status
