@@ -57,6 +57,7 @@ struct StreamSettings {
   double fps = 0.0;  // 0: nothing asked yet (never due)
   Interest interest;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
+  bool decodes_every_frame = false;  // ClientReport.decodes_every_frame
 };
 
 // The publisher's bookkeeping for one stream across ticks; the caller keeps it with the stream
@@ -95,6 +96,8 @@ struct StreamDesc {
   // Delta formats: the client's newest acknowledged tick and its missing-baseline reports so far.
   uint64_t ack_tick = 0;
   uint64_t missing_baselines = 0;
+  // The tick of the last frame the transport started writing (delivered before any later frame).
+  uint64_t written_tick = 0;
   StreamSchedule schedule;
   DeltaHistory delta;
 };

@@ -92,7 +92,13 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     h.states.clear();
   }
   const uint64_t tick = world.tick_count();
-  const uint64_t base = desc.ack_tick;
+  uint64_t base = desc.ack_tick;
+  // A client that decodes every frame in order holds the last frame the transport started writing
+  // by the time it gets this one: a baseline however late its acknowledgements are. (Not for
+  // POSE_STATE, which the application samples after the subscription's queue, which may drop.)
+  if (desc.settings.decodes_every_frame && desc.settings.format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA &&
+      desc.written_tick > base)
+    base = desc.written_tick;
   if (desc.settings.format == guff::v1::POSE_STATE) {
     const bool usable = base != 0 && base < tick && tick - base <= net::kMaxDeltaTicks && h.states.holds(base);
     h.states.begin_frame(tick);

@@ -120,6 +120,7 @@ grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, 
                    "], got " + std::to_string(fps));
   if (fps > 0.0) next.fps = std::min(fps, max_fps);
   if (next.fps <= 0.0) return invalid("the first report must set fps > 0");
+  if (report.has_decodes_every_frame()) next.decodes_every_frame = report.decodes_every_frame();
   if (report.has_format()) {
     if (!guff::v1::PoseFormat_IsValid(report.format()))
       return invalid("unknown format " + std::to_string(report.format()));

@@ -100,6 +100,7 @@ void StreamReactor::frame_ready(const WireFrame& frame, const grpc::Slice& tick_
 
 void StreamReactor::start_write_locked(Slot* slot) {
   in_flight_ = slot;
+  written_tick_.store(slot->tick, std::memory_order_relaxed);
   ++written_;
   // The count as this frame leaves, not as it was built: a frame that waited in the queue while an
   // older one was dropped is the first the client sees after the gap, and must already count it.
@@ -272,6 +273,7 @@ std::span<StreamDesc> StreamRegistry::refresh() {
     descs_[i].drops = streams_[i]->drops();
     descs_[i].ack_tick = streams_[i]->ack_tick();
     descs_[i].missing_baselines = streams_[i]->missing_baselines();
+    descs_[i].written_tick = streams_[i]->written_tick();
   }
   return descs_;
 }

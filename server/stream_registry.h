@@ -53,6 +53,8 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
   // missing baseline (ClientReport.ack_tick, missing_baseline).
   uint64_t ack_tick() const { return ack_tick_.load(std::memory_order_relaxed); }
   uint64_t missing_baselines() const { return missing_baselines_.load(std::memory_order_relaxed); }
+  // The tick of the last frame whose write started (the client gets it before any later frame).
+  uint64_t written_tick() const { return written_tick_.load(std::memory_order_relaxed); }
 
   // Pool thread (FrameSink, one call per publish): the frame (its body: sub-slices of `tick_bytes`,
   // the tick's shared bytes, for every range but the head) written now or queued (a full queue
@@ -116,6 +118,7 @@ class StreamReactor : public grpc::ServerBidiReactor<grpc::ByteBuffer, grpc::Byt
   std::atomic<uint64_t> drops_{0};
   std::atomic<uint64_t> ack_tick_{0};
   std::atomic<uint64_t> missing_baselines_{0};
+  std::atomic<uint64_t> written_tick_{0};
 };
 
 // A Stream reactor that only finishes with `status` (gRPC still needs one to deliver it).

@@ -390,6 +390,48 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   EXPECT_GT(streams[first_delta + 3].delta.deltas, 60u * 8u);
 }
 
+// A client that decodes every frame in order (ClientReport.decodes_every_frame, what the SDK and the
+// viewer say) gets deltas against the last frame the transport started writing, however late its
+// acknowledgements: on a congested link they lag by more than the 16 frames the history holds.
+TEST(Publisher, InOrderClientsGetDeltasAgainstTheLastWrittenFrame) {
+  Bench b(3, 1, "patrol");
+  std::vector<StreamDesc> streams = {stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA),
+                                     stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA)};
+  streams[0].settings.decodes_every_frame = true;
+  RecordingSink sink(2);
+  client::DeltaResolver resolver;
+  size_t deltas = 0, keys_other = 0;
+  for (int t = 0; t < 40; ++t) {
+    b.step(streams, sink);
+    const v1::Frame f = sink.last(0), g = sink.last(1);
+    for (const auto& c : f.characters()) {
+      net::JointsRecordHeader h;
+      ASSERT_TRUE(net::read_joints_record_header(c.pose(), h));
+      if (t == 0) {
+        EXPECT_FALSE(h.delta);
+      } else {
+        ASSERT_TRUE(h.delta) << "frame " << t;
+        EXPECT_EQ(f.tick() - h.ticks, streams[0].written_tick) << "the baseline is the last frame written";
+        ++deltas;
+      }
+    }
+    for (const auto& c : g.characters()) {
+      net::JointsRecordHeader h;
+      ASSERT_TRUE(net::read_joints_record_header(c.pose(), h));
+      keys_other += h.delta ? 0 : 1;
+    }
+    v1::Frame copy = f;
+    const client::DeltaResolution r = resolver.resolve(copy);
+    EXPECT_EQ(r.unresolved, 0u);
+    // The transport wrote it (no acknowledgement ever arrives); the other stream says nothing
+    // about its decoding and gets keys although its frames were written too.
+    streams[0].written_tick = f.tick();
+    streams[1].written_tick = g.tick();
+  }
+  EXPECT_EQ(deltas, 39u * 3u);
+  EXPECT_EQ(keys_other, 40u * 3u);
+}
+
 // POSE_STATE streams that acknowledge get delta records against the acknowledged frame's states;
 // decoded against the states the client holds they are exactly the absolute records' states (a
 // stream that never acknowledges gets those).

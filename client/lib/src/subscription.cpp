@@ -73,6 +73,7 @@ guff::v1::ClientReport full_report(const StreamSettings& s) {
   r.set_fps(s.fps);
   to_proto(s.interest, *r.mutable_interest());
   r.set_format(s.format);
+  r.set_decodes_every_frame(true);  // the library thread resolves every frame before the queue
   return r;
 }
 

@@ -107,7 +107,8 @@ async function connect(token) {
   }
   hideError();
   app.resolver.reset(); // a new stream: the server holds none of the old one's baselines
-  conn.report(proto.encodeClientReport({ fps: app.fps, format: app.format, all: true }));
+  // decodesEveryFrame: every frame goes through the resolver, in order (docs/network.md "Acknowledgements").
+  conn.report(proto.encodeClientReport({ fps: app.fps, format: app.format, all: true, decodesEveryFrame: true }));
   clearInterval(app.snapshotTimer);
   app.snapshotTimer = setInterval(pollSnapshot, SNAPSHOT_PERIOD_MS);
 }

@@ -33,7 +33,7 @@ export const SCHEMA = {
   EntitySummary: { id: 1, player: 2, position: 3 },
   ShotSummary: { tick: 1, shooter: 2, hit: 3, distance: 4, origin: 5 },
   Snapshot: { tick: 1, time: 2, characters: 3, entities: 4, shots: 6 },
-  ClientReport: { fps: 1, interest: 2, format: 3, ack_tick: 4, missing_baseline: 5 },
+  ClientReport: { fps: 1, interest: 2, format: 3, ack_tick: 4, missing_baseline: 5, decodes_every_frame: 6 },
   Interest: { all: 1 },
   CharacterFrame: {
     id: 1, type_index: 2, state_index: 3, sequence_index: 4, frame: 5, clock: 6, position: 7, heading: 8, format: 9,
@@ -429,13 +429,16 @@ export class Writer {
 // present POSE_NONE is written), interest all when `all` is true; for the delta formats ackTick
 // (ack_tick, the newest frame's tick the client resolved; 0: absent) and missingBaseline
 // (missing_baseline). A report of only the last two changes no setting (docs/wire-format.md).
-export function encodeClientReport({ fps = 0, format, all = false, ackTick = 0, missingBaseline = false }) {
+// decodesEveryFrame (undefined: absent) is decodes_every_frame: the viewer resolves every frame.
+export function encodeClientReport({ fps = 0, format, all = false, ackTick = 0, missingBaseline = false,
+  decodesEveryFrame }) {
   const w = new Writer();
   if (fps) w.double(F.ClientReport.fps, fps);
   if (all) w.message(F.ClientReport.interest, (i) => i.bool(F.Interest.all, true));
   if (format !== undefined) w.varint(F.ClientReport.format, format);
   if (ackTick) w.varint(F.ClientReport.ack_tick, ackTick);
   if (missingBaseline) w.bool(F.ClientReport.missing_baseline, true);
+  if (decodesEveryFrame !== undefined) w.bool(F.ClientReport.decodes_every_frame, decodesEveryFrame);
   return w.finish();
 }
 
