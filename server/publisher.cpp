@@ -244,6 +244,7 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
   due_streams_.clear();
   pick_jobs_.clear();
   demand_.clear();
+  deferred_.clear();
   index_.clear();
   // The streams' grids are over the world clock counted in ticks: a stream at `fps` observes it
   // as a character at fps observes its fps_ref clock (playback/timing.h).
@@ -274,26 +275,33 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
           s.drops + s.schedule.skipped,
           s.settings.fps,
           0};
+    d.deferred_begin = d.deferred_end = static_cast<uint32_t>(deferred_.size());
     size_t bytes = 32;  // head and tail
+    const bool budgeted = s.settings.max_kbps > 0;
+    if (budgeted) candidates_.clear();
     for (world::CharacterId id : candidates) {
       const world::CharacterView v = world.view(id);
       if (v.type == nullptr || !wants(s.settings.interest, v)) continue;
+      const size_t e = estimate(v, s.settings.format);
+      if (budgeted) candidates_.push_back(candidate(s.settings, v, static_cast<uint32_t>(pick_jobs_.size()), e));
       pick_jobs_.push_back(Job{id, s.settings.format, fps, sees_own_pose(v, fps)});
-      bytes += estimate(v, s.settings.format);
+      bytes += e;
     }
     d.end = static_cast<uint32_t>(pick_jobs_.size());
     s.schedule.characters = d.end - d.begin;
-    const size_t n = d.end - d.begin;
+    const size_t n = d.end - d.begin;  // the interest (a budget sends fewer, but may send any of them)
     if (vertex_format(s.settings.format) && n > limits_.max_vertex_characters) {
       s.schedule.refused = true;
       sink.refuse(i, Refusal{Refusal::Kind::kTooManyVertexCharacters, n, bytes, s.settings.format});
       pick_jobs_.resize(d.begin);
       continue;
     }
+    if (budgeted) bytes = select_budgeted(world, s, d);
     if (bytes > limits_.max_frame_bytes) {
       s.schedule.refused = true;
-      sink.refuse(i, Refusal{Refusal::Kind::kFrameTooLarge, n, bytes, s.settings.format});
+      sink.refuse(i, Refusal{Refusal::Kind::kFrameTooLarge, d.end - d.begin, bytes, s.settings.format});
       pick_jobs_.resize(d.begin);
+      deferred_.resize(d.deferred_begin);
       continue;
     }
     due_.push_back(d);
@@ -341,6 +349,7 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
       ++skipped_;
       continue;
     }
+    if (d.budgeted) s.budget.entries.swap(s.budget.proposed);  // the accumulators as planned
     const uint32_t begin = static_cast<uint32_t>(picks_.size());
     for (uint32_t p = d.begin; p < d.end; ++p) {
       const Job& job = pick_jobs_[p];
@@ -374,6 +383,16 @@ void Publisher::build(const world::World& world, size_t k, int64_t sampled_unix_
   head.SerializeWithCachedSizesToArray(base + due.head);
   guff::v1::Frame& tail = scratch.tail;
   tail.set_fps(due.fps);
+  tail.mutable_deferred_id_gaps()->Clear();  // (keeps its capacity)
+  if (due.budgeted) {
+    tail.mutable_deferred_id_gaps()->Add(deferred_.begin() + due.deferred_begin, deferred_.begin() + due.deferred_end);
+    tail.set_max_kbps(desc.settings.max_kbps);
+    const BudgetState& b = desc.budget;
+    tail.set_budget_kbps(static_cast<float>(static_cast<double>(b.window_bytes) * 8.0 / 1000.0));
+  } else {
+    tail.set_max_kbps(0);
+    tail.set_budget_kbps(0.0f);
+  }
   const size_t tail_size = tail.ByteSizeLong();
   tail.SerializeWithCachedSizesToArray(base + due.head + head_size);
   ByteRange* const first = ranges_.data() + due.begin + 2 * k;
@@ -404,6 +423,7 @@ void Publisher::build(const world::World& world, size_t k, int64_t sampled_unix_
     return;
   }
   refused_[k] = 0;
+  if (due.budgeted) account_budgeted(world, k, size);
   ++desc.schedule.frames;
   desc.schedule.bytes += size;
   desc.schedule.character_frames += due.end - due.begin;
@@ -541,13 +561,24 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   }
   bytes_ = bytes_pool_->acquire();
   std::vector<uint8_t>& bytes = bytes_->bytes_;
-  for (size_t k = 0; k < due_.size(); ++k) due_[k].head = offset + k * kHeadArea;
-  const size_t total = offset + due_.size() * kHeadArea;
+  for (Due& d : due_) {  // a budgeted frame's tail also lists its deferred ids (<= 5 bytes each)
+    d.head = offset;
+    d.area = kHeadArea + (d.budgeted ? 32 + 5 * size_t{d.deferred_end - d.deferred_begin} : 0);
+    offset += d.area;
+  }
+  const size_t total = offset;
   if (bytes.size() < total) bytes.resize(std::max(total, bytes.size() + bytes.size() / 2));
   bytes_->size_ = total;
   ranges_.resize(picks_.size() + 2 * due_.size());
   frame_bytes_.resize(due_.size());
   refused_.resize(due_.size());
+  // Any thread may build any frame: each thread's tail holds the longest deferred list (so a
+  // thread that meets a budgeted frame for the first time does not allocate then).
+  size_t longest = 0;
+  for (const Due& d : due_) longest = std::max<size_t>(longest, d.deferred_end - d.deferred_begin);
+  for (Scratch& sc : scratch_)
+    if (static_cast<size_t>(sc.tail.deferred_id_gaps().Capacity()) < longest)
+      sc.tail.mutable_deferred_id_gaps()->Reserve(static_cast<int>(longest + longest / 2));
   if (pool_ != nullptr && !jobs_.empty()) pool_->run_each(serialize_strided, &ctx);
   if (pool_ == nullptr) serialize_strided(0, &ctx);
   sink.begin(*bytes_);

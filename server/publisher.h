@@ -58,6 +58,12 @@ struct StreamSettings {
   Interest interest;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
   bool decodes_every_frame = false;  // ClientReport.decodes_every_frame
+  uint32_t max_kbps = 0;             // ClientReport.max_kbps (0: no budget)
+  // ClientReport.view: the eye the budget's distances are measured from, and the view cone.
+  bool has_view = false;
+  Vec3 eye{0.0f};
+  Vec3 forward{0.0f};            // unit length, or zero: no cone
+  float cos_half_angle = -1.0f;  // a character is in view when cos(angle from forward) >= this
 };
 
 // The publisher's bookkeeping for one stream across ticks; the caller keeps it with the stream
@@ -76,6 +82,7 @@ struct StreamSchedule {
   uint64_t character_frames = 0;  // characters in the frames sent
   uint64_t encode_ns = 0;         // encode CPU of its picks, each encoding's time split among its sharers
   uint32_t characters = 0;        // its picks the last time it was due
+  uint64_t deferred = 0;          // characters its budget left out of the frames sent
 };
 // A delta stream's record of what it sent (docs/network.md "Acknowledgements"): its last
 // limits::kDeltaHistoryFrames frames' codes (at most limits::kMaxDeltaHistoryJoints joints per
@@ -89,6 +96,33 @@ struct DeltaHistory {
   uint64_t deltas = 0;
 };
 
+// A budgeted stream's account (ClientReport.max_kbps; docs/network.md "Bandwidth budget"): a
+// token bucket of bytes and a priority accumulator per character of its interest.
+struct BudgetState {
+  struct Entry {
+    world::CharacterId id;
+    float priority;      // accumulated weight since it was last sent
+    uint32_t bytes;      // its last record's size on this stream (0: never sent)
+    uint64_t sent_tick;  // the tick it was last sent in (0: never)
+    uint32_t state;      // its state, sequence and following sequence as last sent: a change
+    uint32_t sequence;   // of any of them is sent before every unchanged character
+    int32_t following;
+  };
+  std::vector<Entry> entries;   // ascending id: the interest as of the last frame sent
+  std::vector<Entry> proposed;  // the plan's entries, which become `entries` when its frame is served
+  uint32_t max_kbps = 0;        // the budget the bucket below is for
+  double tokens = 0.0;          // bytes the stream may still send (negative: an overshoot being paid back)
+  double last_time = -1.0;      // world time of the last refill
+  // The frames of the last second (world time, bytes with framing), for Frame.budget_kbps.
+  struct Sent {
+    double time;
+    uint32_t bytes;
+  };
+  std::vector<Sent> window;  // a ring of limits::kMaxReportedFps + 1 slots, allocated on first use
+  size_t window_head = 0, window_count = 0;
+  uint64_t window_bytes = 0;
+};
+
 // One stream as the publisher sees it.
 struct StreamDesc {
   StreamSettings settings;
@@ -100,6 +134,7 @@ struct StreamDesc {
   uint64_t written_tick = 0;
   StreamSchedule schedule;
   DeltaHistory delta;
+  BudgetState budget;
 };
 
 // One publish()'s bytes, shared by every frame of that tick: each distinct encoding serialized
@@ -242,6 +277,22 @@ class Publisher {
     uint64_t drops;
     double fps;   // the stream's served rate (Frame.fps)
     size_t head;  // offset of its head and tail area in the tick's bytes
+    // Budgeted streams: the ids it defers, as Frame.deferred_id_gaps, deferred_[deferred_begin, deferred_end).
+    bool budgeted = false;
+    uint32_t deferred_begin = 0, deferred_end = 0;
+    size_t area = 0;  // its head and tail area's size
+  };
+  // A budgeted stream's candidate (plan, pass 1).
+  struct Candidate {
+    world::CharacterId id;
+    uint32_t pick;  // index into pick_jobs_
+    float weight;
+    uint32_t state, sequence;
+    int32_t following;
+    uint32_t estimate;  // its record's estimated bytes
+    float priority;     // accumulated, this frame's weight included
+    bool urgent;        // new, or its discrete state changed since last sent
+    bool chosen;
   };
   struct Scratch {
     std::vector<Transform> local, model;
@@ -275,6 +326,13 @@ class Publisher {
 
   void plan(const world::World& world, std::span<StreamDesc> streams, FrameSink& sink);
   size_t estimate(const world::CharacterView& v, guff::v1::PoseFormat format) const;
+  // A budgeted stream's frame (publisher_budget.cpp): refills its bucket, orders candidates_ by
+  // priority (changes first), keeps in pick_jobs_[d.begin, d.end) those that fit, in their order,
+  // lists the rest in deferred_ and proposes the accumulators; returns the frame's estimated bytes.
+  Candidate candidate(const StreamSettings& s, const world::CharacterView& v, uint32_t pick, size_t estimate) const;
+  size_t select_budgeted(const world::World& world, StreamDesc& s, Due& d);
+  // After a budgeted frame is built: its cost (`size` bytes) and its records' sizes.
+  void account_budgeted(const world::World& world, size_t k, size_t size);
   void encode(const world::World& world, const Job& job, Scratch& scratch, guff::v1::CharacterFrame& out,
               std::span<net::JointCode> codes, world::AnimState* state, bool* state_ok) const;
   // A delta stream's records (due_[k]): each pick a key or a delta against its acknowledged
@@ -309,6 +367,9 @@ class Publisher {
   std::vector<size_t> pick_offset_, pick_length_;
   std::vector<uint32_t> delta_due_;  // the due_ indices of delta streams
   std::vector<uint32_t> picks_;
+  std::vector<Candidate> candidates_;  // a budgeted stream's, reused
+  std::vector<uint32_t> cand_order_;
+  std::vector<world::CharacterId> deferred_;  // the due budgeted streams' deferred ids
   std::vector<Due> due_;
   std::vector<ByteRange> ranges_;  // due_[k]'s ranges start at due_[k].begin + 2 k
   std::vector<StreamDesc*> due_streams_;

@@ -92,15 +92,17 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     h.states.clear();
   }
   const uint64_t tick = world.tick_count();
-  uint64_t base = desc.ack_tick;
-  // A client that decodes every frame in order holds the last frame the transport started writing
-  // by the time it gets this one: a baseline however late its acknowledgements are. (Not for
-  // POSE_STATE, which the application samples after the subscription's queue, which may drop.)
-  if (desc.settings.decodes_every_frame && desc.settings.format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA &&
-      desc.written_tick > base)
-    base = desc.written_tick;
-  if (desc.settings.format == guff::v1::POSE_STATE) {
-    const bool usable = base != 0 && base < tick && tick - base <= net::kMaxDeltaTicks && h.states.holds(base);
+  // The frames the client holds: each one it acknowledged, and (a client that decodes every frame
+  // in order) each one the transport started writing, which it decodes before any later one,
+  // however late its acknowledgements are. (Not for POSE_STATE, which the application samples
+  // after the subscription's queue, which may drop.) Each character's baseline is its newest
+  // record in those frames, so a character a budget left out of the last frames still gets a delta.
+  const bool joints = desc.settings.format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
+  h.sent.mark_held(desc.ack_tick);
+  h.states.mark_held(desc.ack_tick);
+  if (desc.settings.decodes_every_frame && joints) h.sent.mark_held(desc.written_tick);
+  if (!joints) {
+    const uint64_t oldest = tick > net::kMaxDeltaTicks ? tick - net::kMaxDeltaTicks : 1;
     h.states.begin_frame(tick);
     world::AnimState baseline;
     for (uint32_t p = due.begin; p < due.end; ++p) {
@@ -111,7 +113,8 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
         const world::AnimState& state = job_states_[j];
         const auto& seqs = world.view(rec.id()).type->sequences();
         std::string* pose = rec.mutable_pose();
-        if (usable && h.states.find(base, rec.id(), baseline) &&
+        uint64_t base = 0;
+        if (h.states.find_held(rec.id(), oldest, baseline, &base) &&
             net::encode_anim_state_delta(seqs, state, baseline, static_cast<uint32_t>(tick - base), *pose)) {
           ++h.deltas;
         } else {
@@ -127,7 +130,7 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
     return;
   }
-  const bool usable = base != 0 && base < tick && tick - base <= net::kMaxJointsDeltaTicks && h.sent.holds(base);
+  const uint64_t oldest = tick > net::kMaxJointsDeltaTicks ? tick - net::kMaxJointsDeltaTicks : 1;
   h.sent.begin_frame(tick);
   for (uint32_t p = due.begin; p < due.end; ++p) {
     const uint32_t j = picks_[p];
@@ -139,7 +142,8 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     const float step = types_.delta_step(type);
     net::JointsHistory::Found b;
     std::string* pose = rec.mutable_pose();
-    if (usable && h.sent.find(base, rec.id(), b) && b.codes.size() == codes.size() && b.step == step) {
+    uint64_t base = 0;
+    if (h.sent.find_held(rec.id(), oldest, b, &base) && b.codes.size() == codes.size() && b.step == step) {
       net::encode_joints_delta(codes, b.codes, step, static_cast<uint32_t>(tick - base), *pose);
       ++h.deltas;
     } else {

@@ -111,6 +111,11 @@ grpc::Status check_command(const guff::v1::CommandRequest& req) {
   return invalid("command is empty");
 }
 
+bool changes_settings(const guff::v1::ClientReport& report) {
+  return report.fps() != 0.0 || report.has_interest() || report.has_format() || report.has_decodes_every_frame() ||
+         report.has_max_kbps() || report.has_view();
+}
+
 grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, const StreamSettings& current,
                           StreamSettings& next) {
   next = current;
@@ -121,6 +126,28 @@ grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, 
   if (fps > 0.0) next.fps = std::min(fps, max_fps);
   if (next.fps <= 0.0) return invalid("the first report must set fps > 0");
   if (report.has_decodes_every_frame()) next.decodes_every_frame = report.decodes_every_frame();
+  if (report.has_max_kbps()) {
+    const uint32_t kbps = report.max_kbps();
+    if (kbps != 0 && (kbps < limits::kMinBudgetKbps || kbps > limits::kMaxBudgetKbps))
+      return invalid("max_kbps must be 0 (no budget) or in [" + std::to_string(limits::kMinBudgetKbps) + ", " +
+                     std::to_string(limits::kMaxBudgetKbps) + "], got " + std::to_string(kbps));
+    next.max_kbps = kbps;
+  }
+  if (report.has_view()) {
+    const auto& view = report.view();
+    if (!valid_vec(view.eye()) || !valid_vec(view.forward()))
+      return invalid("view.eye and view.forward must be finite with |x|, |y|, |z| <= " + kMaxCoordinateText);
+    const float half = view.half_angle();
+    if (!std::isfinite(half) || half < 0.0f || half > 3.14159274f)
+      return invalid("view.half_angle must be in [0, pi] radians (0: no cone), got " + std::to_string(half));
+    const Vec3 forward = to_vec(view.forward());
+    const float length = glm::length(forward);
+    next.has_view = true;
+    next.eye = to_vec(view.eye());
+    const bool cone = half > 0.0f && length > 0.0f && std::isfinite(length);
+    next.forward = cone ? forward / length : Vec3(0.0f);
+    next.cos_half_angle = cone ? std::cos(half) : -1.0f;
+  }
   if (report.has_format()) {
     if (!guff::v1::PoseFormat_IsValid(report.format()))
       return invalid("unknown format " + std::to_string(report.format()));

@@ -34,6 +34,9 @@ grpc::Status check_command(const guff::v1::CommandRequest& req);
 
 // A stream's report checked against its current settings: `next` is `current` with the report
 // applied (fps capped at max_fps, interest ids sorted and unique) when the status is OK.
+// Does the report change a setting? (A report of only ack_tick / missing_baseline does not: the
+// stream skips apply_report for it.)
+bool changes_settings(const guff::v1::ClientReport& report);
 grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, const StreamSettings& current,
                           StreamSettings& next);
 

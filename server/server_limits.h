@@ -46,6 +46,16 @@ inline constexpr size_t kMaxDeltaHistoryJoints = 8192;
 // this many characters per frame (an animation state is about 500 bytes; a raw frozen pose, rare,
 // adds 28 bytes per joint); the others are sent as absolute records.
 inline constexpr size_t kMaxStateHistoryCharacters = 1024;
+// Bandwidth budgets (ClientReport.max_kbps, docs/network.md "Bandwidth budget"): the range a
+// budget may take (kbit/s), the framing each frame is counted with (gRPC's 5-byte message prefix
+// and an HTTP/2 DATA frame's 9-byte header), and the priorities' constants: a character at
+// distance d from the eye weighs kBudgetNearDistance / (kBudgetNearDistance + d) (world units),
+// times kBudgetOutOfViewWeight when it is outside the client's view cone.
+inline constexpr uint32_t kMinBudgetKbps = 16;
+inline constexpr uint32_t kMaxBudgetKbps = 1000000;
+inline constexpr size_t kFramingBytes = 14;
+inline constexpr float kBudgetNearDistance = 256.0f;
+inline constexpr float kBudgetOutOfViewWeight = 0.25f;
 // GetSnapshot with include_binary, per client (token; all anonymous callers are one client): a
 // token bucket of this burst refilled at this rate; beyond it RESOURCE_EXHAUSTED.
 inline constexpr double kBinarySnapshotBurst = 2.0;

@@ -128,7 +128,7 @@ void StreamReactor::OnReadDone(bool ok) {
   // report of nothing else (the usual one, after every frame) copies no settings.
   if (report_.ack_tick() != 0) ack_tick_.store(report_.ack_tick(), std::memory_order_relaxed);
   if (report_.missing_baseline()) missing_baselines_.fetch_add(1, std::memory_order_relaxed);
-  const bool only_acks = report_.fps() == 0.0 && !report_.has_interest() && !report_.has_format();
+  const bool only_acks = !changes_settings(report_);
   StreamSettings next;
   grpc::Status s;
   {

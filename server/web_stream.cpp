@@ -5,6 +5,7 @@
 #include <deque>
 
 #include "guff/v1/guff.pb.h"
+#include "rpc_validation.h"
 #include "web_protocol.h"
 
 namespace guff::server {
@@ -276,8 +277,7 @@ void WebPeer::send_report(std::string_view report) {
   // A plain acknowledgement (delta formats: only ack_tick set) may replace an older one waiting.
   guff::v1::ClientReport parsed;
   const bool plain_ack = parsed.ParseFromArray(report.data(), static_cast<int>(report.size())) &&
-                         parsed.ack_tick() != 0 && !parsed.missing_baseline() && parsed.fps() == 0.0 &&
-                         !parsed.has_interest() && !parsed.has_format();
+                         parsed.ack_tick() != 0 && !parsed.missing_baseline() && !changes_settings(parsed);
   if (!stream_->report(bytes_of(report), plain_ack))
     stream_->cancel(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
                                  "more than " + std::to_string(kMaxReportsWaiting) + " reports waiting"));

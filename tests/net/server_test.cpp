@@ -406,6 +406,22 @@ TEST(ServerValidation, BadInputsGetCodesAndTheServerKeepsServing) {
   auto fmt = report(30);
   fmt.set_format(static_cast<guff::v1::PoseFormat>(99));
   EXPECT_EQ(stream_status(fmt).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  for (uint32_t kbps : {1u, 15u, 1000001u}) {  // a budget is 0 (none) or in [16, 1,000,000] kbit/s
+    auto budget = report(30);
+    budget.set_max_kbps(kbps);
+    const grpc::Status s = stream_status(budget);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << kbps;
+    EXPECT_NE(s.error_message().find("max_kbps"), std::string::npos) << s.error_message();
+  }
+  for (float half : {-0.1f, 3.2f, float{NAN}}) {
+    auto view = report(30);
+    view.mutable_view()->mutable_forward()->set_x(1.0f);
+    view.mutable_view()->set_half_angle(half);
+    EXPECT_EQ(stream_status(view).error_code(), grpc::StatusCode::INVALID_ARGUMENT) << half;
+  }
+  auto eye = report(30);
+  eye.mutable_view()->mutable_eye()->set_y(INFINITY);
+  EXPECT_EQ(stream_status(eye).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   guff::v1::ServerInfo info;
   EXPECT_TRUE(stub->GetServerInfo(context().get(), {}, &info).ok());
   EXPECT_EQ(server.stop(), 0);

@@ -16,9 +16,20 @@ bool AnimStateHistory::find(uint64_t tick, uint32_t id, world::AnimState& out) c
   return true;
 }
 
+bool AnimStateHistory::find_held(uint32_t id, uint64_t oldest, world::AnimState& out, uint64_t* tick) const {
+  const Character* c = nullptr;
+  const Entry* e = ring_.newest_held(id, oldest, &c);
+  if (e == nullptr) return false;
+  out = e->states[c->index];
+  out.frozen_pose = std::span<const Transform>(e->poses.data() + c->pose_offset, c->pose_size);
+  *tick = e->tick;
+  return true;
+}
+
 void AnimStateHistory::begin_frame(uint64_t tick) {
   Entry& e = ring_.staged();
   e.tick = tick;
+  e.held = false;
   e.characters.clear();
   e.states.clear();
   e.poses.clear();

@@ -15,9 +15,20 @@ bool JointsHistory::find(uint64_t tick, uint32_t id, Found& out) const {
   return true;
 }
 
+bool JointsHistory::find_held(uint32_t id, uint64_t oldest, Found& out, uint64_t* tick) const {
+  const Character* c = nullptr;
+  const Entry* e = ring_.newest_held(id, oldest, &c);
+  if (e == nullptr) return false;
+  out.codes = std::span<const JointCode>(e->codes.data() + c->offset, c->joints);
+  out.step = c->step;
+  *tick = e->tick;
+  return true;
+}
+
 void JointsHistory::begin_frame(uint64_t tick) {
   Entry& e = ring_.staged();
   e.tick = tick;
+  e.held = false;
   e.characters.clear();
   e.codes.clear();
 }

@@ -24,6 +24,9 @@ class AnimStateHistory {
   // the history's storage, valid until the next begin_frame. False when not held.
   bool find(uint64_t tick, uint32_t id, world::AnimState& out) const;
   bool holds(uint64_t tick) const;
+  // As JointsHistory's: frames the receiver holds, and a character's newest state among them.
+  void mark_held(uint64_t tick) { ring_.mark_held(tick); }
+  bool find_held(uint32_t id, uint64_t oldest, world::AnimState& out, uint64_t* tick) const;
 
   void begin_frame(uint64_t tick);
   bool add(uint32_t id, const world::AnimState& state);  // false (nothing added) beyond max_characters
@@ -39,6 +42,7 @@ class AnimStateHistory {
   };
   struct Entry {
     uint64_t tick = 0;
+    bool held = false;                  // mark_held
     std::vector<Character> characters;  // ascending id after commit
     std::vector<world::AnimState> states;
     std::vector<Transform> poses;

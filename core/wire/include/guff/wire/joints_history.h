@@ -32,6 +32,11 @@ class JointsHistory {
   // character in it is not held.
   bool find(uint64_t tick, uint32_t id, Found& out) const;
   bool holds(uint64_t tick) const;
+  // The sender's side (docs/network.md "Acknowledgements"): marks the committed frame of `tick` as
+  // one the receiver holds (it acknowledged it, or decodes every frame and it was written), and
+  // finds character `id`'s newest such frame of tick >= oldest (its tick in *tick).
+  void mark_held(uint64_t tick) { ring_.mark_held(tick); }
+  bool find_held(uint32_t id, uint64_t oldest, Found& out, uint64_t* tick) const;
 
   // Stages the frame of `tick` (a previous staged frame that was not committed is discarded).
   void begin_frame(uint64_t tick);
@@ -53,6 +58,7 @@ class JointsHistory {
   };
   struct Entry {
     uint64_t tick = 0;                  // 0: empty
+    bool held = false;                  // mark_held
     std::vector<Character> characters;  // ascending id after commit
     std::vector<JointCode> codes;
   };
