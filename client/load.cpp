@@ -66,13 +66,16 @@ struct LoadFlags {
   long long clients = 4, characters = 0, watch = 0;
   double fps = 30, seconds = 5;
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
+  long long max_kbps = 0;
   bool json = false, any_host = false, event_latency = false, count_only = false;
 };
 
-guff::v1::ClientReport counting_report(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids) {
+guff::v1::ClientReport counting_report(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids,
+                                       uint32_t max_kbps) {
   guff::v1::ClientReport r;
   r.set_fps(fps);
   r.set_format(format);
+  r.set_max_kbps(max_kbps);
   if (!ids.empty())
     for (uint32_t id : ids) r.mutable_interest()->mutable_ids()->add_ids(id);
   return r;
@@ -127,6 +130,8 @@ int load(const LoadFlags& o) {
     return ids;
   };
   std::atomic<uint64_t> frames_seen{0}, bytes{0}, character_frames{0}, pose_bytes{0}, pose_joints{0};
+  std::atomic<uint64_t> deferred{0}, budget_bits{0};  // --max-kbps: deferred ids, Frame.budget_kbps summed (bits/s)
+  const auto max_kbps = static_cast<uint32_t>(o.max_kbps);
   // Joints per type (ListTypes order), for bytes_per_joint.
   std::vector<uint32_t> type_joints;
   {
@@ -142,34 +147,34 @@ int load(const LoadFlags& o) {
   for (size_t i = 0; i < n; ++i) {
     if (o.count_only) {
       counters.push_back(
-          std::make_unique<CountingStream>(c, counting_report(fps, format, interest_of(static_cast<int>(i))), measuring,
-                                           frames_seen));
+          std::make_unique<CountingStream>(c, counting_report(fps, format, interest_of(static_cast<int>(i)), max_kbps),
+                                           measuring, frames_seen));
       counters.back()->start();
       continue;
     }
     // Each subscription opens a channel (a connection) of its own.
-    auto sub =
-        client::Subscription::start(c, stream_options(fps, format, interest_of(static_cast<int>(i))),
-                                    [&, i](const guff::v1::Frame& f, const client::FrameMeta& m) {
-                                      LoadClient& me = state[i];
-                                      if (!measuring.load()) {  // warm-up (the first second), or the window has closed
-                                        if (!me.counted) me.drops_before = f.drops();
-                                        return;
-                                      }
-                                      me.counted = true;
-                                      me.drops_now = f.drops();
-                                      bytes.fetch_add(m.wire_bytes);
-                                      pose_bytes.fetch_add(m.wire_pose_bytes);
-                                      uint64_t joints = 0;
-                                      for (const auto& ch : f.characters())
-                                        if (ch.type_index() < type_joints.size())
-                                          joints += type_joints[ch.type_index()];
-                                      pose_joints.fetch_add(joints);
-                                      frames_seen.fetch_add(1);
-                                      character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
-                                      me.latencies.push_back(
-                                          static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
-                                    });
+    client::SubscribeOptions so = stream_options(fps, format, interest_of(static_cast<int>(i)));
+    so.max_kbps = max_kbps;
+    auto sub = client::Subscription::start(c, so, [&, i](const guff::v1::Frame& f, const client::FrameMeta& m) {
+      LoadClient& me = state[i];
+      if (!measuring.load()) {  // warm-up (the first second), or the window has closed
+        if (!me.counted) me.drops_before = f.drops();
+        return;
+      }
+      me.counted = true;
+      me.drops_now = f.drops();
+      bytes.fetch_add(m.wire_bytes);
+      pose_bytes.fetch_add(m.wire_pose_bytes);
+      uint64_t joints = 0;
+      for (const auto& ch : f.characters())
+        if (ch.type_index() < type_joints.size()) joints += type_joints[ch.type_index()];
+      pose_joints.fetch_add(joints);
+      frames_seen.fetch_add(1);
+      character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
+      deferred.fetch_add(static_cast<uint64_t>(f.deferred_id_gaps_size()));
+      budget_bits.fetch_add(static_cast<uint64_t>(f.budget_kbps() * 1000.0f));
+      me.latencies.push_back(static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
+    });
     if (!sub.ok()) return std::fprintf(stderr, "guff load: %s\n", sub.error().message.c_str()), 1;
     subs.push_back(std::move(*sub));
   }
@@ -257,6 +262,17 @@ int load(const LoadFlags& o) {
       clients > 0 ? static_cast<double>(bytes.load()) * 8.0 / 1000.0 / elapsed / static_cast<double>(clients) : 0.0,
       per_character, per_joint.c_str(), p50, p90, p99, mx, o.count_only ? "false" : "true");
   std::string line = buf;
+  if (max_kbps > 0) {  // the budget, what the server says the stream took, and the characters left out
+    const double per_frame = frames > 0 ? 1.0 / static_cast<double>(frames) : 0.0;
+    if (o.count_only)
+      std::snprintf(buf, sizeof buf, "\"max_kbps\": %u, \"server_budget_kbps\": null, \"deferred_per_frame\": null, ",
+                    max_kbps);
+    else
+      std::snprintf(buf, sizeof buf, "\"max_kbps\": %u, \"server_budget_kbps\": %.1f, \"deferred_per_frame\": %.2f, ",
+                    max_kbps, static_cast<double>(budget_bits.load()) / 1000.0 * per_frame,
+                    static_cast<double>(deferred.load()) * per_frame);
+    line += buf;
+  }
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
   std::snprintf(buf, sizeof buf,
                 "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
@@ -293,6 +309,10 @@ void add_load(CLI::App& app, Command& chosen) {
     add_integer(*cmd, "watch", o->watch, {.lo = 0, .hi = 10000, .needs = "a count of characters per client"},
                 "characters each client watches (0: all)", "K");
     add_format(*cmd, o->format, "pose format (default quantized)");
+    add_integer(*cmd, "max-kbps", o->max_kbps, {.lo = 0, .hi = 1e6, .needs = "0 (none) or 16..1000000 kbit/s"},
+                "a bandwidth budget per client (ClientReport.max_kbps; default 0: none); the summary adds\n"
+                "max_kbps, server_budget_kbps (Frame.budget_kbps, mean) and deferred_per_frame",
+                "KBPS");
     add_json(*cmd, o->json, "the summary as JSON (and no progress line)");
     cmd->add_flag("--any-host", o->any_host, "allow a server that is not on loopback");
     cmd->add_flag("--event-latency", o->event_latency,

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -187,6 +188,7 @@ struct WatchFlags {
   double fps = 30, seconds = 0;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
   std::vector<uint32_t> ids;
+  long long max_kbps = 0;
   bool json = false, reconnect = false;
   std::string note;  // a line under the live view's header (tools/demo.sh: the viewer's URL)
 };
@@ -202,6 +204,7 @@ int watch(const WatchFlags& o) {
   if (grpc::Status s = c->stub().ListTypes(c->context().get(), {}, &types); !s.ok()) return fail_status("watch", s);
   client::SubscribeOptions so = stream_options(o.fps, o.format, o.ids);
   so.reconnect = o.reconnect;
+  so.max_kbps = static_cast<uint32_t>(o.max_kbps);
   so.on_status = [](const grpc::Status& s, client::SubscriptionState next) {
     if (next == client::SubscriptionState::kBackingOff)
       std::fprintf(stderr, "guff watch: the stream ended (%d: %s); reconnecting\n", static_cast<int>(s.error_code()),
@@ -214,6 +217,9 @@ int watch(const WatchFlags& o) {
   std::atomic<client::Subscription*> self{nullptr};
   uint64_t types_session = 1;
   std::string line;
+  // The rows shown: a budgeted stream's deferred characters keep their last row (marked *).
+  std::map<uint32_t, std::string> rows;
+  std::vector<uint32_t> deferred;
   auto sub = client::Subscription::start(*c, so, [&](const guff::v1::Frame& f, const client::FrameMeta& m) {
     if (done.load()) return;
     if (m.session != types_session) {  // a new stream after a reconnect
@@ -235,8 +241,16 @@ int watch(const WatchFlags& o) {
                   st.bytes_per_second / 1024.0, lat,
                   static_cast<unsigned long long>(std::max<uint64_t>(st.server_drops, f.drops())));
       if (st.reconnects > 0) std::printf("  reconnects %llu", static_cast<unsigned long long>(st.reconnects));
+      deferred.clear();
+      uint32_t id = 0;
+      for (uint32_t gap : f.deferred_id_gaps()) deferred.push_back(id += gap);
+      if (f.max_kbps() > 0)
+        std::printf("\nbudget %u kbit/s: %.1f used, %d sent, %zu deferred (*)", f.max_kbps(),
+                    static_cast<double>(f.budget_kbps()), f.characters_size(), deferred.size());
       if (!o.note.empty()) std::printf("\n%s", o.note.c_str());
       std::printf("\n\n  %5s %-8s %-12s %8s %22s\n", "id", "state", "sequence", "frame", "position");
+      for (auto it = rows.begin(); it != rows.end();)  // gone: neither sent nor deferred
+        it = std::binary_search(deferred.begin(), deferred.end(), it->first) ? std::next(it) : rows.erase(it);
       for (const auto& ch : f.characters()) {
         static const guff::v1::CharacterTypeInfo kUnknown;  // an index a fresh ListTypes did not cover
         const bool known = ch.type_index() < static_cast<uint32_t>(types.types_size());
@@ -244,10 +258,15 @@ int watch(const WatchFlags& o) {
         const auto name = [](const auto& names, uint32_t i) {
           return i < static_cast<uint32_t>(names.size()) ? names[static_cast<int>(i)].c_str() : "?";
         };
-        std::printf("  %5u %-8s %-12s %8.2f  (%6.0f, %6.0f, %4.0f)\n", ch.id(), name(type.states(), ch.state_index()),
-                    name(type.sequences(), ch.sequence_index()), ch.frame(), static_cast<double>(ch.position().x()),
-                    static_cast<double>(ch.position().y()), static_cast<double>(ch.position().z()));
+        char row[160];
+        std::snprintf(row, sizeof row, "%5u %-8s %-12s %8.2f  (%6.0f, %6.0f, %4.0f)", ch.id(),
+                      name(type.states(), ch.state_index()), name(type.sequences(), ch.sequence_index()), ch.frame(),
+                      static_cast<double>(ch.position().x()), static_cast<double>(ch.position().y()),
+                      static_cast<double>(ch.position().z()));
+        rows[ch.id()] = row;
       }
+      for (const auto& [row_id, row] : rows)
+        std::printf(" %c%s\n", std::binary_search(deferred.begin(), deferred.end(), row_id) ? '*' : ' ', row.c_str());
       std::fflush(stdout);
     }
     if (seconds > 0 && std::chrono::duration<double>(Clock::now() - start).count() >= seconds) {
@@ -332,6 +351,10 @@ void add_online(CLI::App& app, Command& chosen) {
     add_format(*cmd, o->format,
                "pose format: none|local|model|quantized|delta|state|vertices|vertices16 (default none)");
     add_ids(*cmd, o->ids, "watch only these characters");
+    add_integer(*cmd, "max-kbps", o->max_kbps, {.lo = 0, .hi = 1e6, .needs = "0 (none) or 16..1000000 kbit/s"},
+                "a bandwidth budget (default 0: none); the header shows it and what the stream used,\n"
+                "and deferred characters keep their last row, marked *",
+                "KBPS");
     add_seconds(*cmd, o->seconds, "stop after S seconds (default: until Ctrl-C)");
     add_json(*cmd, o->json, "one JSON line per frame");
     cmd->add_flag("--reconnect", o->reconnect,

@@ -155,7 +155,16 @@ std::string frame_json_line(const guff::v1::Frame& f, const guff::v1::ListTypesR
                   static_cast<double>(ch.position().y()), static_cast<double>(ch.position().z()), ch.pose().size());
     line += buf;
   }
-  line += "]}\n";
+  line += "]";
+  if (f.max_kbps() > 0) {  // a budgeted stream: the budget, what it used, the characters left out
+    line += ", \"max_kbps\": " + std::to_string(f.max_kbps()) +
+            ", \"budget_kbps\": " + std::to_string(f.budget_kbps()) + ", \"deferred\": [";
+    uint32_t id = 0;
+    for (int i = 0; i < f.deferred_id_gaps_size(); ++i)
+      line += (i ? ", " : "") + std::to_string(id += f.deferred_id_gaps(i));
+    line += "]";
+  }
+  line += "}\n";
   return line;
 }
 

@@ -191,6 +191,14 @@ uint8_t* put_varint(uint64_t v, uint8_t* p) {
   return p;
 }
 
+// v = n copies of x; a vector that must grow does so by half again (assign() would allocate
+// exactly n each time a frame is larger than any before, as a budget's frames vary).
+template <class T>
+void refill(std::vector<T>& v, size_t n, T x) {
+  if (v.capacity() < n) v.reserve(n + n / 2);
+  v.assign(n, x);
+}
+
 constexpr uint8_t kCharactersTag = (5 << 3) | 2;  // Frame.characters, length-delimited
 constexpr size_t kHeadArea = 64;                  // a frame's head (fields 1-4, <= 42 bytes) and tail (field 6, 9)
 
@@ -296,7 +304,15 @@ void Publisher::plan(const world::World& world, std::span<StreamDesc> streams, F
       pick_jobs_.resize(d.begin);
       continue;
     }
-    if (budgeted) bytes = select_budgeted(world, s, d);
+    if (budgeted) {
+      bytes = select_budgeted(world, s, d);
+      if (d.end == d.begin && !candidates_.empty()) {  // nothing fits yet: no frame, the bucket fills
+        s.budget.entries.swap(s.budget.proposed);      // (the accumulators go on)
+        s.schedule.deferred -= candidates_.size();
+        deferred_.resize(d.deferred_begin);
+        continue;
+      }
+    }
     if (bytes > limits_.max_frame_bytes) {
       s.schedule.refused = true;
       sink.refuse(i, Refusal{Refusal::Kind::kFrameTooLarge, d.end - d.begin, bytes, s.settings.format});
@@ -448,12 +464,12 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   if (encodings_.size() < jobs) encodings_.resize(jobs);
   for (std::vector<size_t>* v : {&record_offset_, &record_length_}) v->resize(jobs);
   job_ns_.resize(jobs);
-  sharers_.assign(jobs, 0);
+  refill(sharers_, jobs, 0u);
   for (uint32_t j : picks_) ++sharers_[j];
   encodes_ += jobs;
   // Delta jobs' codes and state jobs' states, and a record slot for each pick of those streams.
   if (job_states_.size() < jobs) job_states_.resize(jobs);
-  job_state_ok_.assign(jobs, 0);
+  refill(job_state_ok_, jobs, uint8_t{0});
   job_code_offset_.resize(jobs);
   size_t codes = 0;
   for (size_t i = 0; i < jobs; ++i) {
@@ -462,7 +478,7 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
       codes += static_cast<size_t>(world.view(jobs_[i].id).type->num_joints());
   }
   if (job_codes_.size() < codes) job_codes_.resize(codes);
-  pick_slot_.assign(picks_.size(), kNoSlot);
+  refill(pick_slot_, picks_.size(), kNoSlot);
   delta_due_.clear();
   uint32_t slots = 0;
   for (size_t k = 0; k < due_.size(); ++k) {
@@ -471,9 +487,17 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
     delta_due_.push_back(static_cast<uint32_t>(k));
     for (uint32_t p = due_[k].begin; p < due_[k].end; ++p) pick_slot_[p] = slots++;
   }
-  if (pick_frames_.size() < slots) pick_frames_.resize(slots);
+  if (pick_frames_.size() < slots) {  // (a budget's frames vary in size: room to spare, made ready)
+    const size_t warm = pick_frames_.size();
+    pick_frames_.resize(slots + slots / 2);
+    for (size_t i = warm; i < pick_frames_.size(); ++i) {
+      pick_frames_[i].mutable_position();
+      reserve_record(*pick_frames_[i].mutable_pose());
+    }
+  }
   pick_offset_.resize(slots);
   pick_length_.resize(slots);
+  refill(pick_key_, slots, uint8_t{0});
   struct Ctx {
     Publisher* self;
     const world::World* world;
@@ -572,10 +596,11 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   ranges_.resize(picks_.size() + 2 * due_.size());
   frame_bytes_.resize(due_.size());
   refused_.resize(due_.size());
-  // Any thread may build any frame: each thread's tail holds the longest deferred list (so a
-  // thread that meets a budgeted frame for the first time does not allocate then).
+  // Any thread may build any frame: each thread's tail has room for a deferred list of the
+  // largest budgeted interest (so a thread that meets a longer list does not allocate then).
   size_t longest = 0;
-  for (const Due& d : due_) longest = std::max<size_t>(longest, d.deferred_end - d.deferred_begin);
+  for (const Due& d : due_)
+    if (d.budgeted) longest = std::max<size_t>(longest, d.deferred_end - d.deferred_begin + d.end - d.begin);
   for (Scratch& sc : scratch_)
     if (static_cast<size_t>(sc.tail.deferred_id_gaps().Capacity()) < longest)
       sc.tail.mutable_deferred_id_gaps()->Reserve(static_cast<int>(longest + longest / 2));

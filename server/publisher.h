@@ -103,16 +103,21 @@ struct BudgetState {
     world::CharacterId id;
     float priority;      // accumulated weight since it was last sent
     uint32_t bytes;      // its last record's size on this stream (0: never sent)
+    bool key;            // delta formats: that record was a key (absolute)
     uint64_t sent_tick;  // the tick it was last sent in (0: never)
     uint32_t state;      // its state, sequence and following sequence as last sent: a change
     uint32_t sequence;   // of any of them is sent before every unchanged character
     int32_t following;
+    uint64_t waiting_since;  // the tick it became new or changed and unsent (0: none)
   };
   std::vector<Entry> entries;   // ascending id: the interest as of the last frame sent
   std::vector<Entry> proposed;  // the plan's entries, which become `entries` when its frame is served
   uint32_t max_kbps = 0;        // the budget the bucket below is for
   double tokens = 0.0;          // bytes the stream may still send (negative: an overshoot being paid back)
-  double last_time = -1.0;      // world time of the last refill
+  // Delta formats: the stream's recent key and delta record sizes (moving averages; 0: none yet),
+  // the estimates for a character whose next record is a key, or a delta after a key.
+  float key_bytes = 0.0f, delta_bytes = 0.0f;
+  double last_time = -1.0;  // world time of the last refill
   // The frames of the last second (world time, bytes with framing), for Frame.budget_kbps.
   struct Sent {
     double time;
@@ -290,8 +295,10 @@ class Publisher {
     uint32_t state, sequence;
     int32_t following;
     uint32_t estimate;  // its record's estimated bytes
-    float priority;     // accumulated, this frame's weight included
-    bool urgent;        // new, or its discrete state changed since last sent
+    float accumulated;  // its weight summed since last sent, this frame's included
+    float priority;     // the order within its tier (publisher_budget.cpp)
+    uint64_t waiting_since;
+    uint8_t tier;  // publisher_budget.cpp: changed (or new), expiring, other
     bool chosen;
   };
   struct Scratch {
@@ -339,6 +346,11 @@ class Publisher {
   // baseline, into pick_frames_; then this frame goes into the stream's history. POSE_STATE
   // streams likewise (absolute records or deltas against the acknowledged frame's states).
   void encode_deltas(const world::World& world, size_t k);
+  void reserve_record(std::string& pose) const;
+  void note_record(size_t size);
+  std::atomic<size_t> high_record_{0};  // the largest delta or state record's pose so far
+  mutable std::atomic<size_t> high_encoding_[kPoseFormats] =
+      {};  // the largest shared encoding's pose so far, per format
   void build(const world::World& world, size_t k, int64_t sampled_unix_ns, Scratch& scratch, FrameSink& sink);
 
   const TypeCatalogue& types_;
@@ -365,6 +377,7 @@ class Publisher {
   std::vector<uint32_t> pick_slot_;
   std::vector<guff::v1::CharacterFrame> pick_frames_;  // grows only
   std::vector<size_t> pick_offset_, pick_length_;
+  std::vector<uint8_t> pick_key_;    // a delta stream's pick was sent as a key (absolute record)
   std::vector<uint32_t> delta_due_;  // the due_ indices of delta streams
   std::vector<uint32_t> picks_;
   std::vector<Candidate> candidates_;  // a budgeted stream's, reused

@@ -5,11 +5,13 @@
 // frames spends at most one second's worth plus a record and the last frame's estimation error,
 // which the bucket then owes), or the frame's overhead plus a record when that is more (a budget
 // too small for that still sends a character now and then). Each frame, every character of the interest
-// adds its weight to its accumulator; a new character, or one whose state, sequence or following
-// sequence changed since it was last sent, comes first; then the others by accumulated priority.
-// A delta format's character whose baseline is about to leave the history weighs one near
-// character more (keep-alive: its next record would otherwise be a key, 3 to 5 times the bytes).
-// They are taken in that order while their estimated records fit the bucket; the first that does
+// adds its weight to its accumulator. The order: first the characters never sent or whose state,
+// sequence or following sequence changed since they were last sent, first come first served (one
+// point per frame waited, plus the accumulator); then (delta formats) those whose last record is about to leave the
+// 16-frame history (keep-alive: their next record would otherwise be a key, 3 to 5 times the
+// bytes, and a budget that sent keys round robin would never get back to deltas); then the
+// others by accumulated priority. They are taken in that order while their estimated
+// records fit the bucket; the first that does
 // not fit ends the frame (so the top of the order is never starved: the bucket fills up to it).
 // A sent character's accumulator restarts at zero; a deferred one keeps its sum and its last sent
 // state, so a change is never lost, only delayed.
@@ -26,8 +28,16 @@ using namespace detail;  // publisher_internal.h
 
 namespace {
 
-// The weight of a character at `pos` for a stream: nearer the eye weighs more, outside the view
-// cone less. No eye (no view, no radius interest): every character weighs 1.
+// The order of the candidates: by tier, then by priority.
+enum Tier : uint8_t {
+  kChanged,   // never sent, or its state, sequence or following sequence changed since it was last sent
+  kExpiring,  // delta formats: its last record is about to leave the history
+  kOther,
+};
+
+// The weight of a character at `pos` for a stream: 1 / (1 + (d / kBudgetNearDistance)^2) at
+// distance d from the eye (as its size on screen), times kBudgetOutOfViewWeight outside the view
+// cone. No eye (no view, no radius interest): every character weighs 1.
 float weight(const StreamSettings& s, const Vec3& pos) {
   Vec3 eye;
   if (s.has_view) {
@@ -39,7 +49,8 @@ float weight(const StreamSettings& s, const Vec3& pos) {
   }
   const Vec3 to = pos - eye;
   const float d = glm::length(to);
-  float w = limits::kBudgetNearDistance / (limits::kBudgetNearDistance + d);
+  const float r = d / limits::kBudgetNearDistance;
+  float w = 1.0f / (1.0f + r * r);  // as a character's size on screen falls off
   if (s.has_view && s.cos_half_angle > -1.0f && d > 1e-3f && glm::dot(to, s.forward) < s.cos_half_angle * d)
     w *= limits::kBudgetOutOfViewWeight;
   return w;
@@ -84,6 +95,8 @@ size_t Publisher::select_budgeted(const world::World& world, StreamDesc& s, Due&
   std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& x, const Candidate& y) { return x.id < y.id; });
   const bool delta =
       s.settings.format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA || s.settings.format == guff::v1::POSE_STATE;
+  // (POSE_STATE's absolute records are only about 1.4 times its deltas: no keep-alive for it.)
+  const bool keep_alive = s.settings.format == guff::v1::POSE_JOINTS_QUANTIZED_DELTA;
   const double interval = tick_rate_ / fps;  // ticks between frames
   const double recent_ticks = (limits::kDeltaHistoryFrames - 2) * interval;
   const double keep_alive_ticks = (limits::kDeltaHistoryFrames - 5) * interval;
@@ -91,14 +104,30 @@ size_t Publisher::select_budgeted(const world::World& world, StreamDesc& s, Due&
   for (Candidate& c : candidates_) {
     while (e < b.entries.size() && b.entries[e].id < c.id) ++e;
     const BudgetState::Entry* old = e < b.entries.size() && b.entries[e].id == c.id ? &b.entries[e] : nullptr;
-    c.priority = (old != nullptr ? old->priority : 0.0f) + c.weight;
-    c.urgent = old == nullptr || old->sent_tick == 0 || old->state != c.state || old->sequence != c.sequence ||
-               old->following != c.following;
-    const bool recent = old != nullptr && static_cast<double>(tick - old->sent_tick) <= recent_ticks;
-    if (old != nullptr && old->bytes > 0 && (!delta || recent)) c.estimate = old->bytes;
-    // Keep-alive: a delta format's character whose last record is about to leave the history
-    // (whose next record would be a key, 3 to 5 times a delta) weighs one near character more.
-    if (delta && recent && static_cast<double>(tick - old->sent_tick) >= keep_alive_ticks) c.priority += 1.0f;
+    c.accumulated = (old != nullptr ? old->priority : 0.0f) + c.weight;
+    c.priority = c.accumulated;
+    const bool known = old != nullptr && old->sent_tick != 0;
+    const bool recent = known && static_cast<double>(tick - old->sent_tick) <= recent_ticks;
+    if (!delta) {
+      if (known && old->bytes > 0) c.estimate = old->bytes;
+    } else if (recent) {  // a delta: its last one's size, or (after a key) the stream's deltas'
+      c.estimate = !old->key ? old->bytes : b.delta_bytes > 0.0f ? static_cast<uint32_t>(b.delta_bytes) : c.estimate;
+    } else if (b.key_bytes > 0.0f) {  // a key
+      c.estimate = std::max(c.estimate, static_cast<uint32_t>(b.key_bytes));
+    }
+    const bool expiring = keep_alive && recent && static_cast<double>(tick - old->sent_tick) >= keep_alive_ticks;
+    c.waiting_since = 0;
+    if (!known || old->state != c.state || old->sequence != c.sequence || old->following != c.following) {
+      // First come, first served (a far one too, however busy the others are): one per frame waited.
+      c.tier = kChanged;
+      c.waiting_since = old != nullptr && old->waiting_since != 0 ? old->waiting_since : tick;
+      c.priority += static_cast<float>(static_cast<double>(tick - c.waiting_since) / interval);
+    } else if (expiring) {
+      c.tier = kExpiring;
+      c.priority += 1.0f;
+    } else {
+      c.tier = kOther;
+    }
     c.chosen = false;
     largest = std::max<size_t>(largest, c.estimate);
   }
@@ -118,7 +147,7 @@ size_t Publisher::select_budgeted(const world::World& world, StreamDesc& s, Due&
   std::sort(cand_order_.begin(), cand_order_.end(), [this](uint32_t x, uint32_t y) {
     const Candidate& a = candidates_[x];
     const Candidate& c = candidates_[y];
-    if (a.urgent != c.urgent) return a.urgent;
+    if (a.tier != c.tier) return a.tier < c.tier;
     if (a.priority != c.priority) return a.priority > c.priority;
     return a.id < c.id;
   });
@@ -140,10 +169,12 @@ size_t Publisher::select_budgeted(const world::World& world, StreamDesc& s, Due&
     while (e < b.entries.size() && b.entries[e].id < c.id) ++e;
     const BudgetState::Entry* old = e < b.entries.size() && b.entries[e].id == c.id ? &b.entries[e] : nullptr;
     if (c.chosen) {
-      b.proposed.push_back(BudgetState::Entry{c.id, 0.0f, c.estimate, tick, c.state, c.sequence, c.following});
+      b.proposed.push_back(
+          BudgetState::Entry{c.id, 0.0f, c.estimate, false, tick, c.state, c.sequence, c.following, 0});
     } else {
-      BudgetState::Entry kept = old != nullptr ? *old : BudgetState::Entry{c.id, 0.0f, 0, 0, 0, 0, -1};
-      kept.priority = c.priority;
+      BudgetState::Entry kept = old != nullptr ? *old : BudgetState::Entry{c.id, 0.0f, 0, false, 0, 0, 0, -1, 0};
+      kept.priority = c.accumulated;
+      kept.waiting_since = c.waiting_since;
       b.proposed.push_back(kept);
       deferred_.push_back(c.id - previous);
       previous = c.id;
@@ -183,7 +214,14 @@ void Publisher::account_budgeted(const world::World& world, size_t k, size_t siz
     const size_t length = slot == kNoSlot ? record_length_[j] : pick_length_[slot];
     const auto it = std::lower_bound(b.entries.begin(), b.entries.end(), jobs_[j].id,
                                      [](const BudgetState::Entry& x, world::CharacterId id) { return x.id < id; });
-    if (it != b.entries.end() && it->id == jobs_[j].id) it->bytes = static_cast<uint32_t>(length);
+    const bool key = slot != kNoSlot && pick_key_[slot] != 0;
+    if (it != b.entries.end() && it->id == jobs_[j].id) {
+      it->bytes = static_cast<uint32_t>(length);
+      it->key = key;
+    }
+    if (slot == kNoSlot) continue;
+    float& average = key ? b.key_bytes : b.delta_bytes;
+    average = average > 0.0f ? 0.9f * average + 0.1f * static_cast<float>(length) : static_cast<float>(length);
   }
 }
 

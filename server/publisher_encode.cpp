@@ -50,6 +50,11 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
   out.set_clock(clock);
   out.set_frame(std::max(0.0, v.frame - (v.clock - clock)));
   std::string* pose = out.mutable_pose();
+  // A job index meets characters and formats in any mix from tick to tick (a budget's picks
+  // vary): every encoding's pose has room for the largest of its format made so far, and half again.
+  std::atomic<size_t>& high_encoding = high_encoding_[std::min<size_t>(static_cast<size_t>(format), kPoseFormats - 1)];
+  if (const size_t high = high_encoding.load(std::memory_order_relaxed); pose->capacity() < high)
+    pose->reserve(high + high / 2);
   switch (format) {
     case guff::v1::POSE_LOCAL_F32: net::encode_joints_f32(local, *pose); break;
     case guff::v1::POSE_MODEL_F32: net::encode_joints_f32(model, *pose); break;
@@ -78,6 +83,23 @@ void Publisher::encode(const world::World& world, const Job& job, Scratch& scrat
       *state_ok = world.anim_state(v.id, job.own_pose ? 0.0 : job.fps, *state);
       break;
     default: break;
+  }
+  size_t high = high_encoding.load(std::memory_order_relaxed);
+  while (pose->size() > high && !high_encoding.compare_exchange_weak(high, pose->size(), std::memory_order_relaxed)) {
+  }
+}
+
+// Any stream's records may land in any pick slot: each slot's pose gets room for the largest
+// record made so far (and half again), so that once warm a key in a slot that held deltas does
+// not allocate.
+void Publisher::reserve_record(std::string& pose) const {
+  const size_t high = high_record_.load(std::memory_order_relaxed);
+  if (pose.capacity() < high) pose.reserve(high + high / 2);
+}
+
+void Publisher::note_record(size_t size) {
+  size_t high = high_record_.load(std::memory_order_relaxed);
+  while (size > high && !high_record_.compare_exchange_weak(high, size, std::memory_order_relaxed)) {
   }
 }
 
@@ -113,6 +135,7 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
         const world::AnimState& state = job_states_[j];
         const auto& seqs = world.view(rec.id()).type->sequences();
         std::string* pose = rec.mutable_pose();
+        reserve_record(*pose);
         uint64_t base = 0;
         if (h.states.find_held(rec.id(), oldest, baseline, &base) &&
             net::encode_anim_state_delta(seqs, state, baseline, static_cast<uint32_t>(tick - base), *pose)) {
@@ -120,8 +143,10 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
         } else {
           net::encode_anim_state(seqs, state, *pose);
           ++h.keys;
+          pick_key_[pick_slot_[p]] = 1;
         }
         h.states.add(rec.id(), state);  // beyond the history's bound: absolute next time
+        note_record(pose->size());
       }
       const size_t size = rec.ByteSizeLong();
       pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
@@ -142,6 +167,7 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     const float step = types_.delta_step(type);
     net::JointsHistory::Found b;
     std::string* pose = rec.mutable_pose();
+    reserve_record(*pose);
     uint64_t base = 0;
     if (h.sent.find_held(rec.id(), oldest, b, &base) && b.codes.size() == codes.size() && b.step == step) {
       net::encode_joints_delta(codes, b.codes, step, static_cast<uint32_t>(tick - base), *pose);
@@ -149,8 +175,10 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     } else {
       net::encode_joints_key(codes, step, *pose);
       ++h.keys;
+      pick_key_[pick_slot_[p]] = 1;
     }
     h.sent.add(rec.id(), codes, step);  // beyond the history's bound: a key next time
+    note_record(pose->size());
     const size_t size = rec.ByteSizeLong();
     pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
   }

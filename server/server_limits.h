@@ -49,8 +49,8 @@ inline constexpr size_t kMaxStateHistoryCharacters = 1024;
 // Bandwidth budgets (ClientReport.max_kbps, docs/network.md "Bandwidth budget"): the range a
 // budget may take (kbit/s), the framing each frame is counted with (gRPC's 5-byte message prefix
 // and an HTTP/2 DATA frame's 9-byte header), and the priorities' constants: a character at
-// distance d from the eye weighs kBudgetNearDistance / (kBudgetNearDistance + d) (world units),
-// times kBudgetOutOfViewWeight when it is outside the client's view cone.
+// distance d from the eye weighs 1 / (1 + (d / kBudgetNearDistance)^2) (world units; as its size
+// on screen), times kBudgetOutOfViewWeight when it is outside the client's view cone.
 inline constexpr uint32_t kMinBudgetKbps = 16;
 inline constexpr uint32_t kMaxBudgetKbps = 1000000;
 inline constexpr size_t kFramingBytes = 14;

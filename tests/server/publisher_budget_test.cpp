@@ -171,7 +171,7 @@ TEST(PublisherBudget, HoldsOverEverySecondNearKeepFullRateFarDegrade) {
 TEST(PublisherBudget, AStateChangeGoesFirstAndIsNeverLost) {
   Bench b(0, 1);
   spawn_spread(b, 50, "patrol");
-  std::vector<StreamDesc> streams = {budgeted(30, v1::POSE_STATE, 64)};
+  std::vector<StreamDesc> streams = {budgeted(30, v1::POSE_STATE, 160)};
   RecordingSink sink(1);
   struct Discrete {
     uint32_t state, sequence;
@@ -187,7 +187,7 @@ TEST(PublisherBudget, AStateChangeGoesFirstAndIsNeverLost) {
       last[c.id()] = d;
     }
   };
-  for (int t = 0; t < 180; ++t) {  // settle: every character sent at least once
+  for (int t = 0; t < 600 && last.size() < 50; ++t) {  // settle: every character sent at least once
     b.step(streams, sink);
     streams[0].ack_tick = sink.ticks(0).back();
     bool ignored = true;
@@ -211,7 +211,9 @@ TEST(PublisherBudget, AStateChangeGoesFirstAndIsNeverLost) {
     sent = std::find(s.sent.begin(), s.sent.end(), far) != s.sent.end();
     bool only_changes = true;
     frame(&only_changes);
-    EXPECT_TRUE(only_changes) << "frame " << frames << ": an unchanged character went before the change";
+    if (!sent) {  // (the frame that sends it may fill up with others after it)
+      EXPECT_TRUE(only_changes) << "frame " << frames << ": an unchanged character went before the change";
+    }
   }
   EXPECT_TRUE(sent) << "the change was not sent within 10 frames";
   EXPECT_EQ(last[far].state, flee);
@@ -243,7 +245,16 @@ TEST(PublisherBudget, AWarmBudgetedPublishAllocatesNothing) {
       if (!sink.ticks(k).empty()) streams[k].ack_tick = streams[k].written_tick = sink.ticks(k).back();
   };
   PoolCounters counters(b.pool);
-  for (int t = 0; t < 240; ++t) {  // warm-up
+  // Warm-up: first a budget that does not bind (every buffer sized for frames of the whole
+  // interest), then the budgets for as long again as the measurement.
+  std::vector<uint32_t> budgets;
+  for (StreamDesc& s : streams) {
+    budgets.push_back(s.settings.max_kbps);
+    s.settings.max_kbps = server::limits::kMaxBudgetKbps;
+  }
+  for (int t = 0; t < 240; ++t) {
+    if (t == 60)
+      for (size_t k = 0; k < streams.size(); ++k) streams[k].settings.max_kbps = budgets[k];
     acknowledge();
     b.step(streams, sink);
   }

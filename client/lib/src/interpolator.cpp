@@ -292,6 +292,14 @@ PushResult Interpolator::push(const guff::v1::Frame& frame, int64_t received_ste
     slot.last_seen = s;
     ++result.accepted;
   }
+  // A budget's deferred characters (Frame.deferred_id_gaps) are still there: they hold their last
+  // frames, and are not forgotten.
+  uint32_t deferred = 0;
+  for (uint32_t gap : frame.deferred_id_gaps()) {
+    deferred += gap;
+    const int32_t si = find(deferred);
+    if (si >= 0) slots_[size_t(si)].last_seen = s;
+  }
   // Characters absent for forget_after seconds of server time.
   for (size_t k = active_.size(); k-- > 0;) {
     const int32_t a = active_[k];

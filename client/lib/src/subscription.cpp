@@ -21,6 +21,24 @@ bool valid_interest(const Interest& in) {
   return false;
 }
 
+bool valid_budget(uint32_t kbps) { return kbps == 0 || (kbps >= kMinBudgetKbps && kbps <= kMaxBudgetKbps); }
+
+bool valid_view(const View& v) {
+  for (int i = 0; i < 3; ++i)
+    if (!std::isfinite(v.eye[i]) || !std::isfinite(v.forward[i])) return false;
+  return std::isfinite(v.half_angle) && v.half_angle >= 0.0f && v.half_angle <= 3.14159274f;
+}
+
+void to_proto(const View& in, guff::v1::View& out) {
+  out.mutable_eye()->set_x(in.eye[0]);
+  out.mutable_eye()->set_y(in.eye[1]);
+  out.mutable_eye()->set_z(in.eye[2]);
+  out.mutable_forward()->set_x(in.forward[0]);
+  out.mutable_forward()->set_y(in.forward[1]);
+  out.mutable_forward()->set_z(in.forward[2]);
+  out.set_half_angle(in.half_angle);
+}
+
 Error option_error(std::string message) { return Error{"", 0, 0, std::move(message)}; }
 
 }  // namespace
@@ -74,6 +92,8 @@ guff::v1::ClientReport full_report(const StreamSettings& s) {
   to_proto(s.interest, *r.mutable_interest());
   r.set_format(s.format);
   r.set_decodes_every_frame(true);  // the library thread resolves every frame before the queue
+  r.set_max_kbps(s.max_kbps);
+  if (s.view) to_proto(*s.view, *r.mutable_view());
   return r;
 }
 
@@ -83,7 +103,7 @@ Subscription::Impl::Impl(const Connection& connection, SubscribeOptions options,
     : connection_(connection),
       options_(std::move(options)),
       on_frame_(std::move(on_frame)),
-      settings_{options_.fps, options_.interest, options_.format},
+      settings_{options_.fps, options_.interest, options_.format, options_.max_kbps, options_.view},
       jitter_rng_(std::random_device{}()) {
   if (!on_frame_) queue_.resize(options_.queue_frames);
 }
@@ -144,6 +164,10 @@ Result<std::unique_ptr<Subscription>> Subscription::start(const Connection& conn
     return option_error("interest: at most 4096 ids, or a sphere with a finite centre and a radius > 0");
   if (!guff::v1::PoseFormat_IsValid(options.format))
     return option_error("unknown pose format " + std::to_string(static_cast<int>(options.format)));
+  if (!valid_budget(options.max_kbps))
+    return option_error("max_kbps must be 0 (no budget) or in [16, 1000000], got " + std::to_string(options.max_kbps));
+  if (options.view && !valid_view(*options.view))
+    return option_error("view: eye and forward must be finite and half_angle in [0, pi]");
   if (!on_frame && options.queue_frames == 0) return option_error("queue_frames must be at least 1");
   const Backoff& b = options.backoff;
   if (!(std::isfinite(b.initial) && b.initial >= 0.0 && std::isfinite(b.max) && b.max >= b.initial &&
@@ -225,6 +249,28 @@ bool Subscription::set_format(guff::v1::PoseFormat format) {
   impl_->settings_.format = format;
   guff::v1::ClientReport delta;  // fps 0 and no interest: unchanged
   delta.set_format(format);
+  impl_->send_locked(delta);
+  return true;
+}
+
+bool Subscription::set_max_kbps(uint32_t kbps) {
+  if (!valid_budget(kbps)) return false;
+  std::lock_guard lock(impl_->write_mu_);
+  if (impl_->settings_.max_kbps == kbps) return true;
+  impl_->settings_.max_kbps = kbps;
+  guff::v1::ClientReport delta;
+  delta.set_max_kbps(kbps);
+  impl_->send_locked(delta);
+  return true;
+}
+
+bool Subscription::set_view(const View& view) {
+  if (!valid_view(view)) return false;
+  std::lock_guard lock(impl_->write_mu_);
+  if (impl_->settings_.view == view) return true;
+  impl_->settings_.view = view;
+  guff::v1::ClientReport delta;
+  to_proto(view, *delta.mutable_view());
   impl_->send_locked(delta);
   return true;
 }

@@ -1,5 +1,7 @@
 #include "guff/wire/anim_state_history.h"
 
+#include <algorithm>
+
 namespace guff::net {
 
 AnimStateHistory::AnimStateHistory(size_t frames, size_t max_characters)
@@ -33,6 +35,12 @@ void AnimStateHistory::begin_frame(uint64_t tick) {
   e.characters.clear();
   e.states.clear();
   e.poses.clear();
+  // Room for the largest frame any entry has held (as JointsHistory).
+  if (e.characters.capacity() < high_characters_) {
+    e.characters.reserve(high_characters_ + high_characters_ / 2);
+    e.states.reserve(high_characters_ + high_characters_ / 2);
+  }
+  if (e.poses.capacity() < high_poses_) e.poses.reserve(high_poses_ + high_poses_ / 2);
 }
 
 bool AnimStateHistory::add(uint32_t id, const world::AnimState& state) {
@@ -46,7 +54,12 @@ bool AnimStateHistory::add(uint32_t id, const world::AnimState& state) {
   return true;
 }
 
-void AnimStateHistory::commit() { ring_.commit(); }
+void AnimStateHistory::commit() {
+  const Entry& e = ring_.staged();
+  high_characters_ = std::max(high_characters_, e.characters.size());
+  high_poses_ = std::max(high_poses_, e.poses.size());
+  ring_.commit();
+}
 
 void AnimStateHistory::clear() { ring_.clear(); }
 

@@ -1,5 +1,7 @@
 #include "guff/wire/joints_history.h"
 
+#include <algorithm>
+
 namespace guff::net {
 
 JointsHistory::JointsHistory(size_t frames, size_t max_joints) : ring_(frames), max_joints_(max_joints) {}
@@ -31,6 +33,10 @@ void JointsHistory::begin_frame(uint64_t tick) {
   e.held = false;
   e.characters.clear();
   e.codes.clear();
+  // Every entry gets room for the largest frame any has held (and half again), so frames of
+  // varying size (a budget's) stop allocating once each entry has been staged after the largest.
+  if (e.characters.capacity() < high_characters_) e.characters.reserve(high_characters_ + high_characters_ / 2);
+  if (e.codes.capacity() < high_codes_) e.codes.reserve(high_codes_ + high_codes_ / 2);
 }
 
 bool JointsHistory::add(uint32_t id, std::span<const JointCode> codes, float step) {
@@ -42,7 +48,12 @@ bool JointsHistory::add(uint32_t id, std::span<const JointCode> codes, float ste
   return true;
 }
 
-void JointsHistory::commit() { ring_.commit(); }
+void JointsHistory::commit() {
+  const Entry& e = ring_.staged();
+  high_characters_ = std::max(high_characters_, e.characters.size());
+  high_codes_ = std::max(high_codes_, e.codes.size());
+  ring_.commit();
+}
 
 void JointsHistory::clear() { ring_.clear(); }
 

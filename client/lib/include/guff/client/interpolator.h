@@ -59,7 +59,9 @@
 //
 // Memory: at most max_characters characters (default 1024), each a ring of ring_frames + 1 poses
 // of its type's joints (28 bytes a joint: 9 x 80 joints = 20 KB). A character absent from every
-// frame for forget_after seconds of server time (default 2) is forgotten; when the cap is reached
+// frame for forget_after seconds of server time (default 2) is forgotten (a budgeted stream's
+// deferred characters, Frame.deferred_id_gaps, are not absent: they hold their last pose, as past
+// the newest frame above, until their next record); when the cap is reached
 // a new character evicts the one seen longest ago if that one was not in the current frame, and is
 // otherwise dropped (stats().dropped). Allocation: a slot's ring is allocated the first time it
 // holds a type that large; a new character takes the slot the latest forgotten or evicted one

@@ -47,6 +47,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "guff/base/result.h"
@@ -76,6 +77,17 @@ struct Interest {
   bool operator==(const Interest&) const = default;
 };
 
+// Where the application looks from (ClientReport.view): a bandwidth budget sends characters nearer
+// the eye, and inside the view cone, more often (docs/network.md "Bandwidth budget").
+struct View {
+  std::array<float, 3> eye{};      // world position, Z up
+  std::array<float, 3> forward{};  // the view direction (any length; zero: no cone)
+  float half_angle = 0.0f;         // radians in [0, pi]; 0: no cone (every character is in view)
+  bool operator==(const View&) const = default;
+};
+inline constexpr uint32_t kMinBudgetKbps = 16;       // a budget is 0 (none) or in [this, kMaxBudgetKbps]
+inline constexpr uint32_t kMaxBudgetKbps = 1000000;  // kbit/s
+
 // The delay before each new attempt (see the header comment).
 struct Backoff {
   double initial = 0.1;     // seconds, after a stream that had delivered frames
@@ -100,14 +112,20 @@ struct StreamSettings {
   double fps = 30.0;                                  // (0, kMaxStreamFps]; the server clamps to its max_fps
   Interest interest;                                  // default: all
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;  // the protocol's default: state only
+  // A bandwidth budget (kbit/s of frames, framing included; 0: none). When the interest does not
+  // fit, frames leave characters out (Frame.deferred_id_gaps): keep their last state.
+  uint32_t max_kbps = 0;
+  std::optional<View> view;  // the budget's eye and view cone (none: the sphere's centre, if any)
 };
 
 struct SubscribeOptions {
   double fps = 30.0;
   Interest interest;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
-  size_t queue_frames = 8;  // poll mode (no frame callback): the queue's bound, >= 1; full: the oldest is dropped
-  bool reconnect = true;    // false: the first stream's end stops the subscription, whatever its status
+  uint32_t max_kbps = 0;     // StreamSettings::max_kbps
+  std::optional<View> view;  // StreamSettings::view
+  size_t queue_frames = 8;   // poll mode (no frame callback): the queue's bound, >= 1; full: the oldest is dropped
+  bool reconnect = true;     // false: the first stream's end stops the subscription, whatever its status
   Backoff backoff;
   double stats_window = 1.0;  // seconds, (0, 60]: the window of Stats::fps and Stats::bytes_per_second
   // Called on the library thread each time a stream ends (not for the one stop() ended), with its
@@ -201,6 +219,8 @@ class Subscription {
   bool set_fps(double fps);
   bool set_interest(const Interest& interest);
   bool set_format(guff::v1::PoseFormat format);
+  bool set_max_kbps(uint32_t kbps);  // 0 or [kMinBudgetKbps, kMaxBudgetKbps]
+  bool set_view(const View& view);   // finite, half_angle in [0, pi]
   StreamSettings settings() const;
 
   SubscriptionState state() const;

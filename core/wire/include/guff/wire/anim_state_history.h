@@ -49,6 +49,7 @@ class AnimStateHistory {
   };
   FrameRing<Entry> ring_;
   size_t max_characters_;
+  size_t high_characters_ = 0, high_poses_ = 0;  // the largest frame committed so far
 };
 
 }  // namespace guff::net

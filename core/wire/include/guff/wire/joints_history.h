@@ -64,6 +64,7 @@ class JointsHistory {
   };
   FrameRing<Entry> ring_;
   size_t max_joints_;
+  size_t high_characters_ = 0, high_codes_ = 0;  // the largest frame committed so far
 };
 
 }  // namespace guff::net
