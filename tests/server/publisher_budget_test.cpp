@@ -270,5 +270,17 @@ TEST(PublisherBudget, AWarmBudgetedPublishAllocatesNothing) {
   for (const StreamDesc& s : streams) EXPECT_GT(s.schedule.deferred, 0u) << "every budget binds";
 }
 
+// docs/wire-format.md's example of Frame.deferred_id_gaps: ids 4, 5, 6, 200 on the wire.
+TEST(PublisherBudget, TheDocumentedDeferredExampleIsTheWireBytes) {
+  v1::Frame f;
+  for (uint32_t gap : {4u, 1u, 1u, 194u}) f.add_deferred_id_gaps(gap);
+  const std::string bytes = f.SerializeAsString();
+  EXPECT_EQ(bytes, std::string("\x3A\x05\x04\x01\x01\xC2\x01", 7));
+  v1::Frame unpacked;  // one (tag 7, varint) per value parses to the same gaps
+  ASSERT_TRUE(unpacked.ParseFromString(std::string("\x38\x04\x38\x01\x38\x01\x38\xC2\x01", 9)));
+  EXPECT_EQ(std::vector<uint32_t>(unpacked.deferred_id_gaps().begin(), unpacked.deferred_id_gaps().end()),
+            (std::vector<uint32_t>{4, 1, 1, 194}));
+}
+
 }  // namespace
 }  // namespace guff::test
