@@ -2,13 +2,16 @@
 # Shaped links (issue 12 item 4, bandwidth part): guffd in a network namespace of its own, reached
 # over a veth pair whose two ends are each shaped with `tc tbf` to RATE (this kernel has no netem),
 # and one `guff load` client watching 50 soldiers at 30 fps over it, per format. Prints one table
-# row per rate and format: the client's median fps, p99 latency, bytes/s and kbit/s.
+# row per rate and format: the client's median fps, p99 latency, bytes/s and kbit/s, and the
+# characters deferred per frame. A format written F+budget also sets a bandwidth budget
+# (`--max-kbps`) of 85 % of the link's rate (docs/network.md "Bandwidth budget").
 #
-#   sudo tools/shaped-links.sh [BIN_DIR] [--rates "10mbit 2mbit 1mbit 500kbit"] [--formats "quantized delta"]
-#                              [--seconds S] [--check]
+#   sudo tools/shaped-links.sh [BIN_DIR] [--rates "10mbit 2mbit 1mbit 500kbit"]
+#                              [--formats "quantized delta delta+budget"] [--seconds S] [--check]
 #
-# --check (ctest ShapedLinks.DeltaFitsTwoMegabits): at 2 Mbit/s only, exits 1 unless delta keeps
-# >= 28 fps and quantized (4.2 Mbit/s of demand) falls to <= 22 fps. Needs root (ip netns, tc);
+# --check (ctest ShapedLinks.DeltaFitsTwoMegabits): exits 1 unless at 2 Mbit/s delta keeps >= 28
+# fps and quantized (4.2 Mbit/s of demand) falls to <= 22 fps, and at 0.5 Mbit/s delta with a
+# budget of 425 kbit/s keeps >= 28 fps within 5 % of its budget. Needs root (ip netns, tc);
 # without it prints why and exits 77 (ctest's SKIP_RETURN_CODE).
 set -euo pipefail
 bin=build/release/bin
@@ -25,7 +28,7 @@ while [ $# -gt 0 ]; do
     --rates) rates=$2; shift 2 ;;
     --formats) formats=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
-    --check) check=1; rates="2mbit"; shift ;;
+    --check) check=1; rates="2mbit 500kbit"; formats="quantized delta delta+budget"; shift ;;
     *) echo "shaped-links: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -76,22 +79,41 @@ shape() {  # both directions: the client's egress on $a, the server's on $b
   done
 }
 
-printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s |\n|---|---|---|---|---|---|\n'
+printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s | deferred per frame |\n|---|---|---|---|---|---|---|\n'
+kbit_of() {  # 10mbit -> 10000, 500kbit -> 500
+  case "$1" in
+    *mbit) echo $(( ${1%mbit} * 1000 )) ;;
+    *kbit) echo "${1%kbit}" ;;
+    *) echo "shaped-links: rate $1: expected Nmbit or Nkbit" >&2; exit 2 ;;
+  esac
+}
 status=0
 for rate in $rates; do
   shape "$rate"
   for format in $formats; do
+    if [ "$check" = 1 ]; then  # the pairs the check asserts, and no others
+      case "$rate/$format" in
+        2mbit/quantized | 2mbit/delta | 500kbit/delta+budget) ;;
+        *) continue ;;
+      esac
+    fi
+    budget=()
+    if [[ "$format" == *+budget ]]; then
+      budget=(--max-kbps $(( $(kbit_of "$rate") * 85 / 100 )))
+    fi
     "$bin/guff" load --any-host --server "$net.2:7777" --clients 1 --characters 50 --watch 50 --fps 30 \
-      --seconds "$seconds" --format "$format" --json >"$work/load.json" 2>"$work/load.err" || true
+      --seconds "$seconds" --format "${format%+budget}" "${budget[@]}" --json >"$work/load.json" 2>"$work/load.err" || true
     row=$(python3 - "$work/load.json" "$rate" "$format" <<'EOF'
 import json, sys
 try:
     r = json.load(open(sys.argv[1]))
 except Exception:
-    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | |")
+    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | | |")
     sys.exit(0)
+deferred = r.get('deferred_per_frame')
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {r['client_fps']['median']:.2f} | {r['latency_ms']['p99']:.1f} | "
-      f"{r['bytes_per_second']:.0f} | {r['bytes_per_second'] * 8 / 1000:.0f} |")
+      f"{r['bytes_per_second']:.0f} | {r['bytes_per_second'] * 8 / 1000:.0f} | "
+      f"{'' if deferred is None else f'{deferred:.1f}'} |")
 EOF
 )
     echo "$row"
@@ -102,6 +124,11 @@ EOF
                  { echo "delta at $rate: $fps fps (expected >= 28)" >&2; status=1; } ;;
         quantized) python3 -c "import sys; sys.exit(0 if float('$fps' or 99) <= 22 else 1)" ||
                      { echo "quantized at $rate: $fps fps (expected <= 22: it needs 4.2 Mbit/s)" >&2; status=1; } ;;
+        delta+budget)  # unbudgeted, delta needs 0.9 Mbit/s and falls to ~12 fps here
+          kbit=$(echo "$row" | awk -F'|' '{print $7}' | tr -d ' ')
+          python3 -c "import sys; sys.exit(0 if float('$fps' or 0) >= 28 and float('$kbit' or 9e9) <= 425 * 1.05 else 1)" ||
+            { echo "delta with a 425 kbit/s budget at $rate: $fps fps, $kbit kbit/s (expected >= 28 fps within the budget)" >&2
+              status=1; } ;;
       esac
     fi
   done
