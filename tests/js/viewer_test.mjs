@@ -266,8 +266,74 @@ try {
   console.log(`frame time in headless Chromium (SwiftShader, 960x540): draw ${stats.renderMs.toFixed(2)} ms, ` +
               `decode ${stats.decodeMs.toFixed(2)} ms per frame, a frame every ${stats.frameIntervalMs.toFixed(1)} ms; ` +
               `4 soldiers at 30 fps: ${stats.kibPerSecond.toFixed(1)} KiB/s, latency ${stats.latencyMs.toFixed(1)} ms`);
+  check(!/budget/.test(await page.$eval('#hud', (e) => e.textContent)), 'without max_kbps the HUD shows no budget');
   check(errors.length === 0, `no console errors${errors.length ? `: ${errors.join(' | ')}` : ''}`);
   await page.close();
+
+  // A bandwidth budget from the page's address (?max_kbps=64: a fifth of what 8 soldiers need in
+  // quantized joints at 30 fps, so most frames defer most of them). Every soldier stays drawn, with
+  // its last pose, across frames that leave it out: none is removed and re-made. Then the delta
+  // format, whose deferred characters come back as deltas against older frames, and a camera move
+  // (the viewer reports its view).
+  {
+    const budgeted = await startGuffd([]);
+    servers.push(budgeted);
+    const spots = [[-600, -200], [-200, -200], [200, -200], [600, -200], [-600, 500], [-200, 500], [200, 500], [600, 500]];
+    const spawned = spots.map(([x, y], i) => Number(guff('spawn', '--server', budgeted.grpc, '--x', String(x), '--y', String(y),
+                                                         '--heading', String(i * 0.8), '--state', i % 3 === 0 ? 'patrol' : 'idle')));
+    const url = new URL(budgeted.url);
+    url.searchParams.set('max_kbps', '64');
+    const errs = [];
+    const page3 = await openPage(browser, url.href, errs);
+    const all = await until(page3, (n) => window.guffViewer.characters().length === n, spawned.length, 'every soldier drawn');
+    check(all, `with max_kbps=64 all ${spawned.length} soldiers are drawn (${(await page3.evaluate(() => window.guffViewer.characters())).length})`);
+    const hudShows = await until(page3, () => /budget 64 kbit\/s \(\d+ used, \d+ deferred\)/.test(document.getElementById('hud').textContent),
+      null, 'the HUD shows the budget');
+    const hudLine = await page3.$eval('#hud', (e) => [...e.children].map((d) => d.textContent).find((t) => t.startsWith('budget')));
+    check(hudShows, `the HUD reads "${hudLine}"`);
+
+    // Counted in the page at every frame it sees: the characters drawn and the frame's deferred ones.
+    const watch = async (label, n) => {
+      await page3.evaluate(() => {
+        const w = (window.budgetWatch = { frames: 0, fewest: Infinity, most: 0, deferred: 0, removed: window.guffViewer.removed });
+        let last = window.guffViewer.frames;
+        clearInterval(window.budgetTimer);
+        window.budgetTimer = setInterval(() => {
+          if (window.guffViewer.frames === last) return;
+          last = window.guffViewer.frames;
+          const k = window.guffViewer.characters().length;
+          w.frames++;
+          w.fewest = Math.min(w.fewest, k);
+          w.most = Math.max(w.most, k);
+          w.deferred = Math.max(w.deferred, window.guffViewer.stats().deferred);
+        }, 2);
+      });
+      await waitFrames(page3, (await frames(page3)) + n, `${n} budgeted frames (${label})`);
+      const w = await page3.evaluate(() => {
+        clearInterval(window.budgetTimer);
+        return { ...window.budgetWatch, removed: window.guffViewer.removed - window.budgetWatch.removed };
+      });
+      const ids = (await page3.evaluate(() => window.guffViewer.characters())).map((c) => c.id);
+      check(w.removed === 0 && w.fewest === spawned.length && w.most === spawned.length && spawned.every((id) => ids.includes(id)),
+            `${label}: over ${w.frames} frames seen, ${w.fewest}..${w.most} of ${spawned.length} drawn, ${w.removed} removed`);
+      check(w.deferred > 0, `${label}: the budget defers characters (up to ${w.deferred} in a frame)`);
+      return w;
+    };
+    await watch('quantized joints', 90);
+    const s = await page3.evaluate(() => window.guffViewer.stats());
+    // budget_kbps is the server's own count of the last second (framing included): within the budget
+    // and its one record of slack, and used.
+    check(s.maxKbps === 64 && s.budgetKbps > 16 && s.budgetKbps <= 64 * 1.1,
+          `frames say max_kbps ${s.maxKbps}, ${s.budgetKbps.toFixed(1)} kbit/s used`);
+
+    await page3.select('#format', '6');
+    await until(page3, () => window.guffViewer.characters().every((c) => c.drawn === 'skinned'), null, 'delta poses drawn');
+    await page3.evaluate((id) => window.guffViewer.fit([id]), spawned[0]); // the camera moves: a view report
+    await watch('quantized delta, camera moved', 90);
+    check(await page3.$eval('#error', (e) => e.offsetHeight === 0), 'no error shows (every delta resolved, the view accepted)');
+    check(errs.length === 0, `the budgeted page logs no errors${errs.length ? `: ${errs.join(' | ')}` : ''}`);
+    await page3.close();
+  }
 
   // A wrong token: a visible error, not a blank page; the right one works.
   {

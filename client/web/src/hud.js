@@ -1,5 +1,6 @@
 // The HUD: what the stream does (received frame rate counted on the server's clock, bytes per
-// second, latency, drops, the rate served) and what drawing costs (the page's frame time).
+// second, latency, drops, the rate served; a budgeted stream's budget as the server counts it)
+// and what drawing costs (the page's frame time).
 const WINDOW = 32; // frames the received rate and the latency are measured over
 
 export class Hud {
@@ -28,7 +29,10 @@ export class Hud {
     this.byteSum += size;
     while (this.bytes.length && this.bytes[0][0] < now - 1000) this.byteSum -= this.bytes.shift()[1];
     this.decodeMs = 0.9 * this.decodeMs + 0.1 * decodeMs;
-    this.last = { tick: f.tick, drops: f.drops, fps: f.fps, serverTime: f.serverTime };
+    this.last = {
+      tick: f.tick, drops: f.drops, fps: f.fps, serverTime: f.serverTime, maxKbps: f.maxKbps ?? 0,
+      budgetKbps: f.budgetKbps ?? 0, deferred: f.deferredCount ?? 0,
+    };
   }
 
   rendered(now, ms) {
@@ -68,6 +72,11 @@ export class Hud {
       decodeMs: this.decodeMs,
       renderMs: this.renderMs,
       frameIntervalMs: this.frameInterval,
+      // The server's figures (Frame.max_kbps, budget_kbps, the last frame's deferred characters):
+      // budget_kbps counts framing the page never sees, so it is not bandwidth above.
+      maxKbps: this.last?.maxKbps ?? 0,
+      budgetKbps: this.last?.budgetKbps ?? 0,
+      deferred: this.last?.deferred ?? 0,
     };
   }
 
@@ -79,6 +88,7 @@ export class Hud {
     const rows = [
       ['received', `${s.receivedFps.toFixed(1)} fps (served ${s.servedFps} fps, tick ${tick})`],
       ['bandwidth', `${s.kibPerSecond.toFixed(1)} KiB/s`],
+      ...(s.maxKbps > 0 ? [['budget', `${s.maxKbps} kbit/s (${s.budgetKbps.toFixed(0)} used, ${s.deferred} deferred)`]] : []),
       ['latency', `${s.latencyMs.toFixed(1)} ms`],
       ['drops', String(s.drops)],
       ['characters', String(c.characters)],

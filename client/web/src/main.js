@@ -2,6 +2,8 @@
 // character types, subscribes to the stream and draws every character it receives, with the
 // world's entities and shots from a slow GetSnapshot poll. window.guffViewer is the test hook
 // (tests/js/viewer_test.mjs): read-only state and a canvas read-back, nothing a user needs.
+import { Vector3 } from 'three';
+
 import { CharacterView, TypeModel } from './characters.js';
 import { loadAssets } from './assets.js';
 import { Connection, CallError } from './connection.js';
@@ -12,6 +14,7 @@ import { DeltaResolver } from './delta.js';
 
 const $ = (id) => document.getElementById(id);
 const SNAPSHOT_PERIOD_MS = 250;
+const VIEW_PERIOD_MS = 250; // a budgeted stream's view follows the camera at most this often
 
 const app = {
   conn: null,
@@ -23,6 +26,7 @@ const app = {
   views: new Map(), // character id -> CharacterView
   frame: proto.newFrame(),
   frames: 0, // frames received on this page
+  removed: 0, // views disposed because a frame neither sent nor deferred their character
   fps: Number($('fps').value),
   format: Number($('format').value),
   selected: 0,
@@ -31,7 +35,56 @@ const app = {
   shotsSeen: new Set(),
   shotsDrawn: 0,
   errorShown: false,
+  maxKbps: budgetOfUrl(), // ?max_kbps=N: the stream's bandwidth budget (undefined: none asked)
+  reported: null, // the connection whose stream the first report opened (views go only to it)
+  viewSent: null, // the last view reported, to send only changes
+  viewAt: 0,
 };
+
+// ---- the budget: ?max_kbps=N (docs/network.md "Bandwidth budget") -----------------------------
+// In the query rather than a control: a budget is a property of the link the page is opened over,
+// and a test or a bookmark sets it before the first report. guffd checks the range (0: none; else
+// 16 to 1,000,000) and ends the stream with a visible error otherwise; anything not a whole
+// number is not a budget at all.
+function budgetOfUrl() {
+  const text = new URLSearchParams(location.search).get('max_kbps');
+  if (text === null) return undefined;
+  if (!/^\d+$/.test(text.trim())) {
+    console.warn(`guff: max_kbps=${text} is not a whole number of kbit/s; no budget`);
+    return undefined;
+  }
+  return Number(text);
+}
+
+// The camera as a ClientReport.view: the eye, where it looks and the half angle of a cone around
+// the whole frustum (its corners: the vertical half fov widened by the diagonal of the aspect).
+const viewForward = new Vector3();
+function cameraView() {
+  const camera = app.scene.camera;
+  camera.getWorldDirection(viewForward);
+  const tanHalf = Math.tan((camera.fov * Math.PI) / 360);
+  const halfAngle = Math.min(Math.PI, Math.atan(tanHalf * Math.hypot(1, camera.aspect)));
+  const { x, y, z } = camera.position;
+  return { eye: { x, y, z }, forward: { x: viewForward.x, y: viewForward.y, z: viewForward.z }, halfAngle };
+}
+
+// Within a world unit and a milliradian or so: closer than that changes no priority that matters.
+function sameView(a, b) {
+  const near = (p, q, eps) => Math.abs(p.x - q.x) <= eps && Math.abs(p.y - q.y) <= eps && Math.abs(p.z - q.z) <= eps;
+  return b !== null && near(a.eye, b.eye, 1) && near(a.forward, b.forward, 1e-3) &&
+    Math.abs(a.halfAngle - b.halfAngle) <= 1e-3;
+}
+
+// Budgeted streams only (without a budget the server ignores the view): the camera, when it has
+// moved, a few times a second at most.
+function reportView(now) {
+  if (!app.maxKbps || app.reported !== app.conn || now - app.viewAt < VIEW_PERIOD_MS) return;
+  app.viewAt = now;
+  const view = cameraView();
+  if (sameView(view, app.viewSent)) return;
+  app.viewSent = view;
+  app.conn.report(proto.encodeClientReport({ view }));
+}
 
 // ---- errors ---------------------------------------------------------------------------------
 function showError(title, text, askToken = false) {
@@ -108,7 +161,13 @@ async function connect(token) {
   hideError();
   app.resolver.reset(); // a new stream: the server holds none of the old one's baselines
   // decodesEveryFrame: every frame goes through the resolver, in order (docs/network.md "Acknowledgements").
-  conn.report(proto.encodeClientReport({ fps: app.fps, format: app.format, all: true, decodesEveryFrame: true }));
+  // A budget from the URL, with the camera's view, from the first frame on.
+  app.viewSent = app.maxKbps ? cameraView() : null;
+  conn.report(proto.encodeClientReport({
+    fps: app.fps, format: app.format, all: true, decodesEveryFrame: true, maxKbps: app.maxKbps,
+    view: app.viewSent ?? undefined,
+  }));
+  app.reported = conn;
   clearInterval(app.snapshotTimer);
   app.snapshotTimer = setInterval(pollSnapshot, SNAPSHOT_PERIOD_MS);
 }
@@ -141,10 +200,16 @@ function onFrame(bytes) {
       showError('a pose did not decode', `character ${c.id}: ${e.message}`);
     }
   }
+  // A budget's deferred characters are still there, as they were: kept, with their last pose.
+  for (let i = 0; i < f.deferredCount; ++i) {
+    const view = app.views.get(f.deferred[i]);
+    if (view) view.seen = app.frames;
+  }
   for (const [id, view] of app.views) {
     if (view.seen === app.frames) continue;
     view.dispose();
     app.views.delete(id);
+    ++app.removed;
     if (app.selected === id) select(0);
   }
   if (app.frames === 1) app.scene.fit([...app.views.values()]);
@@ -256,6 +321,7 @@ function loop(last) {
     const t0 = performance.now();
     app.scene.render(Math.min(0.1, (now - last) / 1000));
     app.hud.rendered(now, performance.now() - t0);
+    reportView(now);
     loop(now);
   });
 }
@@ -269,6 +335,9 @@ connect(initialToken());
 window.guffViewer = {
   get frames() {
     return app.frames;
+  },
+  get removed() {
+    return app.removed;
   },
   stats: () => app.hud.snapshot(),
   characters: () =>

@@ -33,13 +33,19 @@ export const SCHEMA = {
   EntitySummary: { id: 1, player: 2, position: 3 },
   ShotSummary: { tick: 1, shooter: 2, hit: 3, distance: 4, origin: 5 },
   Snapshot: { tick: 1, time: 2, characters: 3, entities: 4, shots: 6 },
-  ClientReport: { fps: 1, interest: 2, format: 3, ack_tick: 4, missing_baseline: 5, decodes_every_frame: 6 },
+  ClientReport: {
+    fps: 1, interest: 2, format: 3, ack_tick: 4, missing_baseline: 5, decodes_every_frame: 6, max_kbps: 7, view: 8,
+  },
+  View: { eye: 1, forward: 2, half_angle: 3 },
   Interest: { all: 1 },
   CharacterFrame: {
     id: 1, type_index: 2, state_index: 3, sequence_index: 4, frame: 5, clock: 6, position: 7, heading: 8, format: 9,
     pose: 10, following_index: 11, blend_weight: 12,
   },
-  Frame: { tick: 1, server_time: 2, sampled_unix_ns: 3, drops: 4, characters: 5, fps: 6 },
+  Frame: {
+    tick: 1, server_time: 2, sampled_unix_ns: 3, drops: 4, characters: 5, fps: 6, deferred_id_gaps: 7, max_kbps: 8,
+    budget_kbps: 9,
+  },
 };
 
 const F = SCHEMA;
@@ -288,9 +294,30 @@ export function decodeSnapshot(bytes) {
 }
 
 // A Frame into `out` (reused across frames: its characters array and their objects are kept and
-// overwritten; each character's `pose` is a view into `bytes`, valid while `bytes` is).
+// overwritten; each character's `pose` is a view into `bytes`, valid while `bytes` is). A
+// budgeted stream's deferred characters (deferred_id_gaps, summed back into ids) are the first
+// deferredCount entries of `deferred`, ascending: characters the frame leaves out that are still
+// there (keep their last pose). maxKbps is the budget the frame was made under (0: none),
+// budgetKbps what the stream used in the second before it.
 export function newFrame() {
-  return { tick: 0, serverTime: 0, sampledUnixNs: 0, drops: 0, fps: 0, count: 0, characters: [] };
+  return {
+    tick: 0, serverTime: 0, sampledUnixNs: 0, drops: 0, fps: 0, count: 0, characters: [],
+    deferred: new Uint32Array(16), deferredCount: 0, maxKbps: 0, budgetKbps: 0,
+  };
+}
+
+// One deferred_id_gaps value: the gap to the previous id (the first: the id). Summed in uint32, as
+// the C++ readers do; the array doubles when full (a frame of as many deferred as any before
+// allocates nothing).
+function addDeferred(out, gap) {
+  const n = out.deferredCount;
+  if (n === out.deferred.length) {
+    const next = new Uint32Array(2 * n);
+    next.set(out.deferred);
+    out.deferred = next;
+  }
+  out.deferred[n] = n === 0 ? gap : out.deferred[n - 1] + gap;
+  out.deferredCount = n + 1;
 }
 
 function clearCharacter(c) {
@@ -313,15 +340,19 @@ const EMPTY = new Uint8Array(0);
 export function decodeFrame(bytes, out) {
   const r = new Reader(bytes);
   out.tick = out.serverTime = out.sampledUnixNs = out.drops = out.fps = 0;
-  out.count = 0;
+  out.count = out.deferredCount = out.maxKbps = out.budgetKbps = 0;
   const Fr = F.Frame;
   const C = F.CharacterFrame;
-  r.fields((n) => {
+  r.fields((n, wire) => {
     if (n === Fr.tick) out.tick = r.uint64();
     else if (n === Fr.server_time) out.serverTime = r.double();
     else if (n === Fr.sampled_unix_ns) out.sampledUnixNs = r.int64();
     else if (n === Fr.drops) out.drops = r.uint64();
     else if (n === Fr.fps) out.fps = r.double();
+    // guffd packs it, but a parser must take both encodings (and runs split over several fields).
+    else if (n === Fr.deferred_id_gaps) r.repeated(wire, () => r.uint32(), (gap) => addDeferred(out, gap));
+    else if (n === Fr.max_kbps) out.maxKbps = r.uint32();
+    else if (n === Fr.budget_kbps) out.budgetKbps = r.float();
     else if (n === Fr.characters) {
       if (out.count === out.characters.length) out.characters.push({ position: { x: 0, y: 0, z: 0 } });
       const c = out.characters[out.count++];
@@ -430,8 +461,12 @@ export class Writer {
 // (ack_tick, the newest frame's tick the client resolved; 0: absent) and missingBaseline
 // (missing_baseline). A report of only the last two changes no setting (docs/wire-format.md).
 // decodesEveryFrame (undefined: absent) is decodes_every_frame: the viewer resolves every frame.
+// maxKbps (undefined: absent, keeps the budget; 0 written: no budget) is max_kbps; view ({ eye,
+// forward: { x, y, z }, halfAngle }, undefined: absent) the eye and view cone the budget's
+// priorities use. Fields in number order and zeros left out, as protobuf writes them, so tests
+// can compare bytes.
 export function encodeClientReport({ fps = 0, format, all = false, ackTick = 0, missingBaseline = false,
-  decodesEveryFrame }) {
+  decodesEveryFrame, maxKbps, view }) {
   const w = new Writer();
   if (fps) w.double(F.ClientReport.fps, fps);
   if (all) w.message(F.ClientReport.interest, (i) => i.bool(F.Interest.all, true));
@@ -439,7 +474,26 @@ export function encodeClientReport({ fps = 0, format, all = false, ackTick = 0, 
   if (ackTick) w.varint(F.ClientReport.ack_tick, ackTick);
   if (missingBaseline) w.bool(F.ClientReport.missing_baseline, true);
   if (decodesEveryFrame !== undefined) w.bool(F.ClientReport.decodes_every_frame, decodesEveryFrame);
+  if (maxKbps !== undefined) w.varint(F.ClientReport.max_kbps, maxKbps);
+  if (view) {
+    w.message(F.ClientReport.view, (v) => {
+      if (view.eye) v.message(F.View.eye, (e) => writeVec3(e, view.eye));
+      if (view.forward) v.message(F.View.forward, (e) => writeVec3(e, view.forward));
+      if (floatPresent(view.halfAngle ?? 0)) v.float(F.View.half_angle, view.halfAngle);
+    });
+  }
   return w.finish();
+}
+
+// proto3 leaves out a float field whose bits are zero: +0, but not -0 (protobuf compares bits).
+function floatPresent(v) {
+  return v !== 0 || 1 / v < 0;
+}
+
+function writeVec3(w, { x = 0, y = 0, z = 0 }) {
+  if (floatPresent(x)) w.float(F.Vec3.x, x);
+  if (floatPresent(y)) w.float(F.Vec3.y, y);
+  if (floatPresent(z)) w.float(F.Vec3.z, z);
 }
 
 export function encodeCommand(kind, id, value) {
