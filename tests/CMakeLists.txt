@@ -70,6 +70,12 @@ add_test(NAME ShapedLinks.DeltaFitsTwoMegabits
   COMMAND bash ${CMAKE_SOURCE_DIR}/tools/shaped-links.sh ${CMAKE_BINARY_DIR}/bin --check --seconds 3)
 set_tests_properties(ShapedLinks.DeltaFitsTwoMegabits PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE
   LABELS shaped)
+# Behind tools/delay-relay.py: 50 +- 10 ms each way and a 300 ms stall every 2 s, on 0.5 Mbit/s.
+add_test(NAME ShapedLinks.ABudgetHoldsBehindDelayJitterAndStalls
+  COMMAND bash ${CMAKE_SOURCE_DIR}/tools/shaped-links.sh ${CMAKE_BINARY_DIR}/bin --check --seconds 4
+          --delay-ms 50 --jitter-ms 10 --stall-every 2 --stall-ms 300)
+set_tests_properties(ShapedLinks.ABudgetHoldsBehindDelayJitterAndStalls PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300
+  RUN_SERIAL TRUE LABELS shaped)
 
 # Header self-containment (cmake/GuffHeaderCheck.cmake): built with the tests, one OBJECT library
 # per layer; each public header compiles alone with its own layer's link interface.

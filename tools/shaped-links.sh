@@ -6,12 +6,18 @@
 # characters deferred per frame. A format written F+budget also sets a bandwidth budget
 # (`--max-kbps`) of 85 % of the link's rate (docs/network.md "Bandwidth budget").
 #
+# --delay-ms D [--jitter-ms J] [--stall-every S --stall-ms T] puts tools/delay-relay.py between
+# the client and the link: each way D +- J ms more (a round trip of 2 D), and stalls of T ms every
+# S seconds.
+#
 #   sudo tools/shaped-links.sh [BIN_DIR] [--rates "10mbit 2mbit 1mbit 500kbit"]
 #                              [--formats "quantized delta delta+budget"] [--seconds S] [--check]
+#                              [--delay-ms D] [--jitter-ms J] [--stall-every S] [--stall-ms T]
 #
 # --check (ctest ShapedLinks.DeltaFitsTwoMegabits): exits 1 unless at 2 Mbit/s delta keeps >= 28
 # fps and quantized (4.2 Mbit/s of demand) falls to <= 22 fps, and at 0.5 Mbit/s delta with a
-# budget of 425 kbit/s keeps >= 28 fps within 5 % of its budget. Needs root (ip netns, tc);
+# budget of 425 kbit/s keeps >= 28 fps within 5 % of its budget. With --delay-ms, --check runs that
+# budgeted pair behind the relay only and also asserts that p99 latency >= the delay. Needs root (ip netns, tc);
 # without it prints why and exits 77 (ctest's SKIP_RETURN_CODE).
 set -euo pipefail
 bin=build/release/bin
@@ -23,15 +29,26 @@ rates="10mbit 2mbit 1mbit 500kbit"
 formats="quantized delta"
 seconds=5
 check=0
+delay_ms=0
+jitter_ms=0
+stall_every=0
+stall_ms=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --rates) rates=$2; shift 2 ;;
     --formats) formats=$2; shift 2 ;;
     --seconds) seconds=$2; shift 2 ;;
+    --delay-ms) delay_ms=$2; shift 2 ;;
+    --jitter-ms) jitter_ms=$2; shift 2 ;;
+    --stall-every) stall_every=$2; shift 2 ;;
+    --stall-ms) stall_ms=$2; shift 2 ;;
     --check) check=1; rates="2mbit 500kbit"; formats="quantized delta delta+budget"; shift ;;
     *) echo "shaped-links: unknown argument $1" >&2; exit 2 ;;
   esac
 done
+if [ "$check" = 1 ] && [ "$delay_ms" != 0 ]; then  # the check behind the relay: that budgeted pair only
+  rates="500kbit"
+fi
 if [ "$(id -u)" != 0 ] || ! command -v ip >/dev/null || ! command -v tc >/dev/null; then
   echo "shaped-links: SKIPPED: needs root with ip and tc (iproute2) to make a network namespace" >&2
   exit 77
@@ -43,8 +60,10 @@ b=${tag}b
 net=10.$(( ($$ >> 8) % 200 + 20 )).$(( $$ % 250 ))
 work=$(mktemp -d)
 server=
+relay=
 cleanup() {
   [ -n "$server" ] && kill "$server" 2>/dev/null || true
+  [ -n "$relay" ] && kill "$relay" 2>/dev/null || true
   wait 2>/dev/null || true
   ip link del "$a" 2>/dev/null || true
   ip netns del "$ns" 2>/dev/null || true
@@ -67,6 +86,21 @@ ip netns exec "$ns" "$bin/guffd" --listen "$net.2:7777" >"$work/guffd.out" 2>"$w
 server=$!
 for _ in $(seq 1 240); do grep -q "listening on" "$work/guffd.out" && break; sleep 0.5; done
 grep -q "listening on" "$work/guffd.out" || { echo "guffd did not start" >&2; cat "$work/guffd.log" >&2; exit 1; }
+
+target="$net.2:7777"
+link_note=""
+if [ "$delay_ms" != 0 ] || [ "$stall_ms" != 0 ]; then
+  port=$(( 20000 + $$ % 20000 ))
+  python3 "$(dirname "$0")/delay-relay.py" --listen "127.0.0.1:$port" --upstream "$net.2:7777" \
+    --delay-ms "$delay_ms" --jitter-ms "$jitter_ms" --stall-every "$stall_every" --stall-ms "$stall_ms" \
+    >"$work/relay.out" 2>"$work/relay.log" &
+  relay=$!
+  for _ in $(seq 1 40); do grep -q "listening on" "$work/relay.out" && break; sleep 0.25; done
+  grep -q "listening on" "$work/relay.out" || { echo "delay-relay did not start" >&2; cat "$work/relay.log" >&2; exit 1; }
+  target="127.0.0.1:$port"
+  link_note=" +${delay_ms}±${jitter_ms} ms"
+  [ "$stall_ms" != 0 ] && link_note="$link_note, ${stall_ms} ms stall/${stall_every} s"
+fi
 
 shape() {  # both directions: the client's egress on $a, the server's on $b
   local rate=$1
@@ -96,14 +130,15 @@ for rate in $rates; do
         2mbit/quantized | 2mbit/delta | 500kbit/delta+budget) ;;
         *) continue ;;
       esac
+      [ "$delay_ms" != 0 ] && [ "$format" != delta+budget ] && continue
     fi
     budget=()
     if [[ "$format" == *+budget ]]; then
       budget=(--max-kbps $(( $(kbit_of "$rate") * 85 / 100 )))
     fi
-    "$bin/guff" load --any-host --server "$net.2:7777" --clients 1 --characters 50 --watch 50 --fps 30 \
+    "$bin/guff" load --any-host --server "$target" --clients 1 --characters 50 --watch 50 --fps 30 \
       --seconds "$seconds" --format "${format%+budget}" "${budget[@]}" --json >"$work/load.json" 2>"$work/load.err" || true
-    row=$(python3 - "$work/load.json" "$rate" "$format" <<'EOF'
+    row=$(python3 - "$work/load.json" "$rate$link_note" "$format" <<'EOF'
 import json, sys
 try:
     r = json.load(open(sys.argv[1]))
@@ -128,7 +163,12 @@ EOF
           kbit=$(echo "$row" | awk -F'|' '{print $7}' | tr -d ' ')
           python3 -c "import sys; sys.exit(0 if float('$fps' or 0) >= 28 and float('$kbit' or 9e9) <= 425 * 1.05 else 1)" ||
             { echo "delta with a 425 kbit/s budget at $rate: $fps fps, $kbit kbit/s (expected >= 28 fps within the budget)" >&2
-              status=1; } ;;
+              status=1; }
+          if [ "$delay_ms" != 0 ]; then  # the relay's delay is there (a lower bound: safe on a loaded machine)
+            p99=$(echo "$row" | awk -F'|' '{print $5}' | tr -d ' ')
+            python3 -c "import sys; sys.exit(0 if float('$p99' or 0) >= $delay_ms else 1)" ||
+              { echo "behind the relay: p99 latency $p99 ms, expected >= the $delay_ms ms delay" >&2; status=1; }
+          fi ;;
       esac
     fi
   done
