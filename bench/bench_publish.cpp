@@ -79,12 +79,18 @@ void publisher_delta(benchmark::State& state) {
   }
   state.counters["us_per_publish"] =
       benchmark::Counter(double(state.iterations()) * 1e-6, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  state.counters["ns_per_interest_character"] = benchmark::Counter(
-      double(state.iterations()) * kStreams * kWatch * 1e-9, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ns_per_interest_character"] =
+      benchmark::Counter(double(state.iterations()) * kStreams * kWatch * 1e-9,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
   state.counters["records"] = frames > 0 ? double(sink.records) / double(frames) : 0.0;
 }
-BENCHMARK(publisher_delta)->Name("Publisher/delta")->Arg(0)->Arg(2000)->Arg(500)->UseManualTime()->Unit(
-    benchmark::kMicrosecond);
+BENCHMARK(publisher_delta)
+    ->Name("Publisher/delta")
+    ->Arg(0)
+    ->Arg(2000)
+    ->Arg(500)
+    ->UseManualTime()
+    ->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace guff::bench
