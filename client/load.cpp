@@ -10,12 +10,16 @@
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
+#include <unordered_map>
 #include <vector>
 
 #include "commands.h"
+#include "guff/client/pose.h"
 #include "guff/client/subscription.h"
+#include "guff/client/types.h"
 #include "guff/v1/guff.grpc.pb.h"
 #include "load_count.h"
 #include "load_probe.h"
@@ -86,7 +90,36 @@ struct LoadClient {
   std::vector<double> latencies;  // ms, the measured window's frames
   uint64_t drops_before = 0, drops_now = 0;
   bool counted = false;
+  // Pose step (joint formats): how far the pose a client shows jumps at each record: the largest
+  // distance in the world between a joint and the same joint in the character's previous record
+  // (world units). Skipped frames and a budget's deferrals make it larger; latency does not show.
+  std::vector<double> pose_steps;
+  std::unordered_map<uint32_t, std::vector<Vec3>> shown;  // each character's joints as last received
+  std::vector<Transform> local, model;                    // scratch
 };
+
+// A record's pose step (none for a character's first record).
+void note_pose_step(LoadClient& me, const client::TypeTable& types, const guff::v1::CharacterFrame& c) {
+  const client::TypeInfo* type = types.at(c.type_index());
+  if (type == nullptr) return;
+  const size_t n = type->num_joints();
+  me.local.resize(n);
+  me.model.resize(n);
+  if (client::decode_local(*type, c, me.local) != client::DecodeStatus::kOk ||
+      !client::local_to_model(type->parents, me.local, me.model))
+    return;
+  const Transform world = client::world_transform(c);  // the character's place: root motion counts too
+  std::vector<Vec3>& last = me.shown[c.id()];
+  const bool before = last.size() == n;
+  double worst = 0.0;
+  last.resize(n);
+  for (size_t j = 0; j < n; ++j) {
+    const Vec3 p = world.rotation * me.model[j].translation + world.translation;
+    if (before) worst = std::max(worst, static_cast<double>(glm::length(p - last[j])));
+    last[j] = p;
+  }
+  if (before) me.pose_steps.push_back(worst);
+}
 
 int load(const LoadFlags& o) {
   auto conn = connect(o.server);
@@ -141,6 +174,13 @@ int load(const LoadFlags& o) {
   }
   std::atomic<bool> measuring{false};
   const auto n = static_cast<size_t>(clients);
+  // --format local/model/quantized/delta: the pose step (see LoadClient).
+  std::optional<client::TypeTable> table;
+  if (client::is_joint_format(format) && !o.count_only) {
+    guff::v1::ListTypesReply list;
+    if (c.stub().ListTypes(c.context().get(), {}, &list).ok())
+      if (auto built = client::TypeTable::build(list); built.ok()) table = std::move(*built);
+  }
   std::vector<LoadClient> state(n);
   std::vector<std::unique_ptr<client::Subscription>> subs;
   std::vector<std::unique_ptr<CountingStream>> counters;  // --count-only
@@ -171,6 +211,8 @@ int load(const LoadFlags& o) {
       pose_joints.fetch_add(joints);
       frames_seen.fetch_add(1);
       character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
+      if (table)
+        for (const auto& ch : f.characters()) note_pose_step(me, *table, ch);
       deferred.fetch_add(static_cast<uint64_t>(f.deferred_id_gaps_size()));
       budget_bits.fetch_add(static_cast<uint64_t>(f.budget_kbps() * 1000.0f));
       me.latencies.push_back(static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
@@ -201,12 +243,16 @@ int load(const LoadFlags& o) {
   std::vector<double> latencies;
   std::vector<double> client_fps;
   uint64_t malformed = 0;
+  std::vector<double> pose_steps;
   for (size_t i = 0; i < n; ++i) {
     grpc::Status s;  // CANCELLED: ours; anything else ended the stream before
     if (o.count_only) {
       s = counters[i]->stop();
       const CountingStream::Figures& got = counters[i]->figures();
-      state[i] = {got.latencies, got.drops_before, got.drops_now, got.counted};
+      state[i].latencies = got.latencies;
+      state[i].drops_before = got.drops_before;
+      state[i].drops_now = got.drops_now;
+      state[i].counted = got.counted;
       bytes += got.bytes;
       character_frames += got.character_frames;
       malformed += got.malformed;
@@ -220,6 +266,7 @@ int load(const LoadFlags& o) {
     const LoadClient& me = state[i];
     if (me.counted) drops += me.drops_now - std::min(me.drops_now, me.drops_before);
     frames += me.latencies.size();
+    pose_steps.insert(pose_steps.end(), me.pose_steps.begin(), me.pose_steps.end());
     latencies.insert(latencies.end(), me.latencies.begin(), me.latencies.end());
     client_fps.push_back(static_cast<double>(me.latencies.size()));
   }
@@ -273,6 +320,17 @@ int load(const LoadFlags& o) {
                     static_cast<double>(deferred.load()) * per_frame);
     line += buf;
   }
+  if (table && !pose_steps.empty()) {  // world units (the soldier is about 72 tall)
+    double sum = 0.0;
+    for (double e : pose_steps) sum += e;
+    const double mean = sum / static_cast<double>(pose_steps.size());
+    const double worst = *std::max_element(pose_steps.begin(), pose_steps.end());
+    std::snprintf(buf, sizeof buf, "\"pose_step\": {\"mean\": %.3f, \"p99\": %.3f, \"max\": %.3f}, ", mean,
+                  percentile(pose_steps, 0.99), worst);
+  } else {
+    std::snprintf(buf, sizeof buf, "\"pose_step\": null, ");
+  }
+  line += buf;
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
   std::snprintf(buf, sizeof buf,
                 "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
@@ -298,7 +356,8 @@ void add_load(CLI::App& app, Command& chosen) {
                                 "load generator: frames/s, drops, errors, bytes/s, latency p50/p90/p99/max;\n"
                                 "--event-latency: command -> frame latency too;\n"
                                 "--watch K: each client watches K characters (spawned, or the server's);\n"
-                                "--count-only: frames counted, not decoded (the generator is not the bottleneck)",
+                                "--count-only: frames counted, not decoded (the generator is not the bottleneck);\n"
+                                "joint formats: pose_step, how far a character's pose jumps per record (world units)",
                                 kOnline);
     add_integer(*cmd, "clients", o->clients, {.lo = 1, .hi = 1000}, "concurrent streams (default 4)", "C");
     add_integer(*cmd, "characters", o->characters, {.lo = 0, .hi = 20000},

@@ -2,8 +2,10 @@
 # Shaped links (issue 12 item 4, bandwidth part): guffd in a network namespace of its own, reached
 # over a veth pair whose two ends are each shaped with `tc tbf` to RATE (this kernel has no netem),
 # and one `guff load` client watching 50 soldiers at 30 fps over it, per format. Prints one table
-# row per rate and format: the client's median fps, p99 latency, bytes/s and kbit/s, and the
-# characters deferred per frame. A format written F+budget also sets a bandwidth budget
+# row per rate and format: the client's median fps, p99 latency, bytes/s and kbit/s, the
+# characters deferred per frame, and the pose step (joint formats: `guff load`'s pose_step, how far
+# a character's shown pose jumps at each record: the largest joint distance in the world between
+# a record and the character's previous one, world units; the soldier is about 72 tall). A format written F+budget also sets a bandwidth budget
 # (`--max-kbps`) of 85 % of the link's rate (docs/network.md "Bandwidth budget").
 #
 # --delay-ms D [--jitter-ms J] [--stall-every S --stall-ms T] puts tools/delay-relay.py between
@@ -113,7 +115,7 @@ shape() {  # both directions: the client's egress on $a, the server's on $b
   done
 }
 
-printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s | deferred per frame |\n|---|---|---|---|---|---|---|\n'
+printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s | deferred per frame | pose step mean / p99 |\n|---|---|---|---|---|---|---|---|\n'
 kbit_of() {  # 10mbit -> 10000, 500kbit -> 500
   case "$1" in
     *mbit) echo $(( ${1%mbit} * 1000 )) ;;
@@ -143,12 +145,14 @@ import json, sys
 try:
     r = json.load(open(sys.argv[1]))
 except Exception:
-    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | | |")
+    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | | | |")
     sys.exit(0)
 deferred = r.get('deferred_per_frame')
+pe = r.get('pose_step')
+pose = f"{pe['mean']:.2f} / {pe['p99']:.2f}" if pe else ''
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {r['client_fps']['median']:.2f} | {r['latency_ms']['p99']:.1f} | "
       f"{r['bytes_per_second']:.0f} | {r['bytes_per_second'] * 8 / 1000:.0f} | "
-      f"{'' if deferred is None else f'{deferred:.1f}'} |")
+      f"{'' if deferred is None else f'{deferred:.1f}'} | {pose} |")
 EOF
 )
     echo "$row"

@@ -117,7 +117,8 @@ TEST(BudgetStream, LoadAndWatchReportTheBudget) {
                         &out, &err),
             0)
       << err;
-  for (const char* key : {"\"max_kbps\": 64", "\"server_budget_kbps\": ", "\"deferred_per_frame\": ", "\"errors\": 0"})
+  for (const char* key : {"\"max_kbps\": 64", "\"server_budget_kbps\": ", "\"deferred_per_frame\": ", "\"errors\": 0",
+                          "\"pose_step\": {\"mean\": "})
     EXPECT_NE(out.find(key), std::string::npos) << key << " in " << out;
   const auto number = [&](const char* key) {
     const auto at_key = out.find(key);
@@ -126,6 +127,7 @@ TEST(BudgetStream, LoadAndWatchReportTheBudget) {
   EXPECT_LE(number("\"kbit_per_second_per_client\": "), 64.0 * 1.05) << out;
   EXPECT_GT(number("\"deferred_per_frame\": "), 5.0) << out;
   EXPECT_LE(number("\"server_budget_kbps\": "), 64.0 * 1.05) << out;
+  EXPECT_GT(number("\"pose_step\": {\"mean\": "), 0.0) << "the soldiers move between their records: " << out;
   ASSERT_EQ(run_command(guff + "watch --fps 30 --seconds 1 --format delta --max-kbps 32" + at, &out, &err), 0) << err;
   EXPECT_NE(out.find("budget 32 kbit/s: "), std::string::npos) << out;
   EXPECT_NE(out.find(" deferred (*)"), std::string::npos) << out;
