@@ -6,9 +6,12 @@
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <optional>
 #include <string>
@@ -71,8 +74,25 @@ struct LoadFlags {
   double fps = 30, seconds = 5;
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
   long long max_kbps = 0;
+  std::optional<client::View> eye;  // --eye X,Y,Z: the budget's eye (no cone)
   bool json = false, any_host = false, event_latency = false, count_only = false;
 };
+
+// "X,Y,Z": three finite coordinates within 1e7 (the server's limit).
+bool parse_point(const std::string& s, std::array<float, 3>& out) {
+  size_t at = 0;
+  for (int i = 0; i < 3; ++i) {
+    const size_t end = i < 2 ? s.find(',', at) : s.size();
+    if (end == std::string::npos || end == at) return false;
+    const std::string part = s.substr(at, end - at);
+    char* rest = nullptr;
+    const float v = std::strtof(part.c_str(), &rest);
+    if (rest == part.c_str() || *rest != '\0' || !std::isfinite(v) || std::fabs(v) > 1e7f) return false;
+    out[static_cast<size_t>(i)] = v;
+    at = end + 1;
+  }
+  return true;
+}
 
 guff::v1::ClientReport counting_report(double fps, guff::v1::PoseFormat format, const std::vector<uint32_t>& ids,
                                        uint32_t max_kbps) {
@@ -195,6 +215,7 @@ int load(const LoadFlags& o) {
     // Each subscription opens a channel (a connection) of its own.
     client::SubscribeOptions so = stream_options(fps, format, interest_of(static_cast<int>(i)));
     so.max_kbps = max_kbps;
+    so.view = o.eye;
     auto sub = client::Subscription::start(c, so, [&, i](const guff::v1::Frame& f, const client::FrameMeta& m) {
       LoadClient& me = state[i];
       if (!measuring.load()) {  // warm-up (the first second), or the window has closed
@@ -372,6 +393,17 @@ void add_load(CLI::App& app, Command& chosen) {
                 "a bandwidth budget per client (ClientReport.max_kbps; default 0: none); the summary adds\n"
                 "max_kbps, server_budget_kbps (Frame.budget_kbps, mean) and deferred_per_frame",
                 "KBPS");
+    cmd->add_option_function<std::string>(
+           "--eye",
+           [o](const std::string& text) {
+             client::View v;
+             if (!parse_point(text, v.eye))
+               throw CLI::ValidationError("--eye needs X,Y,Z: three finite numbers within 1e7, got '" + text + "'");
+             o->eye = v;
+           },
+           "with --max-kbps: the eye the budget's priorities are measured from (ClientReport.view,\n"
+           "no cone; default none: every character weighs the same)")
+        ->type_name("X,Y,Z");
     add_json(*cmd, o->json, "the summary as JSON (and no progress line)");
     cmd->add_flag("--any-host", o->any_host, "allow a server that is not on loopback");
     cmd->add_flag("--event-latency", o->event_latency,

@@ -134,6 +134,15 @@ TEST(BudgetStream, LoadAndWatchReportTheBudget) {
   EXPECT_NE(out.find("\n *"), std::string::npos) << "a deferred character keeps its row: " << out;
   ASSERT_EQ(run_command(guff + "watch --json --fps 30 --seconds 1 --max-kbps 16" + at, &out, &err), 0) << err;
   EXPECT_NE(out.find("\"max_kbps\": 16, \"budget_kbps\": "), std::string::npos) << out;
+  // --eye gives the budget's priorities an eye (ClientReport.view); a bad one is refused.
+  ASSERT_EQ(run_command(guff + "load --json --clients 1 --fps 30 --seconds 1 --format delta --max-kbps 64 --eye 0,0,0" +
+                            at,
+                        &out, &err),
+            0)
+      << err;
+  EXPECT_NE(out.find("\"max_kbps\": 64"), std::string::npos) << out;
+  EXPECT_EQ(run_command(guff + "load --eye 1,2" + at, &out, &err), 1);
+  EXPECT_NE(err.find("--eye needs X,Y,Z"), std::string::npos) << err;
   EXPECT_EQ(run_command(guff + "load --max-kbps 8" + at, &out, &err), 1);
   EXPECT_NE(err.find("max_kbps must be 0 (no budget) or in [16, 1000000]"), std::string::npos) << err;
   EXPECT_EQ(server.stop(), 0);
