@@ -142,6 +142,38 @@ TEST(SnapshotChecksum, ResealedImpossibleRecordsAreStillRejected) {
   EXPECT_EQ(load_error(w, bytes), "");
 }
 
+// A character whose blend is "frozen" but not active: no World makes one (a finished blend resets
+// both), and its pose cannot be sampled, so ticking it stopped the server on an assertion (found
+// by fuzz_snapshot in CI). It is refused on load with the character named, the world untouched.
+TEST(SnapshotChecksum, AFrozenBlendThatIsNotActiveIsRejected) {
+  Small a(1);
+  a.w.tick(kTick);  // the queued damage applied; the one soldier is not blending
+  const auto bytes = a.w.save_snapshot_bytes();
+  const auto sections = snapshot_sections(bytes);
+  // The pool section: name (u64 length + bytes), joints u64, count u64, then the records; in a
+  // record id 4, heading 4, position 12, clock 8, current and following players 17 each, then the
+  // blend's active and frozen bytes.
+  const size_t name_at = sections[1].begin;
+  const size_t record_at = name_at + 8 + size_t(snapshot_u64(bytes, name_at)) + 8 + 8;
+  const size_t active_at = record_at + 28 + 2 * 17, frozen_at = active_at + 1;
+  ASSERT_EQ(bytes[active_at], 0);
+  ASSERT_EQ(bytes[frozen_at], 0);
+  auto bad = bytes;
+  bad[frozen_at] = 1;
+  reseal(bad);
+  world::World w;
+  ASSERT_TRUE(w.add_type(soldier_type()).ok());
+  ASSERT_EQ(load_error(w, bytes), "");
+  const uint64_t tick = w.tick_count();
+  const std::string error = load_error(w, bad);
+  EXPECT_NE(error.find("character " + std::to_string(a.ids[0]) + ": a frozen blend that is not active"),
+            std::string::npos)
+      << error;
+  EXPECT_EQ(w.tick_count(), tick);  // the loaded world is kept
+  EXPECT_EQ(w.save_snapshot_bytes(), bytes);
+  w.tick(kTick);
+}
+
 // Versions 2 and 3 still load; saved again they are version 4 with the same records.
 TEST(SnapshotChecksum, Version3LoadsAndResavesAsVersion4) {
   Small a;

@@ -141,6 +141,8 @@ const char* check_record(const CharacterState& c, const CharacterType& type) {
   const playback::Blend& b = c.anim.blend;
   if (!player_ok(c.anim.current)) return "current sequence or frame out of range";
   if (b.active && !player_ok(c.anim.following)) return "following sequence or frame out of range";
+  // A finished blend resets both flags; a frozen side without a blend has no pose to sample.
+  if (b.frozen && !b.active) return "a frozen blend that is not active";
   if (!finite(b.elapsed) || b.elapsed < 0.0 || b.params.blend_frames < 0 || !finite(b.offset) || b.transition < -1 ||
       b.transition >= int32_t(fsm.transitions().size()))
     return "blend out of range";
