@@ -101,7 +101,7 @@ struct DeltaHistory {
 struct BudgetState {
   struct Entry {
     world::CharacterId id;
-    float priority;      // accumulated weight since it was last sent
+    float accumulated;   // weight accumulated since it was last sent
     uint32_t bytes;      // its last record's size on this stream (0: never sent)
     bool key;            // delta formats: that record was a key (absolute)
     uint64_t sent_tick;  // the tick it was last sent in (0: never)

@@ -104,7 +104,7 @@ size_t Publisher::select_budgeted(const world::World& world, StreamDesc& s, Due&
   for (Candidate& c : candidates_) {
     while (e < b.entries.size() && b.entries[e].id < c.id) ++e;
     const BudgetState::Entry* old = e < b.entries.size() && b.entries[e].id == c.id ? &b.entries[e] : nullptr;
-    c.accumulated = (old != nullptr ? old->priority : 0.0f) + c.weight;
+    c.accumulated = (old != nullptr ? old->accumulated : 0.0f) + c.weight;
     c.priority = c.accumulated;
     const bool known = old != nullptr && old->sent_tick != 0;
     const bool recent = known && static_cast<double>(tick - old->sent_tick) <= recent_ticks;
@@ -173,7 +173,7 @@ size_t Publisher::select_budgeted(const world::World& world, StreamDesc& s, Due&
           BudgetState::Entry{c.id, 0.0f, c.estimate, false, tick, c.state, c.sequence, c.following, 0});
     } else {
       BudgetState::Entry kept = old != nullptr ? *old : BudgetState::Entry{c.id, 0.0f, 0, false, 0, 0, 0, -1, 0};
-      kept.priority = c.accumulated;
+      kept.accumulated = c.accumulated;
       kept.waiting_since = c.waiting_since;
       b.proposed.push_back(kept);
       deferred_.push_back(c.id - previous);

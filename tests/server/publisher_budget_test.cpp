@@ -258,15 +258,7 @@ TEST(PublisherBudget, AWarmBudgetedPublishAllocatesNothing) {
     acknowledge();
     b.step(streams, sink);
   }
-  size_t allocations = 0;
-  for (int t = 0; t < 240; ++t) {
-    acknowledge();
-    b.world.tick(1.0 / kTickRate);
-    counters.start();
-    b.publisher.publish(b.world, streams, 1, sink);
-    allocations += counters.stop();
-  }
-  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(count_warm_allocations(b, streams, sink, counters, 240, acknowledge), 0u);
   for (const StreamDesc& s : streams) EXPECT_GT(s.schedule.deferred, 0u) << "every budget binds";
 }
 

@@ -111,4 +111,20 @@ struct PoolCounters {
   std::atomic<size_t> total{0};
 };
 
+// The allocations of `ticks` warm publishes (each after its own world tick, which is not
+// counted), `acknowledge` called before each as a client's reports would.
+template <class Acknowledge>
+size_t count_warm_allocations(Bench& b, std::vector<StreamDesc>& streams, RecordingSink& sink, PoolCounters& counters,
+                              int ticks, Acknowledge acknowledge) {
+  size_t allocations = 0;
+  for (int t = 0; t < ticks; ++t) {
+    acknowledge();
+    b.world.tick(1.0 / kTickRate);
+    counters.start();
+    b.publisher.publish(b.world, streams, 1, sink);
+    allocations += counters.stop();
+  }
+  return allocations;
+}
+
 }  // namespace guff::test::publisher_fixture

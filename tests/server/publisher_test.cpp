@@ -282,15 +282,7 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
     acknowledge();
     b.step(streams, sink);
   }
-  size_t allocations = 0;
-  for (int t = 0; t < 120; ++t) {
-    acknowledge();
-    b.world.tick(1.0 / kTickRate);
-    counters.start();
-    b.publisher.publish(b.world, streams, 1, sink);
-    allocations += counters.stop();
-  }
-  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(count_warm_allocations(b, streams, sink, counters, 120, acknowledge), 0u);
   EXPECT_EQ(sink.ticks(0).size(), 181u);                    // and the frames did go out
   EXPECT_GT(streams[first_delta].delta.deltas, 170u * 8u);  // as deltas
   EXPECT_GT(streams[first_delta + 1].delta.deltas, 60u * 8u);

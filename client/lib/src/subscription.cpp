@@ -222,56 +222,32 @@ bool Subscription::wait_stopped(std::chrono::nanoseconds timeout) const {
 
 bool Subscription::set_fps(double fps) {
   if (!valid_fps(fps)) return false;
-  std::lock_guard lock(impl_->write_mu_);
-  if (impl_->settings_.fps == fps) return true;
-  impl_->settings_.fps = fps;
-  guff::v1::ClientReport delta;
-  delta.set_fps(fps);  // no interest, no format: both unchanged
-  impl_->send_locked(delta);
+  impl_->change(&StreamSettings::fps, fps, [fps](guff::v1::ClientReport& r) { r.set_fps(fps); });
   return true;
 }
 
 bool Subscription::set_interest(const Interest& interest) {
   if (!valid_interest(interest)) return false;
-  std::lock_guard lock(impl_->write_mu_);
-  if (impl_->settings_.interest == interest) return true;
-  impl_->settings_.interest = interest;
-  guff::v1::ClientReport delta;  // fps 0 and no format: unchanged
-  to_proto(interest, *delta.mutable_interest());
-  impl_->send_locked(delta);
+  impl_->change(&StreamSettings::interest, interest,
+                [&interest](guff::v1::ClientReport& r) { to_proto(interest, *r.mutable_interest()); });
   return true;
 }
 
 bool Subscription::set_format(guff::v1::PoseFormat format) {
   if (!guff::v1::PoseFormat_IsValid(format)) return false;
-  std::lock_guard lock(impl_->write_mu_);
-  if (impl_->settings_.format == format) return true;
-  impl_->settings_.format = format;
-  guff::v1::ClientReport delta;  // fps 0 and no interest: unchanged
-  delta.set_format(format);
-  impl_->send_locked(delta);
+  impl_->change(&StreamSettings::format, format, [format](guff::v1::ClientReport& r) { r.set_format(format); });
   return true;
 }
 
 bool Subscription::set_max_kbps(uint32_t kbps) {
   if (!valid_budget(kbps)) return false;
-  std::lock_guard lock(impl_->write_mu_);
-  if (impl_->settings_.max_kbps == kbps) return true;
-  impl_->settings_.max_kbps = kbps;
-  guff::v1::ClientReport delta;
-  delta.set_max_kbps(kbps);
-  impl_->send_locked(delta);
+  impl_->change(&StreamSettings::max_kbps, kbps, [kbps](guff::v1::ClientReport& r) { r.set_max_kbps(kbps); });
   return true;
 }
 
 bool Subscription::set_view(const View& view) {
   if (!valid_view(view)) return false;
-  std::lock_guard lock(impl_->write_mu_);
-  if (impl_->settings_.view == view) return true;
-  impl_->settings_.view = view;
-  guff::v1::ClientReport delta;
-  to_proto(view, *delta.mutable_view());
-  impl_->send_locked(delta);
+  impl_->change(&StreamSettings::view, view, [&view](guff::v1::ClientReport& r) { to_proto(view, *r.mutable_view()); });
   return true;
 }
 

@@ -57,6 +57,17 @@ class Subscription::Impl {
 
   bool pop_locked(guff::v1::Frame& out, FrameMeta* meta);  // under mu_
   void send_locked(const guff::v1::ClientReport& delta);   // under write_mu_: to the open stream, if any
+  // One setting changed (under no lock): stored, and sent as a report that carries only it, made
+  // by `fill` (every other field absent: unchanged). A value equal to the current one sends nothing.
+  template <class T, class V, class Fill>
+  void change(T StreamSettings::*field, const V& value, Fill fill) {
+    std::lock_guard lock(write_mu_);
+    if (settings_.*field == value) return;
+    settings_.*field = value;
+    guff::v1::ClientReport delta;
+    fill(delta);
+    send_locked(delta);
+  }
   // Under no lock: acknowledges a POSE_STATE frame handed over (of the current session): at once
   // (`now`, the library thread) or by the library thread after its next Read (poll mode).
   void acknowledge_state(const guff::v1::Frame& frame, const FrameMeta& meta, bool now);
