@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <string>
 #include <thread>
@@ -26,6 +27,7 @@
 #include "guff/v1/guff.grpc.pb.h"
 #include "load_count.h"
 #include "load_probe.h"
+#include "load_reference.h"
 #include "online_common.h"
 #include "progress.h"
 
@@ -75,6 +77,7 @@ struct LoadFlags {
   guff::v1::PoseFormat format = guff::v1::POSE_JOINTS_QUANTIZED;
   long long max_kbps = 0;
   std::optional<client::View> eye;  // --eye X,Y,Z: the budget's eye (no cone)
+  std::string reference;            // --reference HOST:PORT: the pose error against the authoritative poses
   bool json = false, any_host = false, event_latency = false, count_only = false;
 };
 
@@ -114,31 +117,31 @@ struct LoadClient {
   // distance in the world between a joint and the same joint in the character's previous record
   // (world units). Skipped frames and a budget's deferrals make it larger; latency does not show.
   std::vector<double> pose_steps;
-  std::unordered_map<uint32_t, std::vector<Vec3>> shown;  // each character's joints as last received
-  std::vector<Transform> local, model;                    // scratch
+  std::unordered_map<uint32_t, ShownPose> shown;  // each character's joints as last received
+  ReferencePoses::Figures errors;                 // --reference: against the authoritative poses
+  std::vector<Transform> local, model;            // scratch
+  std::vector<Vec3> joints;
 };
 
-// A record's pose step (none for a character's first record).
-void note_pose_step(LoadClient& me, const client::TypeTable& types, const guff::v1::CharacterFrame& c) {
-  const client::TypeInfo* type = types.at(c.type_index());
-  if (type == nullptr) return;
-  const size_t n = type->num_joints();
-  me.local.resize(n);
-  me.model.resize(n);
-  if (client::decode_local(*type, c, me.local) != client::DecodeStatus::kOk ||
-      !client::local_to_model(type->parents, me.local, me.model))
-    return;
-  const Transform world = client::world_transform(c);  // the character's place: root motion counts too
-  std::vector<Vec3>& last = me.shown[c.id()];
-  const bool before = last.size() == n;
-  double worst = 0.0;
-  last.resize(n);
-  for (size_t j = 0; j < n; ++j) {
-    const Vec3 p = world.rotation * me.model[j].translation + world.translation;
-    if (before) worst = std::max(worst, static_cast<double>(glm::length(p - last[j])));
-    last[j] = p;
-  }
-  if (before) me.pose_steps.push_back(worst);
+// A record's pose step (none for a character's first record); the record becomes what is shown.
+void note_pose_step(LoadClient& me, const client::TypeTable& types, const guff::v1::CharacterFrame& c, uint64_t tick) {
+  if (!world_joints(types, c, me.local, me.model, me.joints)) return;
+  ShownPose& last = me.shown[c.id()];
+  if (last.joints.size() == me.joints.size()) me.pose_steps.push_back(largest_distance(me.joints, last.joints));
+  last.joints.swap(me.joints);
+  last.tick = tick;
+}
+
+// {"mean", "p99", "max"} of `v` (world units or ticks), or null when empty.
+std::string spread_json(std::vector<double> v) {
+  if (v.empty()) return "null";
+  double sum = 0.0;
+  for (double e : v) sum += e;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "{\"mean\": %.3f, \"p99\": %.3f, \"max\": %.3f, \"samples\": %zu}",
+                sum / static_cast<double>(v.size()), percentile(v, 0.99), *std::max_element(v.begin(), v.end()),
+                v.size());
+  return buf;
 }
 
 int load(const LoadFlags& o) {
@@ -201,6 +204,32 @@ int load(const LoadFlags& o) {
     if (c.stub().ListTypes(c.context().get(), {}, &list).ok())
       if (auto built = client::TypeTable::build(list); built.ok()) table = std::move(*built);
   }
+  // --reference: the authoritative poses, over a second path to the same server.
+  std::unique_ptr<ReferencePoses> reference;
+  std::optional<client::Connection> reference_conn;
+  if (!o.reference.empty()) {
+    if (!table)
+      return std::fprintf(stderr, "guff load: --reference needs a joint format (local, model, quantized, delta)\n"), 1;
+    ServerFlags rf = o.server;
+    rf.server = o.reference;
+    reference_conn = connect(rf);
+    if (!reference_conn) return 1;
+    guff::v1::ListTypesReply list;
+    const grpc::Status s = reference_conn->stub().ListTypes(reference_conn->context().get(), {}, &list);
+    if (!s.ok()) return fail_status("load (--reference)", s);
+    std::vector<uint32_t> everyone;  // the union of the clients' interests (empty: all)
+    if (watch > 0)
+      for (size_t i = 0; i < n; ++i)
+        for (uint32_t id : interest_of(static_cast<int>(i))) everyone.push_back(id);
+    std::sort(everyone.begin(), everyone.end());
+    everyone.erase(std::unique(everyone.begin(), everyone.end()), everyone.end());
+    guff::v1::ServerInfo server_info;
+    const grpc::Status si = reference_conn->stub().GetServerInfo(reference_conn->context().get(), {}, &server_info);
+    if (!si.ok()) return fail_status("load (--reference)", si);
+    auto started = ReferencePoses::start(*reference_conn, list, everyone, fps, server_info.tick_rate_hz());
+    if (!started.ok()) return std::fprintf(stderr, "guff load: --reference: %s\n", started.error().message.c_str()), 1;
+    reference = std::move(*started);
+  }
   std::vector<LoadClient> state(n);
   std::vector<std::unique_ptr<client::Subscription>> subs;
   std::vector<std::unique_ptr<CountingStream>> counters;  // --count-only
@@ -233,7 +262,9 @@ int load(const LoadFlags& o) {
       frames_seen.fetch_add(1);
       character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
       if (table)
-        for (const auto& ch : f.characters()) note_pose_step(me, *table, ch);
+        for (const auto& ch : f.characters()) note_pose_step(me, *table, ch, f.tick());
+      if (reference)  // what it shows now, every character
+        reference->measure(me.shown, f.tick(), f.sampled_unix_ns(), m.received_unix_ns, &me.errors);
       deferred.fetch_add(static_cast<uint64_t>(f.deferred_id_gaps_size()));
       budget_bits.fetch_add(static_cast<uint64_t>(f.budget_kbps() * 1000.0f));
       me.latencies.push_back(static_cast<double>(m.received_unix_ns - f.sampled_unix_ns()) * 1e-6);
@@ -256,6 +287,7 @@ int load(const LoadFlags& o) {
   progress.finish();
   probe.finish();
   measuring = false;
+  if (reference) reference->stop();
   const double window = std::chrono::duration<double>(Clock::now() - t0).count();  // the measured window's length
   guff::v1::ServerInfo info;  // the server's own view of the load, while it is still on
   const bool have_info = c.stub().GetServerInfo(c.context().get(), {}, &info).ok();
@@ -265,6 +297,7 @@ int load(const LoadFlags& o) {
   std::vector<double> client_fps;
   uint64_t malformed = 0;
   std::vector<double> pose_steps;
+  ReferencePoses::Figures pose_errors;
   for (size_t i = 0; i < n; ++i) {
     grpc::Status s;  // CANCELLED: ours; anything else ended the stream before
     if (o.count_only) {
@@ -288,6 +321,10 @@ int load(const LoadFlags& o) {
     if (me.counted) drops += me.drops_now - std::min(me.drops_now, me.drops_before);
     frames += me.latencies.size();
     pose_steps.insert(pose_steps.end(), me.pose_steps.begin(), me.pose_steps.end());
+    pose_errors.display.insert(pose_errors.display.end(), me.errors.display.begin(), me.errors.display.end());
+    pose_errors.coding.insert(pose_errors.coding.end(), me.errors.coding.begin(), me.errors.coding.end());
+    pose_errors.lag.insert(pose_errors.lag.end(), me.errors.lag.begin(), me.errors.lag.end());
+    pose_errors.unresolved += me.errors.unresolved;
     latencies.insert(latencies.end(), me.latencies.begin(), me.latencies.end());
     client_fps.push_back(static_cast<double>(me.latencies.size()));
   }
@@ -341,17 +378,21 @@ int load(const LoadFlags& o) {
                     static_cast<double>(deferred.load()) * per_frame);
     line += buf;
   }
-  if (table && !pose_steps.empty()) {  // world units (the soldier is about 72 tall)
-    double sum = 0.0;
-    for (double e : pose_steps) sum += e;
-    const double mean = sum / static_cast<double>(pose_steps.size());
-    const double worst = *std::max_element(pose_steps.begin(), pose_steps.end());
-    std::snprintf(buf, sizeof buf, "\"pose_step\": {\"mean\": %.3f, \"p99\": %.3f, \"max\": %.3f}, ", mean,
-                  percentile(pose_steps, 0.99), worst);
-  } else {
-    std::snprintf(buf, sizeof buf, "\"pose_step\": null, ");
+  // World units (the soldier is about 72 tall); lag in ticks.
+  line += "\"pose_step\": " + (table ? spread_json(pose_steps) : std::string("null")) + ", ";
+  if (reference) {
+    line += "\"pose_error\": {\"display\": " + spread_json(pose_errors.display) +
+            ", \"coding\": " + spread_json(pose_errors.coding) + ", \"lag_ticks\": " + spread_json(pose_errors.lag) +
+            ", \"unresolved\": " + std::to_string(pose_errors.unresolved) + "}, ";
+    if (!json)
+      std::fprintf(
+          stderr, "guff load: pose error against the authoritative pose: display mean %.3f p99 %.3f, coding max %.4f\n",
+          pose_errors.display.empty() ? 0.0
+                                      : std::accumulate(pose_errors.display.begin(), pose_errors.display.end(), 0.0) /
+                                            static_cast<double>(pose_errors.display.size()),
+          percentile(pose_errors.display, 0.99),
+          pose_errors.coding.empty() ? 0.0 : *std::max_element(pose_errors.coding.begin(), pose_errors.coding.end()));
   }
-  line += buf;
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
   std::snprintf(buf, sizeof buf,
                 "\"server\": {\"characters\": %u, \"streams\": %u, \"tick_budget_ms\": %.2f, \"world_ms\": %.2f, "
@@ -404,6 +445,12 @@ void add_load(CLI::App& app, Command& chosen) {
            "with --max-kbps: the eye the budget's priorities are measured from (ClientReport.view,\n"
            "no cone; default none: every character weighs the same)")
         ->type_name("X,Y,Z");
+    cmd->add_option(
+           "--reference", o->reference,
+           "joint formats: the same server at another address (on a shaped link: an unshaped path);\n"
+           "adds pose_error: each shown character's largest joint distance from the authoritative pose,\n"
+           "newest (display) and of its own tick (coding), in world units, and lag_ticks (client/load_reference.h)")
+        ->type_name("HOST:PORT");
     add_json(*cmd, o->json, "the summary as JSON (and no progress line)");
     cmd->add_flag("--any-host", o->any_host, "allow a server that is not on loopback");
     cmd->add_flag("--event-latency", o->event_latency,

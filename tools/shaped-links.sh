@@ -5,8 +5,12 @@
 # row per rate and format: the client's median fps, p99 latency, bytes/s and kbit/s, the
 # characters deferred per frame, and the pose step (joint formats: `guff load`'s pose_step, how far
 # a character's shown pose jumps at each record: the largest joint distance in the world between
-# a record and the character's previous one, world units; the soldier is about 72 tall). A format written F+budget also sets a bandwidth budget
-# (`--max-kbps`) of 85 % of the link's rate (docs/network.md "Bandwidth budget").
+# a record and the character's previous one, world units; the soldier is about 72 tall), and the
+# pose error at display time (joint formats: `guff load --reference`'s pose_error.display, each
+# shown character's largest joint distance from the pose a perfect client of the same rate shows
+# at that moment, measured against a second stream over an unshaped veth pair to the same guffd).
+# A format written F+budget also sets a bandwidth budget (`--max-kbps`) of 85 % of the link's rate
+# (docs/network.md "Bandwidth budget").
 #
 # --delay-ms D [--jitter-ms J] [--stall-every S --stall-ms T] puts tools/delay-relay.py between
 # the client and the link: each way D +- J ms more (a round trip of 2 D), and stalls of T ms every
@@ -59,7 +63,10 @@ tag=g$$
 ns=$tag
 a=${tag}a
 b=${tag}b
+c=${tag}c  # the reference's unshaped pair
+d=${tag}d
 net=10.$(( ($$ >> 8) % 200 + 20 )).$(( $$ % 250 ))
+refnet=10.$(( ($$ >> 8) % 200 + 20 )).$(( ($$ + 1) % 250 ))
 work=$(mktemp -d)
 server=
 relay=
@@ -68,6 +75,7 @@ cleanup() {
   [ -n "$relay" ] && kill "$relay" 2>/dev/null || true
   wait 2>/dev/null || true
   ip link del "$a" 2>/dev/null || true
+  ip link del "$c" 2>/dev/null || true
   ip netns del "$ns" 2>/dev/null || true
   rm -rf "$work"
 }
@@ -83,8 +91,14 @@ ip addr add "$net.1/24" dev "$a"
 ip link set "$a" up
 ip netns exec "$ns" ip addr add "$net.2/24" dev "$b"
 ip netns exec "$ns" ip link set "$b" up
+ip link add "$c" type veth peer name "$d"
+ip link set "$d" netns "$ns"
+ip addr add "$refnet.1/24" dev "$c"
+ip link set "$c" up
+ip netns exec "$ns" ip addr add "$refnet.2/24" dev "$d"
+ip netns exec "$ns" ip link set "$d" up
 
-ip netns exec "$ns" "$bin/guffd" --listen "$net.2:7777" >"$work/guffd.out" 2>"$work/guffd.log" &
+ip netns exec "$ns" "$bin/guffd" --listen "0.0.0.0:7777" >"$work/guffd.out" 2>"$work/guffd.log" &
 server=$!
 for _ in $(seq 1 240); do grep -q "listening on" "$work/guffd.out" && break; sleep 0.5; done
 grep -q "listening on" "$work/guffd.out" || { echo "guffd did not start" >&2; cat "$work/guffd.log" >&2; exit 1; }
@@ -115,7 +129,7 @@ shape() {  # both directions: the client's egress on $a, the server's on $b
   done
 }
 
-printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s | deferred per frame | pose step mean / p99 |\n|---|---|---|---|---|---|---|---|\n'
+printf '| link | format | fps (median) | p99 latency ms | bytes/s | kbit/s | deferred per frame | pose step mean / p99 | pose error mean / p99 |\n|---|---|---|---|---|---|---|---|---|\n'
 kbit_of() {  # 10mbit -> 10000, 500kbit -> 500
   case "$1" in
     *mbit) echo $(( ${1%mbit} * 1000 )) ;;
@@ -138,21 +152,25 @@ for rate in $rates; do
     if [[ "$format" == *+budget ]]; then
       budget=(--max-kbps $(( $(kbit_of "$rate") * 85 / 100 )))
     fi
+    reference=()
+    case "${format%+budget}" in local | model | quantized | delta) reference=(--reference "$refnet.2:7777") ;; esac
     "$bin/guff" load --any-host --server "$target" --clients 1 --characters 50 --watch 50 --fps 30 \
-      --seconds "$seconds" --format "${format%+budget}" "${budget[@]}" --json >"$work/load.json" 2>"$work/load.err" || true
+      --seconds "$seconds" --format "${format%+budget}" "${budget[@]}" "${reference[@]}" --json >"$work/load.json" 2>"$work/load.err" || true
     row=$(python3 - "$work/load.json" "$rate$link_note" "$format" <<'EOF'
 import json, sys
 try:
     r = json.load(open(sys.argv[1]))
 except Exception:
-    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | | | |")
+    print(f"| {sys.argv[2]} | {sys.argv[3]} | failed | | | | | | |")
     sys.exit(0)
 deferred = r.get('deferred_per_frame')
 pe = r.get('pose_step')
 pose = f"{pe['mean']:.2f} / {pe['p99']:.2f}" if pe else ''
+de = (r.get('pose_error') or {}).get('display')
+error = f"{de['mean']:.2f} / {de['p99']:.2f}" if de else ''
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {r['client_fps']['median']:.2f} | {r['latency_ms']['p99']:.1f} | "
       f"{r['bytes_per_second']:.0f} | {r['bytes_per_second'] * 8 / 1000:.0f} | "
-      f"{'' if deferred is None else f'{deferred:.1f}'} | {pose} |")
+      f"{'' if deferred is None else f'{deferred:.1f}'} | {pose} | {error} |")
 EOF
 )
     echo "$row"
