@@ -21,7 +21,9 @@
 #include <vector>
 
 #include "commands.h"
+#include "guff/client/assets.h"
 #include "guff/client/pose.h"
+#include "guff/client/sample_locally.h"
 #include "guff/client/subscription.h"
 #include "guff/client/types.h"
 #include "guff/v1/guff.grpc.pb.h"
@@ -121,13 +123,28 @@ struct LoadClient {
   ReferencePoses::Figures errors;                 // --reference: against the authoritative poses
   std::vector<Transform> local, model;            // scratch
   std::vector<Vec3> joints;
+  std::unique_ptr<client::LocalSampler> sampler;  // POSE_STATE: the poses sampled locally
+  uint64_t unsampled = 0;                         // POSE_STATE records it could not sample
 };
 
-// A record's pose step (none for a character's first record); the record becomes what is shown.
-void note_pose_step(LoadClient& me, const client::TypeTable& types, const guff::v1::CharacterFrame& c, uint64_t tick) {
-  if (!world_joints(types, c, me.local, me.model, me.joints)) return;
+// A record's pose step (none for a character's first record; counted when `measured`); the record
+// becomes what is shown. (Outside the measured window too: a POSE_STATE delta's baseline is a
+// record the sampler must have received, and the subscription acknowledges every frame.)
+void note_pose_step(LoadClient& me, const client::TypeTable& types, const guff::v1::CharacterFrame& c, uint64_t tick,
+                    bool measured) {
+  if (c.format() == guff::v1::POSE_STATE && me.sampler) {
+    const client::TypeInfo* type = types.at(c.type_index());
+    if (type == nullptr || me.sampler->receive(c.type_index(), c.id(), tick, c.pose()) != net::StateDecode::kOk ||
+        !world_joints_of_local(*type, c, me.sampler->local(), me.model, me.joints)) {
+      me.unsampled += measured ? 1 : 0;
+      return;
+    }
+  } else if (!world_joints(types, c, me.local, me.model, me.joints)) {
+    return;
+  }
   ShownPose& last = me.shown[c.id()];
-  if (last.joints.size() == me.joints.size()) me.pose_steps.push_back(largest_distance(me.joints, last.joints));
+  if (measured && last.joints.size() == me.joints.size())
+    me.pose_steps.push_back(largest_distance(me.joints, last.joints));
   last.joints.swap(me.joints);
   last.tick = tick;
 }
@@ -199,7 +216,8 @@ int load(const LoadFlags& o) {
   const auto n = static_cast<size_t>(clients);
   // --format local/model/quantized/delta: the pose step (see LoadClient).
   std::optional<client::TypeTable> table;
-  if (client::is_joint_format(format) && !o.count_only) {
+  const bool sampled = format == guff::v1::POSE_STATE;  // poses sampled locally from the type's clips
+  if ((client::is_joint_format(format) || sampled) && !o.count_only) {
     guff::v1::ListTypesReply list;
     if (c.stub().ListTypes(c.context().get(), {}, &list).ok())
       if (auto built = client::TypeTable::build(list); built.ok()) table = std::move(*built);
@@ -209,7 +227,9 @@ int load(const LoadFlags& o) {
   std::optional<client::Connection> reference_conn;
   if (!o.reference.empty()) {
     if (!table)
-      return std::fprintf(stderr, "guff load: --reference needs a joint format (local, model, quantized, delta)\n"), 1;
+      return std::fprintf(stderr,
+                          "guff load: --reference needs a joint format (local, model, quantized, delta) or state\n"),
+             1;
     ServerFlags rf = o.server;
     rf.server = o.reference;
     reference_conn = connect(rf);
@@ -231,6 +251,16 @@ int load(const LoadFlags& o) {
     reference = std::move(*started);
   }
   std::vector<LoadClient> state(n);
+  if (table && sampled)  // each client samples on its own thread: a sampler each, every type's clips
+    for (uint32_t t = 0; t < table->size(); ++t) {
+      auto assets = client::fetch_type_assets(c, table->at(t)->name, true);
+      if (!assets.ok()) return std::fprintf(stderr, "guff load: clips: %s\n", assets.error().message.c_str()), 1;
+      for (LoadClient& me : state) {
+        if (!me.sampler) me.sampler = std::make_unique<client::LocalSampler>();
+        auto added = me.sampler->add_type(*table->at(t), assets->clips);
+        if (!added.ok()) return std::fprintf(stderr, "guff load: clips: %s\n", added.error().message.c_str()), 1;
+      }
+    }
   std::vector<std::unique_ptr<client::Subscription>> subs;
   std::vector<std::unique_ptr<CountingStream>> counters;  // --count-only
   for (size_t i = 0; i < n; ++i) {
@@ -249,6 +279,8 @@ int load(const LoadFlags& o) {
       LoadClient& me = state[i];
       if (!measuring.load()) {  // warm-up (the first second), or the window has closed
         if (!me.counted) me.drops_before = f.drops();
+        if (table)
+          for (const auto& ch : f.characters()) note_pose_step(me, *table, ch, f.tick(), false);
         return;
       }
       me.counted = true;
@@ -262,7 +294,7 @@ int load(const LoadFlags& o) {
       frames_seen.fetch_add(1);
       character_frames.fetch_add(static_cast<uint64_t>(f.characters_size()));
       if (table)
-        for (const auto& ch : f.characters()) note_pose_step(me, *table, ch, f.tick());
+        for (const auto& ch : f.characters()) note_pose_step(me, *table, ch, f.tick(), true);
       if (reference)  // what it shows now, every character
         reference->measure(me.shown, f.tick(), f.sampled_unix_ns(), m.received_unix_ns, &me.errors);
       deferred.fetch_add(static_cast<uint64_t>(f.deferred_id_gaps_size()));
@@ -298,6 +330,7 @@ int load(const LoadFlags& o) {
   uint64_t malformed = 0;
   std::vector<double> pose_steps;
   ReferencePoses::Figures pose_errors;
+  uint64_t unsampled = 0;
   for (size_t i = 0; i < n; ++i) {
     grpc::Status s;  // CANCELLED: ours; anything else ended the stream before
     if (o.count_only) {
@@ -325,6 +358,7 @@ int load(const LoadFlags& o) {
     pose_errors.coding.insert(pose_errors.coding.end(), me.errors.coding.begin(), me.errors.coding.end());
     pose_errors.lag.insert(pose_errors.lag.end(), me.errors.lag.begin(), me.errors.lag.end());
     pose_errors.unresolved += me.errors.unresolved;
+    unsampled += me.unsampled;
     latencies.insert(latencies.end(), me.latencies.begin(), me.latencies.end());
     client_fps.push_back(static_cast<double>(me.latencies.size()));
   }
@@ -380,6 +414,7 @@ int load(const LoadFlags& o) {
   }
   // World units (the soldier is about 72 tall); lag in ticks.
   line += "\"pose_step\": " + (table ? spread_json(pose_steps) : std::string("null")) + ", ";
+  if (table && sampled) line += "\"unsampled\": " + std::to_string(unsampled) + ", ";  // state records not sampled
   if (reference) {
     line += "\"pose_error\": {\"display\": " + spread_json(pose_errors.display) +
             ", \"coding\": " + spread_json(pose_errors.coding) + ", \"lag_ticks\": " + spread_json(pose_errors.lag) +
@@ -447,7 +482,7 @@ void add_load(CLI::App& app, Command& chosen) {
         ->type_name("X,Y,Z");
     cmd->add_option(
            "--reference", o->reference,
-           "joint formats: the same server at another address (on a shaped link: an unshaped path);\n"
+           "joint formats and state: the same server at another address (on a shaped link: an unshaped path);\n"
            "adds pose_error: each shown character's largest joint distance from the authoritative pose,\n"
            "newest (display) and of its own tick (coding), in world units, and lag_ticks (client/load_reference.h)")
         ->type_name("HOST:PORT");

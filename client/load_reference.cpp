@@ -12,20 +12,24 @@
 
 namespace guff::cli {
 
-bool world_joints(const client::TypeTable& types, const guff::v1::CharacterFrame& c, std::vector<Transform>& local,
-                  std::vector<Transform>& model, std::vector<Vec3>& out) {
-  const client::TypeInfo* type = types.at(c.type_index());
-  if (type == nullptr) return false;
-  const size_t n = type->num_joints();
-  local.resize(n);
+bool world_joints_of_local(const client::TypeInfo& type, const guff::v1::CharacterFrame& c,
+                           std::span<const Transform> local, std::vector<Transform>& model, std::vector<Vec3>& out) {
+  const size_t n = type.num_joints();
   model.resize(n);
-  if (client::decode_local(*type, c, local) != client::DecodeStatus::kOk ||
-      !client::local_to_model(type->parents, local, model))
-    return false;
+  if (local.size() != n || !client::local_to_model(type.parents, local, model)) return false;
   const Transform world = client::world_transform(c);  // the character's place: root motion counts too
   out.resize(n);
   for (size_t j = 0; j < n; ++j) out[j] = world.rotation * model[j].translation + world.translation;
   return true;
+}
+
+bool world_joints(const client::TypeTable& types, const guff::v1::CharacterFrame& c, std::vector<Transform>& local,
+                  std::vector<Transform>& model, std::vector<Vec3>& out) {
+  const client::TypeInfo* type = types.at(c.type_index());
+  if (type == nullptr) return false;
+  local.resize(type->num_joints());
+  return client::decode_local(*type, c, local) == client::DecodeStatus::kOk &&
+         world_joints_of_local(*type, c, local, model, out);
 }
 
 Result<std::unique_ptr<ReferencePoses>> ReferencePoses::start(const client::Connection& connection,

@@ -40,16 +40,20 @@ struct ShownPose {
   std::vector<Vec3> joints;
 };
 
-// Each character's world joints from a decoded joint-format record (false: not decodable).
+// A character's world joint positions from a decoded joint-format record (false: not decodable).
 bool world_joints(const client::TypeTable& types, const guff::v1::CharacterFrame& c, std::vector<Transform>& local,
                   std::vector<Transform>& model, std::vector<Vec3>& out);
+// The same from parent-relative joints sampled otherwise (POSE_STATE: client::LocalSampler) and
+// the record's header (its position and heading).
+bool world_joints_of_local(const client::TypeInfo& type, const guff::v1::CharacterFrame& c,
+                           std::span<const Transform> local, std::vector<Transform>& model, std::vector<Vec3>& out);
 
 // The largest distance between a joint of `a` and the same joint of `b` (world units).
 double largest_distance(std::span<const Vec3> a, std::span<const Vec3> b);
 
 class ReferencePoses {
  public:
-  static constexpr size_t kKeep = 256;  // frames per character (8.5 s at 30 fps)
+  static constexpr size_t kKeep = 256;      // frames per character (8.5 s at 30 fps)
   static constexpr size_t kPending = 4096;  // character measurements waiting for their ticks
   struct Figures {
     std::vector<double> display, coding, lag;  // world units, world units, ticks

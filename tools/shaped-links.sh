@@ -6,7 +6,7 @@
 # characters deferred per frame, and the pose step (joint formats: `guff load`'s pose_step, how far
 # a character's shown pose jumps at each record: the largest joint distance in the world between
 # a record and the character's previous one, world units; the soldier is about 72 tall), and the
-# pose error at display time (joint formats: `guff load --reference`'s pose_error.display, each
+# pose error at display time (joint formats and state: `guff load --reference`'s pose_error.display, each
 # shown character's largest joint distance from the pose a perfect client of the same rate shows
 # at that moment, measured against a second stream over an unshaped veth pair to the same guffd).
 # A format written F+budget also sets a bandwidth budget (`--max-kbps`) of 85 % of the link's rate
@@ -153,7 +153,7 @@ for rate in $rates; do
       budget=(--max-kbps $(( $(kbit_of "$rate") * 85 / 100 )))
     fi
     reference=()
-    case "${format%+budget}" in local | model | quantized | delta) reference=(--reference "$refnet.2:7777") ;; esac
+    case "${format%+budget}" in local | model | quantized | delta | state) reference=(--reference "$refnet.2:7777") ;; esac
     "$bin/guff" load --any-host --server "$target" --clients 1 --characters 50 --watch 50 --fps 30 \
       --seconds "$seconds" --format "${format%+budget}" "${budget[@]}" "${reference[@]}" --json >"$work/load.json" 2>"$work/load.err" || true
     row=$(python3 - "$work/load.json" "$rate$link_note" "$format" <<'EOF'

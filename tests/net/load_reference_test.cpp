@@ -1,6 +1,7 @@
 // guff load --reference against the real guffd (client/load_reference.h): each shown character is
 // measured against the authoritative pose of a second stream. Over loopback the poses of the same
-// tick differ by the format's coding error alone: none for POSE_LOCAL_F32, more (but well
+// tick differ by the format's coding error alone: none for POSE_LOCAL_F32 and for POSE_STATE
+// sampled locally, more (but well
 // under 1.5 % of the soldier's height) for the quantized joints; the display error adds the motion
 // of the ticks the shown pose is behind the server's tick at the moment it is shown.
 #include <cstring>
@@ -48,8 +49,17 @@ TEST(LoadReference, ThePoseErrorIsTheCodingErrorAtTheSameTick) {
   EXPECT_LT(quantized_coding_max, 1.0) << "the soldier is about 72 tall: " << out;
   std::printf("[ reference] local: display mean %.3f; quantized: coding mean %.4f max %.4f\n", local_display,
               quantized_coding, quantized_coding_max);
-  // Only the joint formats can be compared.
-  EXPECT_EQ(run_command(guff + "load --clients 1 --seconds 1 --format state" + at, &out, &err), 1);
+  // POSE_STATE sampled locally (client::LocalSampler) is the reference's pose bit for bit.
+  ASSERT_EQ(run_command(guff + "load --json --clients 1 --characters 8 --fps 30 --seconds 2 --format state" + at, &out,
+                        &err),
+            0)
+      << err;
+  EXPECT_NE(out.find("\"unsampled\": 0, "), std::string::npos) << out;
+  EXPECT_NE(out.find("\"coding\": {\"mean\": 0.000, \"p99\": 0.000, \"max\": 0.000"), std::string::npos)
+      << "a locally sampled pose is the server's: " << out;
+  EXPECT_GT(number_after(out, "\"samples\": "), 100.0) << out;
+  // A format without joints cannot be compared.
+  EXPECT_EQ(run_command(guff + "load --clients 1 --seconds 1 --format none" + at, &out, &err), 1);
   EXPECT_NE(err.find("--reference needs a joint format"), std::string::npos) << err;
   EXPECT_EQ(server.stop(), 0);
 }
