@@ -122,6 +122,7 @@ void copy_character_frame(const guff::v1::CharacterFrame& from, guff::v1::Charac
   to.mutable_pose()->assign(from.pose());
   to.set_following_index(from.following_index());
   to.set_blend_weight(from.blend_weight());
+  to.mutable_header()->assign(from.header());  // (empty in a shared encoding; keeps the capacity)
 }
 
 // ---- Publisher -----------------------------------------------------------------------------------
@@ -437,6 +438,7 @@ PublishStats Publisher::publish(const world::World& world, std::span<StreamDesc>
   if (pick_frames_.size() < slots) {  // (a budget's frames vary in size: room to spare, made ready)
     const size_t warm = pick_frames_.size();
     pick_frames_.resize(slots + slots / 2);
+    pick_spare_.resize(pick_frames_.size());
     for (size_t i = warm; i < pick_frames_.size(); ++i) {
       pick_frames_[i].mutable_position();
       reserve_record(*pick_frames_[i].mutable_pose());

@@ -27,6 +27,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -35,6 +36,7 @@
 #include "guff/base/thread_pool.h"
 #include "guff/v1/guff.pb.h"
 #include "guff/wire/anim_state_history.h"
+#include "guff/wire/header_history.h"
 #include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/joints_history.h"
 #include "guff/world/world.h"
@@ -58,6 +60,7 @@ struct StreamSettings {
   Interest interest;
   guff::v1::PoseFormat format = guff::v1::POSE_NONE;
   bool decodes_every_frame = false;  // ClientReport.decodes_every_frame
+  bool compact_header = false;       // ClientReport.compact_header (delta formats)
   uint32_t max_kbps = 0;             // ClientReport.max_kbps (0: no budget)
   // ClientReport.view: the eye the budget's distances are measured from, and the view cone.
   bool has_view = false;
@@ -91,6 +94,8 @@ struct DeltaHistory {
   net::JointsHistory sent{limits::kDeltaHistoryFrames, limits::kMaxDeltaHistoryJoints};
   // POSE_STATE's: the states sent (at most limits::kMaxStateHistoryCharacters per frame).
   net::AnimStateHistory states{limits::kDeltaHistoryFrames, limits::kMaxStateHistoryCharacters};
+  // Compact-header streams: each frame's headers (the baselines of the next frames' headers).
+  net::HeaderHistory headers{limits::kDeltaHistoryFrames, limits::kMaxStateHistoryCharacters};
   uint64_t missing_seen = 0;  // the client's missing-baseline reports acted on
   uint64_t keys = 0;          // records sent as keys / as deltas (tests, stats)
   uint64_t deltas = 0;
@@ -198,7 +203,7 @@ void append_bytes(const WireFrame& frame, std::string& out);
 // Copies every field of `from` into `to` (kCharacterFrameFields of them) without clearing `to`
 // first, so its position and pose storage are reused.
 void copy_character_frame(const guff::v1::CharacterFrame& from, guff::v1::CharacterFrame& to);
-inline constexpr int kCharacterFrameFields = 12;  // tests/server checks it against the proto
+inline constexpr int kCharacterFrameFields = 13;  // tests/server checks it against the proto
 
 // Why the publisher refused a stream (it sends it no more frames; the sink ends it).
 struct Refusal {
@@ -346,6 +351,9 @@ class Publisher {
   // baseline, into pick_frames_; then this frame goes into the stream's history. POSE_STATE
   // streams likewise (absolute records or deltas against the acknowledged frame's states).
   void encode_deltas(const world::World& world, size_t k);
+  // A compact-header stream's pick (encode_deltas): rec's header fields become its `header`
+  // record, against the header of frame `base` (the pose record's baseline; 0: none, absolute).
+  void compact_header(DeltaHistory& h, guff::v1::CharacterFrame& rec, uint32_t slot, uint64_t tick, uint64_t base);
   void reserve_record(std::string& pose) const;
   void note_record(size_t size);
   std::atomic<size_t> high_record_{0};  // the largest delta or state record's pose so far
@@ -376,6 +384,8 @@ class Publisher {
   std::vector<uint32_t> job_code_offset_;
   std::vector<uint32_t> pick_slot_;
   std::vector<guff::v1::CharacterFrame> pick_frames_;  // grows only
+  // A pick slot's position while its record is compact (protobuf would free it; kept for reuse).
+  std::vector<std::unique_ptr<guff::v1::Vec3>> pick_spare_;
   std::vector<size_t> pick_offset_, pick_length_;
   std::vector<uint8_t> pick_key_;    // a delta stream's pick was sent as a key (absolute record)
   std::vector<uint32_t> delta_due_;  // the due_ indices of delta streams

@@ -5,6 +5,7 @@
 #include "guff/playback/timing.h"
 #include "guff/rig/mesh.h"
 #include "guff/wire/anim_state_codec.h"
+#include "guff/wire/header_codec.h"
 #include "guff/wire/joints_delta_codec.h"
 #include "guff/wire/pose_codec.h"
 #include "guff/world/anim_state.h"
@@ -108,12 +109,15 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
   StreamDesc& desc = *due_streams_[k];
   DeltaHistory& h = desc.delta;
   const int64_t t0 = now_ns();
+  const uint64_t tick = world.tick_count();
   if (desc.missing_baselines != h.missing_seen) {  // the client lacks a baseline: forget them all
     h.missing_seen = desc.missing_baselines;
     h.sent.clear();
     h.states.clear();
+    h.headers.clear();
   }
-  const uint64_t tick = world.tick_count();
+  const bool compact = desc.settings.compact_header;
+  if (compact) h.headers.begin_frame(tick);
   // The frames the client holds: each one it acknowledged, and (a client that decodes every frame
   // in order) each one the transport started writing, which it decodes before any later one,
   // however late its acknowledgements are. (Not for POSE_STATE, which the application samples
@@ -129,29 +133,35 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     world::AnimState baseline;
     for (uint32_t p = due.begin; p < due.end; ++p) {
       const uint32_t j = picks_[p];
-      guff::v1::CharacterFrame& rec = pick_frames_[pick_slot_[p]];
+      const uint32_t slot = pick_slot_[p];
+      guff::v1::CharacterFrame& rec = pick_frames_[slot];
+      if (!rec.has_position() && pick_spare_[slot])
+        rec.unsafe_arena_set_allocated_position(pick_spare_[slot].release());
       copy_character_frame(encodings_[j], rec);  // every field; the shared encoding's pose is empty
-      if (job_state_ok_[j]) {                    // (else a character the World does not know: an empty pose)
+      uint64_t base = 0;
+      if (job_state_ok_[j]) {  // (else a character the World does not know: an empty pose)
         const world::AnimState& state = job_states_[j];
         const auto& seqs = world.view(rec.id()).type->sequences();
         std::string* pose = rec.mutable_pose();
         reserve_record(*pose);
-        uint64_t base = 0;
         if (h.states.find_held(rec.id(), oldest, baseline, &base) &&
             net::encode_anim_state_delta(seqs, state, baseline, static_cast<uint32_t>(tick - base), *pose)) {
           ++h.deltas;
         } else {
           net::encode_anim_state(seqs, state, *pose);
           ++h.keys;
-          pick_key_[pick_slot_[p]] = 1;
+          pick_key_[slot] = 1;
+          base = 0;
         }
         h.states.add(rec.id(), state);  // beyond the history's bound: absolute next time
         note_record(pose->size());
       }
+      if (compact) compact_header(h, rec, slot, tick, base);
       const size_t size = rec.ByteSizeLong();
       pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
     }
     h.states.commit();
+    if (compact) h.headers.commit();
     desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
     return;
   }
@@ -159,7 +169,9 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
   h.sent.begin_frame(tick);
   for (uint32_t p = due.begin; p < due.end; ++p) {
     const uint32_t j = picks_[p];
-    guff::v1::CharacterFrame& rec = pick_frames_[pick_slot_[p]];
+    const uint32_t slot = pick_slot_[p];
+    guff::v1::CharacterFrame& rec = pick_frames_[slot];
+    if (!rec.has_position() && pick_spare_[slot]) rec.unsafe_arena_set_allocated_position(pick_spare_[slot].release());
     copy_character_frame(encodings_[j], rec);  // every field; the shared encoding's pose is empty
     const uint32_t type = rec.type_index();
     const std::span<const net::JointCode> codes(job_codes_.data() + job_code_offset_[j],
@@ -175,15 +187,34 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     } else {
       net::encode_joints_key(codes, step, *pose);
       ++h.keys;
-      pick_key_[pick_slot_[p]] = 1;
+      pick_key_[slot] = 1;
+      base = 0;
     }
     h.sent.add(rec.id(), codes, step);  // beyond the history's bound: a key next time
     note_record(pose->size());
+    if (compact) compact_header(h, rec, slot, tick, base);
     const size_t size = rec.ByteSizeLong();
     pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
   }
   h.sent.commit();
+  if (compact) h.headers.commit();
   desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
+}
+
+void Publisher::compact_header(DeltaHistory& h, guff::v1::CharacterFrame& rec, uint32_t slot, uint64_t tick,
+                               uint64_t base) {
+  const net::CharacterHeader header = net::header_of(rec);
+  const net::HeaderBaseline* b = base != 0 ? h.headers.find(base, rec.id()) : nullptr;
+  std::string* out = rec.mutable_header();
+  out->clear();
+  net::HeaderBaseline next;
+  net::encode_header(header, b, b != nullptr ? static_cast<uint32_t>(tick - base) : 0, *out, next);
+  h.headers.add(rec.id(), next);  // beyond the history's bound: absolute next time
+  net::clear_header_fields(rec);
+  if (rec.has_position()) {  // kept for the slot's next full record (protobuf would free it)
+    if (pick_spare_[slot]) rec.clear_position();
+    else pick_spare_[slot].reset(rec.unsafe_arena_release_position());
+  }
 }
 
 }  // namespace guff::server

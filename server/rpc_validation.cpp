@@ -113,7 +113,7 @@ grpc::Status check_command(const guff::v1::CommandRequest& req) {
 
 bool changes_settings(const guff::v1::ClientReport& report) {
   return report.fps() != 0.0 || report.has_interest() || report.has_format() || report.has_decodes_every_frame() ||
-         report.has_max_kbps() || report.has_view();
+         report.has_compact_header() || report.has_max_kbps() || report.has_view();
 }
 
 grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, const StreamSettings& current,
@@ -126,6 +126,7 @@ grpc::Status apply_report(const guff::v1::ClientReport& report, double max_fps, 
   if (fps > 0.0) next.fps = std::min(fps, max_fps);
   if (next.fps <= 0.0) return invalid("the first report must set fps > 0");
   if (report.has_decodes_every_frame()) next.decodes_every_frame = report.decodes_every_frame();
+  if (report.has_compact_header()) next.compact_header = report.compact_header();
   if (report.has_max_kbps()) {
     const uint32_t kbps = report.max_kbps();
     if (kbps != 0 && (kbps < limits::kMinBudgetKbps || kbps > limits::kMaxBudgetKbps))

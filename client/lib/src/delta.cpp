@@ -1,13 +1,50 @@
 #include "guff/client/delta.h"
 
+#include <algorithm>
+
 #include "guff/wire/joints_delta_codec.h"
 
 namespace guff::client {
 
-DeltaResolver::DeltaResolver(size_t frames, size_t max_joints) : history_(frames, max_joints) {}
+DeltaResolver::DeltaResolver(size_t frames, size_t max_joints, size_t max_characters)
+    : history_(frames, max_joints), headers_(frames, max_characters) {}
+
+void DeltaResolver::recycle(guff::v1::Frame& frame) {
+  for (guff::v1::CharacterFrame& c : *frame.mutable_characters()) {
+    if (positions_.size() >= pool_bound_) return;
+    positions_.take(c);
+  }
+}
 
 DeltaResolution DeltaResolver::resolve(guff::v1::Frame& frame) {
   DeltaResolution r;
+  // Compact headers first: they restore the format the poses are resolved by.
+  bool any_header = false;
+  for (guff::v1::CharacterFrame& c : *frame.mutable_characters()) {
+    if (c.header().empty()) continue;
+    if (!any_header) headers_.begin_frame(frame.tick());
+    any_header = true;
+    uint32_t ticks = 0;
+    const net::HeaderBaseline* base = nullptr;
+    if (!net::read_header_ticks(c.header(), ticks) ||
+        (ticks != 0 && (ticks > frame.tick() || (base = headers_.find(frame.tick() - ticks, c.id())) == nullptr))) {
+      ++r.unresolved_headers;
+      continue;
+    }
+    net::HeaderBaseline b;
+    if (net::decode_header(c.header(), base, b) != net::HeaderDecode::kOk) {
+      ++r.unresolved_headers;
+      continue;
+    }
+    net::apply_header(b.value, c, positions_);
+    c.mutable_header()->clear();  // keeps its capacity
+    headers_.add(c.id(), b);
+    ++r.headers;
+  }
+  if (any_header) {
+    headers_.commit();
+    pool_bound_ = std::max(pool_bound_, 2 * r.headers);
+  }
   bool any = false;
   for (guff::v1::CharacterFrame& c : *frame.mutable_characters()) {
     if (c.format() != guff::v1::POSE_JOINTS_QUANTIZED_DELTA) continue;
@@ -54,8 +91,8 @@ DeltaResolution DeltaResolver::resolve(guff::v1::Frame& frame) {
   if (any) {
     history_.commit();
     r.ack_tick = frame.tick();
-    r.missing = r.unresolved > 0;
   }
+  r.missing = r.unresolved > 0 || r.unresolved_headers > 0;
   return r;
 }
 

@@ -86,12 +86,13 @@ void to_proto(const Interest& in, guff::v1::Interest& out) {
   }
 }
 
-guff::v1::ClientReport full_report(const StreamSettings& s) {
+guff::v1::ClientReport full_report(const StreamSettings& s, bool compact_header) {
   guff::v1::ClientReport r;
   r.set_fps(s.fps);
   to_proto(s.interest, *r.mutable_interest());
   r.set_format(s.format);
   r.set_decodes_every_frame(true);  // the library thread resolves every frame before the queue
+  r.set_compact_header(compact_header);
   r.set_max_kbps(s.max_kbps);
   if (s.view) to_proto(*s.view, *r.mutable_view());
   return r;

@@ -117,7 +117,7 @@ class Subscription::Impl {
 };
 
 // The full report of `s` (fps, interest, format all set).
-guff::v1::ClientReport full_report(const StreamSettings& s);
+guff::v1::ClientReport full_report(const StreamSettings& s, bool compact_header);
 void to_proto(const Interest& in, guff::v1::Interest& out);
 
 }  // namespace guff::client

@@ -83,13 +83,15 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
       stub->Stream(context.get());
   {
     std::lock_guard lock(write_mu_);
-    (void)stream->Write(full_report(settings_));  // a failure shows as the stream's status
+    (void)stream->Write(full_report(settings_, options_.compact_header));  // a failure shows as the stream's status
     writer_ = stream.get();
   }
   bool delivered = false;
   resolver_.reset();  // a new stream: the server holds none of the old one's baselines
   pending_state_ack_.store(0, std::memory_order_relaxed);
-  while (stream->Read(&frame_)) {
+  for (;;) {
+    resolver_.recycle(frame_);  // compact headers' positions go back to the resolver (no allocation)
+    if (!stream->Read(&frame_)) break;
     FrameMeta meta;
     meta.received_steady_ns = steady_ns();
     meta.received_unix_ns = unix_ns();
@@ -103,7 +105,7 @@ bool Subscription::Impl::stream_once(uint64_t& session, grpc::Status& status) {
       (void)stream->Write(state_ack_);
     }
     const DeltaResolution resolved = resolver_.resolve(frame_);
-    if (resolved.ack_tick != 0) {
+    if (resolved.ack_tick != 0 || resolved.missing) {
       std::lock_guard lock(write_mu_);
       ack_.set_ack_tick(resolved.ack_tick);
       ack_.set_missing_baseline(resolved.missing);

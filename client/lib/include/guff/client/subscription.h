@@ -126,6 +126,10 @@ struct SubscribeOptions {
   std::optional<View> view;  // StreamSettings::view
   size_t queue_frames = 8;   // poll mode (no frame callback): the queue's bound, >= 1; full: the oldest is dropped
   bool reconnect = true;     // false: the first stream's end stops the subscription, whatever its status
+  // Delta formats: ask for compact headers (ClientReport.compact_header): each character's header
+  // fields as a few bytes against a baseline. The library restores the full fields before a frame
+  // is handed over, so frames look the same either way; only the bytes on the wire differ.
+  bool compact_header = true;
   Backoff backoff;
   double stats_window = 1.0;  // seconds, (0, 60]: the window of Stats::fps and Stats::bytes_per_second
   // Called on the library thread each time a stream ends (not for the one stop() ended), with its
