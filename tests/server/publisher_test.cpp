@@ -267,6 +267,11 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   streams.push_back(stream(24, v1::POSE_JOINTS_QUANTIZED_DELTA));
   streams.push_back(stream(60, v1::POSE_STATE));  // state deltas against acknowledged frames too
   streams.push_back(stream(24, v1::POSE_STATE));
+  // Compact headers (their pick slots alternate with full-header ones: positions handed back and forth).
+  streams.push_back(stream(60, v1::POSE_JOINTS_QUANTIZED_DELTA));
+  streams.back().settings.compact_header = true;
+  streams.push_back(stream(24, v1::POSE_STATE));
+  streams.back().settings.compact_header = true;
   RecordingSink sink(streams.size());
   const auto acknowledge = [&] {
     for (size_t k = first_delta; k < streams.size(); ++k)
@@ -288,6 +293,8 @@ TEST(Publisher, AWarmPublishAllocatesNothing) {
   EXPECT_GT(streams[first_delta + 1].delta.deltas, 60u * 8u);
   EXPECT_GT(streams[first_delta + 2].delta.deltas, 170u * 8u);
   EXPECT_GT(streams[first_delta + 3].delta.deltas, 60u * 8u);
+  EXPECT_GT(streams[first_delta + 4].delta.deltas, 170u * 8u);
+  EXPECT_GT(streams[first_delta + 5].delta.deltas, 60u * 8u);
 }
 
 // A client that decodes every frame in order (ClientReport.decodes_every_frame, what the SDK and the
