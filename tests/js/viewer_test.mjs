@@ -330,6 +330,7 @@ try {
     await until(page3, () => window.guffViewer.characters().every((c) => c.drawn === 'skinned'), null, 'delta poses drawn');
     await page3.evaluate((id) => window.guffViewer.fit([id]), spawned[0]); // the camera moves: a view report
     await watch('quantized delta, camera moved', 90);
+    check(await page3.evaluate(() => window.guffViewer.headers) > 0, 'the delta stream\'s compact headers are restored');
     check(await page3.$eval('#error', (e) => e.offsetHeight === 0), 'no error shows (every delta resolved, the view accepted)');
     check(errs.length === 0, `the budgeted page logs no errors${errs.length ? `: ${errs.join(' | ')}` : ''}`);
     await page3.close();

@@ -10,7 +10,7 @@ import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 import {
-  PoseFormat, WireError, decodeJointCodes, decodePose, jointCodesCheck, jointsOfCodes,
+  PoseFormat, WireError, decodeHeader, decodeJointCodes, decodePose, jointCodesCheck, jointsOfCodes, newHeaderBaseline,
 } from '../../client/web/src/wire.js';
 import { DeltaResolver } from '../../client/web/src/delta.js';
 
@@ -351,6 +351,81 @@ if (!walk || !largest) {
     const r2 = m.resolve(frameOf(2, [next]), types);
     expect('unknown type: codes kept as a baseline', !r2.missing && next.resolved.status === 'ok', JSON.stringify(r2));
   }
+}
+
+// ---- compact headers (tests/data/wire/header/, docs/wire-format.md "Compact header") -------------
+// Each "decode" vector decoded against its baseline gives the header's bits and the rates exactly;
+// each "reject" is refused with its status. Then the resolver restores a frame's fields from them.
+const headerDir = join(dir, 'header');
+const headerFiles = existsSync(headerDir) ? readdirSync(headerDir).filter((f) => f.endsWith('.json')).sort() : [];
+if (headerFiles.length === 0) fail(headerDir, 'no header vectors');
+const WIDE = ['clock', 'frame'];
+const NARROW = ['x', 'y', 'z', 'heading', 'blend_weight'];
+const INDEX = ['state', 'sequence', 'following', 'type', 'format'];
+const headerOf = (h, rates) => {
+  const b = newHeaderBaseline();
+  WIDE.forEach((k, i) => { b.wide[i] = BigInt(`0x${h[`${k}_bits`]}`); });
+  NARROW.forEach((k, i) => { b.narrow[i] = parseInt(h[`${k}_bits`], 16) >>> 0; });
+  INDEX.forEach((k, i) => { b.index[i] = k === 'following' ? (h[k] + 1) >>> 0 : h[k] >>> 0; });
+  if (rates) {
+    WIDE.forEach((k, i) => { b.wideRate[i] = BigInt(rates[k]); });
+    NARROW.forEach((k, i) => { b.narrowRate[i] = Number(rates[k]); });
+  }
+  return b;
+};
+const sameHeader = (a, b) =>
+  [0, 1].every((i) => a.wide[i] === b.wide[i] && a.wideRate[i] === b.wideRate[i]) &&
+  [0, 1, 2, 3, 4].every((i) => a.narrow[i] === b.narrow[i] && a.narrowRate[i] === b.narrowRate[i] && a.index[i] === b.index[i]);
+const STATUS = { 'malformed compact header': 'malformed', 'compact header delta without its baseline': 'no_baseline' };
+let headerChecked = 0;
+for (const file of headerFiles) {
+  const v = JSON.parse(readFileSync(join(headerDir, file), 'utf8'));
+  const where = `header/${file}`;
+  if (v.format !== 'guff.header-vector.v1') {
+    fail(where, `format ${v.format}`);
+    continue;
+  }
+  const base = v.baseline ? headerOf(v.baseline, v.baseline_rates) : null;
+  let got = null, status = 'ok';
+  try {
+    got = decodeHeader(fromHex(v.payload_hex), base);
+  } catch (e) {
+    if (!(e instanceof WireError)) throw e;
+    status = e.status;
+  }
+  if (v.expect === 'reject') {
+    if (status !== STATUS[v.status]) fail(where, `status ${status}, expected ${STATUS[v.status]} (${v.status})`);
+  } else if (status !== 'ok') {
+    fail(where, `refused: ${status}`);
+  } else if (!sameHeader(got, headerOf(v.header, v.rates))) {
+    fail(where, 'the decoded header or rates differ');
+  }
+  ++headerChecked;
+}
+console.log(`${headerChecked} of ${headerFiles.length} header vectors checked, ${failures} failure(s) so far`);
+{
+  // The resolver: an absolute header, then a delta 2 ticks on against it, restore every field; a
+  // delta whose frame is not held is left alone and reported.
+  const read = (name) => JSON.parse(readFileSync(join(headerDir, `${name}.json`), 'utf8'));
+  const walkAbs = read('absolute_walk');
+  const learn = read('delta_learns_rates');
+  const blank = (id, hex) => ({ id, header: fromHex(hex), typeIndex: 0, format: 0, pose: new Uint8Array(0),
+    position: { x: 0, y: 0, z: 0 } });
+  const resolver = new DeltaResolver();
+  const a = blank(5, walkAbs.payload_hex);
+  const r1 = resolver.resolve(frameOf(10, [a]), []);
+  expect('header: absolute restored', r1.headers === 1 && !r1.missing && a.header.length === 0 &&
+    a.format === walkAbs.header.format && a.stateIndex === walkAbs.header.state && a.followingIndex === -1 &&
+    a.clock === walkAbs.header.clock && a.position.x === walkAbs.header.x && a.heading === walkAbs.header.heading,
+  JSON.stringify(a));
+  const b = blank(5, learn.payload_hex);
+  const r2 = resolver.resolve(frameOf(12, [b]), []);
+  expect('header: delta restored', r2.headers === 1 && !r2.missing && b.clock === learn.header.clock &&
+    b.frame === learn.header.frame && b.position.x === learn.header.x && b.position.y === learn.header.y, JSON.stringify(b));
+  const c = blank(5, learn.payload_hex);
+  const r3 = resolver.resolve(frameOf(40, [c]), []); // 2 ticks back is 38: never seen
+  expect('header: lost baseline reported', r3.unresolvedHeaders === 1 && r3.missing && c.header.length > 0 && c.format === 0,
+    JSON.stringify(r3));
 }
 console.log(`${resolverChecks} resolver checks, ${failures} failure(s) in all`);
 process.exit(failures === 0 ? 0 : 1);

@@ -2,7 +2,10 @@
 // "Acknowledgements"): the history of decoded codes and the resolver that decodes each frame's
 // records against it and says what to acknowledge. The record codec itself is in wire.js.
 
-import { PoseFormat, WireError, decodeJointCodes, jointsOfCodes, readJointsRecordHeader } from './wire.js';
+import {
+  PoseFormat, WireError, applyHeader, decodeHeader, decodeJointCodes, jointsOfCodes, newHeaderBaseline, readHeaderTicks,
+  readJointsRecordHeader,
+} from './wire.js';
 
 // The codes of the last `frames` frames that held delta records, by tick and character id: the
 // receiver's side of C++ JointsHistory (core/wire/include/guff/wire/joints_history.h). A frame is
@@ -75,6 +78,61 @@ export class JointsHistory {
   }
 }
 
+// The compact headers of the last `frames` frames that held any, by tick and character id: the
+// receiver's side of C++ HeaderHistory (core/wire/include/guff/wire/header_history.h). Staged
+// (beginFrame, add) while a frame's headers decode against the committed entries, then committed;
+// the oldest entry is reused (its baselines too: once warm, nothing is allocated).
+const EMPTY_HEADER = new Uint8Array(0);
+
+export class HeaderHistory {
+  constructor(frames = 32) {
+    this.entries = [];
+    for (let i = 0; i < Math.max(frames, 1) + 1; ++i) this.entries.push({ tick: 0, serial: 0, characters: new Map() });
+    this.staged = 0;
+    this.serial = 0;
+  }
+  find(tick, id) {
+    if (!tick) return null;
+    for (let i = 0; i < this.entries.length; ++i) {
+      const e = this.entries[i];
+      if (i === this.staged || e.tick !== tick) continue;
+      const b = e.characters.get(id);
+      return b && b.serial === e.serial ? b : null;
+    }
+    return null;
+  }
+  beginFrame(tick) {
+    const e = this.entries[this.staged];
+    e.tick = tick;
+    e.serial = ++this.serial;
+  }
+  // The staged frame's baseline object for `id`, to decode into (it becomes the frame's on commit).
+  slot(id) {
+    const e = this.entries[this.staged];
+    let b = e.characters.get(id);
+    if (!b) e.characters.set(id, (b = newHeaderBaseline()));
+    b.serial = 0;
+    return b;
+  }
+  keep(b) {
+    b.serial = this.entries[this.staged].serial;
+  }
+  commit() {
+    const e = this.entries[this.staged];
+    for (const [id, b] of e.characters) if (b.serial !== e.serial) e.characters.delete(id);
+    for (let i = 0; i < this.entries.length; ++i) if (i !== this.staged && this.entries[i].tick === e.tick) this.entries[i].tick = 0;
+    let oldest = this.staged === 0 ? 1 : 0;
+    for (let i = 0; i < this.entries.length; ++i) {
+      if (i !== this.staged && this.entries[i].tick < this.entries[oldest].tick) oldest = i;
+    }
+    this.staged = oldest;
+    this.entries[oldest].tick = 0;
+  }
+  clear() {
+    for (const e of this.entries) e.tick = 0;
+  }
+}
+
 // POSE_JOINTS_QUANTIZED_DELTA on the receiving side, as the C++ SDK's guff::client::DeltaResolver
 // (client/lib/src/delta.cpp): keeps the codes of the last `frames` frames it resolved and decodes
 // each record of a frame against the right baseline. Resolve every frame, in the order they arrive
@@ -98,23 +156,55 @@ export class JointsHistory {
 export class DeltaResolver {
   constructor(frames = 32, maxJoints = 1 << 16) {
     this.history = new JointsHistory(frames, maxJoints);
+    this.headers = new HeaderHistory(frames);
     this.scratch = new Int32Array(4 * 64);
     this.poses = new Map(); // id -> the resolved object of its last format-6 record
     this.serial = 0;
-    this.result = { keys: 0, deltas: 0, unresolved: 0, malformed: 0, ackTick: 0, missing: false };
+    this.result = {
+      keys: 0, deltas: 0, unresolved: 0, malformed: 0, ackTick: 0, missing: false, headers: 0, unresolvedHeaders: 0,
+    };
     this.header = {};
   }
 
   // Forgets every baseline (a new stream: the server holds none of the old one's).
   reset() {
     this.history.clear();
+    this.headers.clear();
   }
 
   resolve(frame, types) {
     const r = this.result;
-    r.keys = r.deltas = r.unresolved = r.malformed = r.ackTick = 0;
+    r.keys = r.deltas = r.unresolved = r.malformed = r.ackTick = r.headers = r.unresolvedHeaders = 0;
     r.missing = false;
     const serial = ++this.serial;
+    // Compact headers first (ClientReport.compact_header): they restore each character's format,
+    // type and the rest. One that cannot be decoded keeps `header` (and format 0) and is reported.
+    let anyHeader = false;
+    for (let i = 0; i < frame.count; ++i) {
+      const c = frame.characters[i];
+      if (!c.header || c.header.length === 0) continue;
+      if (!anyHeader) this.headers.beginFrame(frame.tick);
+      anyHeader = true;
+      const ticks = readHeaderTicks(c.header);
+      const base = ticks ? (ticks <= frame.tick ? this.headers.find(frame.tick - ticks, c.id) : null) : null;
+      if (ticks === null || (ticks !== 0 && base === null)) {
+        ++r.unresolvedHeaders;
+        continue;
+      }
+      const out = this.headers.slot(c.id);
+      try {
+        decodeHeader(c.header, base, out);
+      } catch (e) {
+        if (!(e instanceof WireError)) throw e;
+        ++r.unresolvedHeaders;
+        continue;
+      }
+      this.headers.keep(out);
+      applyHeader(out, c);
+      c.header = EMPTY_HEADER;
+      ++r.headers;
+    }
+    if (anyHeader) this.headers.commit();
     let any = false;
     for (let i = 0; i < frame.count; ++i) {
       const c = frame.characters[i];
@@ -178,8 +268,8 @@ export class DeltaResolver {
     if (any) {
       this.history.commit();
       r.ackTick = frame.tick;
-      r.missing = r.unresolved > 0;
     }
+    r.missing = r.unresolved > 0 || r.unresolvedHeaders > 0;
     for (const [id, p] of this.poses) if (p.serial !== serial) this.poses.delete(id);
     return r;
   }

@@ -26,6 +26,7 @@ const app = {
   views: new Map(), // character id -> CharacterView
   frame: proto.newFrame(),
   frames: 0, // frames received on this page
+  headers: 0, // compact headers restored (delta formats: ClientReport.compact_header)
   removed: 0, // views disposed because a frame neither sent nor deferred their character
   fps: Number($('fps').value),
   format: Number($('format').value),
@@ -165,7 +166,7 @@ async function connect(token) {
   app.viewSent = app.maxKbps ? cameraView() : null;
   conn.report(proto.encodeClientReport({
     fps: app.fps, format: app.format, all: true, decodesEveryFrame: true, maxKbps: app.maxKbps,
-    view: app.viewSent ?? undefined,
+    view: app.viewSent ?? undefined, compactHeader: true, // delta formats: the resolver restores them
   }));
   app.reported = conn;
   clearInterval(app.snapshotTimer);
@@ -181,12 +182,17 @@ function onFrame(bytes) {
   // character), then the acknowledgement: a report of only ack_tick (and missing_baseline when a
   // delta named a baseline we do not hold, after which the server sends keys).
   const resolved = app.resolver.resolve(f, app.decodeInfos);
-  if (resolved.ackTick !== 0) {
+  app.headers += resolved.headers;
+  if (resolved.ackTick !== 0 || resolved.missing) {
     app.conn.report(proto.encodeClientReport({ ackTick: resolved.ackTick, missingBaseline: resolved.missing }));
   }
   for (let i = 0; i < f.count; ++i) {
     const c = f.characters[i];
     let view = app.views.get(c.id);
+    if (c.header.length !== 0) {  // its compact header's baseline is lost (reported): kept as it was
+      if (view) view.seen = app.frames;
+      continue;
+    }
     if (!view) {
       const type = app.types[c.typeIndex];
       if (!type) continue;
@@ -338,6 +344,9 @@ window.guffViewer = {
   },
   get removed() {
     return app.removed;
+  },
+  get headers() {
+    return app.headers;
   },
   stats: () => app.hud.snapshot(),
   characters: () =>

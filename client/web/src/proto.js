@@ -35,12 +35,13 @@ export const SCHEMA = {
   Snapshot: { tick: 1, time: 2, characters: 3, entities: 4, shots: 6 },
   ClientReport: {
     fps: 1, interest: 2, format: 3, ack_tick: 4, missing_baseline: 5, decodes_every_frame: 6, max_kbps: 7, view: 8,
+    compact_header: 9,
   },
   View: { eye: 1, forward: 2, half_angle: 3 },
   Interest: { all: 1 },
   CharacterFrame: {
     id: 1, type_index: 2, state_index: 3, sequence_index: 4, frame: 5, clock: 6, position: 7, heading: 8, format: 9,
-    pose: 10, following_index: 11, blend_weight: 12,
+    pose: 10, following_index: 11, blend_weight: 12, header: 13,
   },
   Frame: {
     tick: 1, server_time: 2, sampled_unix_ns: 3, drops: 4, characters: 5, fps: 6, deferred_id_gaps: 7, max_kbps: 8,
@@ -333,6 +334,7 @@ function clearCharacter(c) {
   c.pose = EMPTY;
   c.followingIndex = 0;
   c.blendWeight = 0;
+  c.header = EMPTY; // compact headers (delta.js DeltaResolver restores the fields and empties it)
   c.resolved = null; // wire.js DeltaResolver's result for a POSE_JOINTS_QUANTIZED_DELTA record
 }
 const EMPTY = new Uint8Array(0);
@@ -371,6 +373,7 @@ export function decodeFrame(bytes, out) {
         else if (m === C.pose) c.pose = s.bytesView();
         else if (m === C.following_index) c.followingIndex = s.int32();
         else if (m === C.blend_weight) c.blendWeight = s.float();
+        else if (m === C.header) c.header = s.bytesView();
         else return false;
       });
     } else return false;
@@ -463,10 +466,10 @@ export class Writer {
 // decodesEveryFrame (undefined: absent) is decodes_every_frame: the viewer resolves every frame.
 // maxKbps (undefined: absent, keeps the budget; 0 written: no budget) is max_kbps; view ({ eye,
 // forward: { x, y, z }, halfAngle }, undefined: absent) the eye and view cone the budget's
-// priorities use. Fields in number order and zeros left out, as protobuf writes them, so tests
+// priorities use; compactHeader (undefined: absent) is compact_header. Fields in number order and zeros left out, as protobuf writes them, so tests
 // can compare bytes.
 export function encodeClientReport({ fps = 0, format, all = false, ackTick = 0, missingBaseline = false,
-  decodesEveryFrame, maxKbps, view }) {
+  decodesEveryFrame, maxKbps, view, compactHeader }) {
   const w = new Writer();
   if (fps) w.double(F.ClientReport.fps, fps);
   if (all) w.message(F.ClientReport.interest, (i) => i.bool(F.Interest.all, true));
@@ -482,6 +485,7 @@ export function encodeClientReport({ fps = 0, format, all = false, ackTick = 0, 
       if (floatPresent(view.halfAngle ?? 0)) v.float(F.View.half_angle, view.halfAngle);
     });
   }
+  if (compactHeader !== undefined) w.bool(F.ClientReport.compact_header, compactHeader);
   return w.finish();
 }
 

@@ -409,3 +409,117 @@ export function decodePose(format, bytes, type) {
 export function rotationOfHeading(heading) {
   return [0, 0, Math.sin(0.5 * heading), Math.cos(0.5 * heading)];
 }
+
+// ---- compact headers (docs/wire-format.md "Compact header"; C++ guff/wire/header_codec.h) ----------
+
+// A header as bits: wide (BigUint64Array: clock, frame), narrow (Uint32Array: position x y z,
+// heading, blend weight), index (Uint32Array: state, sequence, following + 1, type, format), and
+// the rates its record established: wideRate (BigInt64Array), narrowRate (Int32Array).
+export function newHeaderBaseline() {
+  return {
+    wide: new BigUint64Array(2), narrow: new Uint32Array(5), index: new Uint32Array(5),
+    wideRate: new BigInt64Array(2), narrowRate: new Int32Array(5),
+  };
+}
+const HEADER_DEFAULTS = newHeaderBaseline();
+const HEADER_FIELDS = 12;
+
+// A minimal LEB128 varint of at most `bits` bits at bytes[at.i] (BigInt when bits > 32); null when
+// truncated, overlong or out of range.
+function headerVarint(bytes, at, bits) {
+  const maxBytes = Math.ceil(bits / 7);
+  let v = 0n;
+  for (let k = 0; k < maxBytes; ++k) {
+    if (at.i >= bytes.length) return null;
+    const b = bytes[at.i++];
+    if (k === 9 && (b & 0x7e) !== 0) return null; // a 64-bit varint's 10th byte holds bit 63 only
+    v |= BigInt(b & 0x7f) << BigInt(7 * k);
+    if (!(b & 0x80)) {
+      if (k > 0 && b === 0) return null; // overlong
+      if (bits < 64 && v >> BigInt(bits) !== 0n) return null; // out of range
+      return bits <= 32 ? Number(v) : v;
+    }
+  }
+  return null;
+}
+
+// The ticks a header record names (0: absolute), or null when it does not start with a varint.
+export function readHeaderTicks(bytes) {
+  return headerVarint(bytes, { i: 0 }, 32);
+}
+
+// Decodes a compact header record against `base` (the baseline of the frame `ticks` before; null
+// or ignored for an absolute record) into `out` (a newHeaderBaseline(), may be base itself).
+// Throws WireError 'no_baseline' (a delta without its baseline) or 'malformed'.
+export function decodeHeader(bytes, base, out = newHeaderBaseline()) {
+  const at = { i: 0 };
+  const bad = (why) => new WireError(`compact header: ${why}`, 'malformed');
+  const ticks = headerVarint(bytes, at, 32);
+  const mask = ticks === null ? null : headerVarint(bytes, at, 32);
+  if (ticks === null || mask === null) throw bad('truncated or overlong varint');
+  if (mask >>> HEADER_FIELDS !== 0) throw bad(`unknown field in mask 0x${mask.toString(16)}`);
+  if (ticks !== 0 && !base) throw new WireError('compact header: a delta without its baseline', 'no_baseline');
+  const r = ticks === 0 ? HEADER_DEFAULTS : base;
+  const n = BigInt(ticks);
+  const wide = [0n, 0n], narrow = [0, 0, 0, 0, 0], index = [0, 0, 0, 0, 0];
+  for (let i = 0; i < 2; ++i) {
+    let residual = 0n;
+    if (mask & (1 << i)) {
+      const z = headerVarint(bytes, at, 64);
+      if (z === null || z === 0n) throw bad(`field ${i}: bad or zero residual`);
+      residual = (z >> 1n) ^ -(z & 1n);
+    }
+    wide[i] = BigInt.asUintN(64, r.wide[i] + BigInt.asUintN(64, r.wideRate[i]) * n + residual);
+  }
+  for (let i = 0; i < 5; ++i) {
+    let residual = 0;
+    if (mask & (1 << (2 + i))) {
+      const z = headerVarint(bytes, at, 32);
+      if (z === null || z === 0) throw bad(`field ${2 + i}: bad or zero residual`);
+      residual = (z >>> 1) ^ -(z & 1);
+    }
+    narrow[i] = (r.narrow[i] + Math.imul(r.narrowRate[i], ticks) + residual) >>> 0;
+  }
+  for (let i = 0; i < 5; ++i) {
+    index[i] = r.index[i];
+    if (!(mask & (1 << (7 + i)))) continue;
+    const v = headerVarint(bytes, at, 32);
+    if (v === null || v === r.index[i]) throw bad(`field ${7 + i}: bad or unchanged index`);
+    index[i] = v;
+  }
+  if (at.i !== bytes.length) throw bad(`${bytes.length - at.i} trailing bytes`);
+  // The rates this record establishes (0 after an absolute one), toward zero as C's division.
+  for (let i = 0; i < 2; ++i) {
+    out.wideRate[i] = ticks === 0 ? 0n : BigInt.asIntN(64, wide[i] - r.wide[i]) / n;
+  }
+  for (let i = 0; i < 5; ++i) {
+    out.narrowRate[i] = ticks === 0 ? 0 : Math.trunc(((narrow[i] - r.narrow[i]) | 0) / ticks);
+  }
+  out.wide.set(wide);
+  out.narrow.set(narrow);
+  out.index.set(index);
+  return out;
+}
+
+const headerBits = new DataView(new ArrayBuffer(8));
+// Writes a decoded header's fields into a proto.js decodeFrame character.
+export function applyHeader(h, c) {
+  headerBits.setBigUint64(0, h.wide[0], true);
+  c.clock = headerBits.getFloat64(0, true);
+  headerBits.setBigUint64(0, h.wide[1], true);
+  c.frame = headerBits.getFloat64(0, true);
+  const f32 = (bits) => {
+    headerBits.setUint32(0, bits, true);
+    return headerBits.getFloat32(0, true);
+  };
+  c.position.x = f32(h.narrow[0]);
+  c.position.y = f32(h.narrow[1]);
+  c.position.z = f32(h.narrow[2]);
+  c.heading = f32(h.narrow[3]);
+  c.blendWeight = f32(h.narrow[4]);
+  c.stateIndex = h.index[0];
+  c.sequenceIndex = h.index[1];
+  c.followingIndex = (h.index[2] - 1) | 0;
+  c.typeIndex = h.index[3];
+  c.format = h.index[4];
+}
