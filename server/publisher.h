@@ -352,8 +352,8 @@ class Publisher {
   // streams likewise (absolute records or deltas against the acknowledged frame's states).
   void encode_deltas(const world::World& world, size_t k);
   // A compact-header stream's pick (encode_deltas): rec's header fields become its `header`
-  // record, against the header of frame `base` (the pose record's baseline; 0: none, absolute).
-  void compact_header(DeltaHistory& h, guff::v1::CharacterFrame& rec, uint32_t slot, uint64_t tick, uint64_t base);
+  // record, against its header in the newest frame the client holds (none: absolute).
+  void compact_header(DeltaHistory& h, guff::v1::CharacterFrame& rec, uint32_t slot, uint64_t tick);
   void reserve_record(std::string& pose) const;
   void note_record(size_t size);
   std::atomic<size_t> high_record_{0};  // the largest delta or state record's pose so far

@@ -116,8 +116,16 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
     h.states.clear();
     h.headers.clear();
   }
+  // Compact headers: the newest frame the client holds, as for the joints' deltas, but for both
+  // formats: the SDK and the viewer restore headers on their library thread, every frame in order,
+  // before any queue (decodes_every_frame), so a POSE_STATE stream's headers need not wait for the
+  // application's acknowledgements.
   const bool compact = desc.settings.compact_header;
-  if (compact) h.headers.begin_frame(tick);
+  if (compact) {
+    h.headers.mark_held(desc.ack_tick);
+    if (desc.settings.decodes_every_frame) h.headers.mark_held(desc.written_tick);
+    h.headers.begin_frame(tick);
+  }
   // The frames the client holds: each one it acknowledged, and (a client that decodes every frame
   // in order) each one the transport started writing, which it decodes before any later one,
   // however late its acknowledgements are. (Not for POSE_STATE, which the application samples
@@ -151,12 +159,11 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
           net::encode_anim_state(seqs, state, *pose);
           ++h.keys;
           pick_key_[slot] = 1;
-          base = 0;
         }
         h.states.add(rec.id(), state);  // beyond the history's bound: absolute next time
         note_record(pose->size());
       }
-      if (compact) compact_header(h, rec, slot, tick, base);
+      if (compact) compact_header(h, rec, slot, tick);
       const size_t size = rec.ByteSizeLong();
       pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
     }
@@ -188,11 +195,10 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
       net::encode_joints_key(codes, step, *pose);
       ++h.keys;
       pick_key_[slot] = 1;
-      base = 0;
     }
     h.sent.add(rec.id(), codes, step);  // beyond the history's bound: a key next time
     note_record(pose->size());
-    if (compact) compact_header(h, rec, slot, tick, base);
+    if (compact) compact_header(h, rec, slot, tick);
     const size_t size = rec.ByteSizeLong();
     pick_length_[pick_slot_[p]] = 1 + varint_size(size) + size;
   }
@@ -201,10 +207,11 @@ void Publisher::encode_deltas(const world::World& world, size_t k) {
   desc.schedule.encode_ns += static_cast<uint64_t>(now_ns() - t0);
 }
 
-void Publisher::compact_header(DeltaHistory& h, guff::v1::CharacterFrame& rec, uint32_t slot, uint64_t tick,
-                               uint64_t base) {
+void Publisher::compact_header(DeltaHistory& h, guff::v1::CharacterFrame& rec, uint32_t slot, uint64_t tick) {
   const net::CharacterHeader header = net::header_of(rec);
-  const net::HeaderBaseline* b = base != 0 ? h.headers.find(base, rec.id()) : nullptr;
+  const uint64_t oldest = tick > net::kMaxDeltaTicks ? tick - net::kMaxDeltaTicks : 1;
+  uint64_t base = 0;
+  const net::HeaderBaseline* b = h.headers.find_held(rec.id(), oldest, &base);
   std::string* out = rec.mutable_header();
   out->clear();
   net::HeaderBaseline next;

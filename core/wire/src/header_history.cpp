@@ -12,6 +12,14 @@ const HeaderBaseline* HeaderHistory::find(uint64_t tick, uint32_t id) const {
   return c != nullptr ? &c->baseline : nullptr;
 }
 
+const HeaderBaseline* HeaderHistory::find_held(uint32_t id, uint64_t oldest, uint64_t* tick) const {
+  const Character* c = nullptr;
+  const Entry* e = ring_.newest_held(id, oldest, &c);
+  if (e == nullptr) return nullptr;
+  *tick = e->tick;
+  return &c->baseline;
+}
+
 void HeaderHistory::begin_frame(uint64_t tick) {
   Entry& e = ring_.staged();
   e.tick = tick;

@@ -22,6 +22,10 @@ class HeaderHistory {
   // until the next begin_frame.
   const HeaderBaseline* find(uint64_t tick, uint32_t id) const;
   bool holds(uint64_t tick) const { return ring_.committed(tick) != nullptr; }
+  // A sender's marks, as JointsHistory's: frames the receiver holds, and a character's newest
+  // header among them (tick >= oldest) with its frame's tick; null when none.
+  void mark_held(uint64_t tick) { ring_.mark_held(tick); }
+  const HeaderBaseline* find_held(uint32_t id, uint64_t oldest, uint64_t* tick) const;
 
   void begin_frame(uint64_t tick);
   bool add(uint32_t id, const HeaderBaseline& b);  // false (nothing added) beyond max_characters
