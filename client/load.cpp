@@ -149,15 +149,25 @@ void note_pose_step(LoadClient& me, const client::TypeTable& types, const guff::
   last.tick = tick;
 }
 
+struct Spread {
+  double mean = 0.0, p99 = 0.0, max = 0.0;
+};
+Spread spread_of(std::vector<double> v) {
+  Spread s;
+  if (v.empty()) return s;
+  s.mean = std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  s.p99 = percentile(v, 0.99);
+  s.max = *std::max_element(v.begin(), v.end());
+  return s;
+}
+
 // {"mean", "p99", "max"} of `v` (world units or ticks), or null when empty.
-std::string spread_json(std::vector<double> v) {
+std::string spread_json(const std::vector<double>& v) {
   if (v.empty()) return "null";
-  double sum = 0.0;
-  for (double e : v) sum += e;
+  const Spread s = spread_of(v);
   char buf[160];
-  std::snprintf(buf, sizeof buf, "{\"mean\": %.3f, \"p99\": %.3f, \"max\": %.3f, \"samples\": %zu}",
-                sum / static_cast<double>(v.size()), percentile(v, 0.99), *std::max_element(v.begin(), v.end()),
-                v.size());
+  std::snprintf(buf, sizeof buf, "{\"mean\": %.3f, \"p99\": %.3f, \"max\": %.3f, \"samples\": %zu}", s.mean, s.p99,
+                s.max, v.size());
   return buf;
 }
 
@@ -226,6 +236,8 @@ int load(const LoadFlags& o) {
   std::unique_ptr<ReferencePoses> reference;
   std::optional<client::Connection> reference_conn;
   if (!o.reference.empty()) {
+    if (o.count_only)  // the clients do not decode: there is no shown pose to compare
+      return std::fprintf(stderr, "guff load: --reference needs decoded frames; drop --count-only\n"), 1;
     if (!table)
       return std::fprintf(stderr,
                           "guff load: --reference needs a joint format (local, model, quantized, delta) or state\n"),
@@ -419,14 +431,12 @@ int load(const LoadFlags& o) {
     line += "\"pose_error\": {\"display\": " + spread_json(pose_errors.display) +
             ", \"coding\": " + spread_json(pose_errors.coding) + ", \"lag_ticks\": " + spread_json(pose_errors.lag) +
             ", \"unresolved\": " + std::to_string(pose_errors.unresolved) + "}, ";
-    if (!json)
-      std::fprintf(
-          stderr, "guff load: pose error against the authoritative pose: display mean %.3f p99 %.3f, coding max %.4f\n",
-          pose_errors.display.empty() ? 0.0
-                                      : std::accumulate(pose_errors.display.begin(), pose_errors.display.end(), 0.0) /
-                                            static_cast<double>(pose_errors.display.size()),
-          percentile(pose_errors.display, 0.99),
-          pose_errors.coding.empty() ? 0.0 : *std::max_element(pose_errors.coding.begin(), pose_errors.coding.end()));
+    if (!json) {
+      const Spread display = spread_of(pose_errors.display), coding = spread_of(pose_errors.coding);
+      std::fprintf(stderr,
+                   "guff load: pose error against the authoritative pose: display mean %.3f p99 %.3f, coding max %.4f\n",
+                   display.mean, display.p99, coding.max);
+    }
   }
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
   std::snprintf(buf, sizeof buf,

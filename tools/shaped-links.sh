@@ -85,18 +85,17 @@ if ! ip netns add "$ns" 2>"$work/err"; then
   exit 77
 fi
 ip netns exec "$ns" ip link set lo up
-ip link add "$a" type veth peer name "$b"
-ip link set "$b" netns "$ns"
-ip addr add "$net.1/24" dev "$a"
-ip link set "$a" up
-ip netns exec "$ns" ip addr add "$net.2/24" dev "$b"
-ip netns exec "$ns" ip link set "$b" up
-ip link add "$c" type veth peer name "$d"
-ip link set "$d" netns "$ns"
-ip addr add "$refnet.1/24" dev "$c"
-ip link set "$c" up
-ip netns exec "$ns" ip addr add "$refnet.2/24" dev "$d"
-ip netns exec "$ns" ip link set "$d" up
+# veth_pair HOST_END NS_END NET: a veth pair, NET.1 on this side and NET.2 inside the namespace.
+veth_pair() {
+  ip link add "$1" type veth peer name "$2"
+  ip link set "$2" netns "$ns"
+  ip addr add "$3.1/24" dev "$1"
+  ip link set "$1" up
+  ip netns exec "$ns" ip addr add "$3.2/24" dev "$2"
+  ip netns exec "$ns" ip link set "$2" up
+}
+veth_pair "$a" "$b" "$net"     # the shaped link
+veth_pair "$c" "$d" "$refnet"  # --reference's unshaped path to the same guffd
 
 ip netns exec "$ns" "$bin/guffd" --listen "0.0.0.0:7777" >"$work/guffd.out" 2>"$work/guffd.log" &
 server=$!

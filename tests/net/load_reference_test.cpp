@@ -61,6 +61,9 @@ TEST(LoadReference, ThePoseErrorIsTheCodingErrorAtTheSameTick) {
   // A format without joints cannot be compared.
   EXPECT_EQ(run_command(guff + "load --clients 1 --seconds 1 --format none" + at, &out, &err), 1);
   EXPECT_NE(err.find("--reference needs a joint format"), std::string::npos) << err;
+  // Nor can frames that are counted, not decoded.
+  EXPECT_EQ(run_command(guff + "load --clients 1 --seconds 1 --format quantized --count-only" + at, &out, &err), 1);
+  EXPECT_NE(err.find("--reference needs decoded frames; drop --count-only"), std::string::npos) << err;
   EXPECT_EQ(server.stop(), 0);
 }
 
