@@ -433,9 +433,9 @@ int load(const LoadFlags& o) {
             ", \"unresolved\": " + std::to_string(pose_errors.unresolved) + "}, ";
     if (!json) {
       const Spread display = spread_of(pose_errors.display), coding = spread_of(pose_errors.coding);
-      std::fprintf(stderr,
-                   "guff load: pose error against the authoritative pose: display mean %.3f p99 %.3f, coding max %.4f\n",
-                   display.mean, display.p99, coding.max);
+      std::fprintf(
+          stderr, "guff load: pose error against the authoritative pose: display mean %.3f p99 %.3f, coding max %.4f\n",
+          display.mean, display.p99, coding.max);
     }
   }
   if (o.event_latency) line += event_latency_json(probe.result(), !json);
