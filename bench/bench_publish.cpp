@@ -13,6 +13,7 @@
 #include "guff/world/world.h"
 #include "publisher.h"
 #include "type_catalogue.h"
+#include "workload.h"
 
 namespace guff::bench {
 namespace {
@@ -33,14 +34,7 @@ void publisher_delta(benchmark::State& state) {
   (void)w.add_type(*config::sample_character_type(sample::make_soldier()));
   server::TypeCatalogue types;
   types.describe(w);
-  std::vector<world::CharacterId> ids;
-  for (int i = 0; i < kCharacters; ++i) {
-    world::SpawnParams p;
-    p.position = Vec3(float(i % 100) * 120.0f, float(i / 100) * 120.0f, 0.0f);
-    p.state = i % 2 ? "idle" : "patrol";
-    ids.push_back(*w.spawn("soldier", p));
-    if (i % 50 == 0) w.tick(1.0 / kTickRate);  // staggered state machines
-  }
+  const std::vector<world::CharacterId> ids = spawn_soldier_grid(w, kCharacters, 50, 1.0 / kTickRate);
   std::vector<server::StreamDesc> streams(kStreams);
   for (int k = 0; k < kStreams; ++k) {
     server::StreamSettings& s = streams[size_t(k)].settings;

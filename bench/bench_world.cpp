@@ -10,6 +10,7 @@
 #include "guff/jobs/jobs.h"
 #include "guff/rig/clip.h"
 #include "guff/world/world.h"
+#include "workload.h"
 
 namespace guff::bench {
 namespace {
@@ -27,13 +28,7 @@ void world_tick(benchmark::State& state) {
   ThreadPool pool(threads);
   world::World w({}, &pool);
   (void)w.add_type(soldier());
-  std::vector<world::CharacterId> ids;
-  for (int i = 0; i < n; ++i) {
-    world::SpawnParams p;
-    p.position = Vec3(float(i % 100) * 120.0f, float(i / 100) * 120.0f, 0.0f);
-    p.state = i % 2 ? "idle" : "patrol";
-    ids.push_back(*w.spawn("soldier", p));
-  }
+  const std::vector<world::CharacterId> ids = spawn_soldier_grid(w, n);
   const auto enemy = w.add_entity(world::EntityKind::kEnemy, Vec3(-500.0f, 0.0f, 40.0f));
   for (int i = 0; i < 30; ++i) w.tick(1.0 / 60.0);
   int tick = 0;

@@ -93,4 +93,17 @@ Workload make_w1() {
   return w;
 }
 
+std::vector<world::CharacterId> spawn_soldier_grid(world::World& w, int n, int tick_every, double dt) {
+  std::vector<world::CharacterId> ids;
+  ids.reserve(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    world::SpawnParams p;
+    p.position = Vec3(float(i % 100) * 120.0f, float(i / 100) * 120.0f, 0.0f);
+    p.state = i % 2 ? "idle" : "patrol";
+    ids.push_back(*w.spawn("soldier", p));
+    if (tick_every > 0 && i % tick_every == 0) w.tick(dt);
+  }
+  return ids;
+}
+
 }  // namespace guff::bench

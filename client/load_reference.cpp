@@ -108,7 +108,13 @@ void ReferencePoses::measure(const std::unordered_map<uint32_t, ShownPose>& show
       ++into->unresolved;
       continue;
     }
-    pending_.push_back(Pending{id, pose.tick, std::max(display, pose.tick), pose.joints, into});
+    std::vector<Vec3> joints;
+    if (!spare_.empty()) {
+      joints.swap(spare_.back());
+      spare_.pop_back();
+    }
+    joints.assign(pose.joints.begin(), pose.joints.end());  // within the reused buffer's capacity
+    pending_.push_back(Pending{id, pose.tick, std::max(display, pose.tick), std::move(joints), into});
   }
   resolve_locked(false);
 }
@@ -126,6 +132,7 @@ void ReferencePoses::resolve_locked(bool final) {
       p.into->coding.push_back(largest_distance(p.joints, own->joints));
       p.into->lag.push_back(static_cast<double>(p.display_tick - p.shown_tick));
     }
+    if (spare_.size() < kPending) spare_.push_back(std::move(p.joints));
     pending_.pop_front();
   }
 }

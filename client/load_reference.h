@@ -99,6 +99,7 @@ class ReferencePoses {
   std::unordered_map<uint32_t, std::deque<Pose>> history_;  // oldest first
   uint64_t newest_ = 0;                                     // the newest tick received
   std::deque<Pending> pending_;                             // in display-tick order (nearly)
+  std::vector<std::vector<Vec3>> spare_;  // measured pendings' joint buffers, reused (no allocation once warm)
 };
 
 }  // namespace guff::cli

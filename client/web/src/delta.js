@@ -7,6 +7,24 @@ import {
   readJointsRecordHeader,
 } from './wire.js';
 
+// The ring both histories keep their frames in (C++ FrameRing, core/wire/include/guff/wire/frame_ring.h):
+// entries { tick, serial, characters: Map(id -> { serial, ... }) } and one staged entry. Commits
+// the staged one (its characters not added this frame dropped) and returns the next staged index.
+function commitRing(entries, staged) {
+  const e = entries[staged];
+  for (const [id, c] of e.characters) if (c.serial !== e.serial) e.characters.delete(id);
+  // A frame of a tick already held replaces it (a stream's ticks only grow; a resolver used
+  // across streams without reset() would otherwise find either).
+  for (let i = 0; i < entries.length; ++i) if (i !== staged && entries[i].tick === e.tick) entries[i].tick = 0;
+  // The oldest committed entry (the smallest tick; an empty one first) is staged next.
+  let oldest = staged === 0 ? 1 : 0;
+  for (let i = 0; i < entries.length; ++i) {
+    if (i !== staged && entries[i].tick < entries[oldest].tick) oldest = i;
+  }
+  entries[oldest].tick = 0; // never found while staged
+  return oldest;
+}
+
 // The codes of the last `frames` frames that held delta records, by tick and character id: the
 // receiver's side of C++ JointsHistory (core/wire/include/guff/wire/joints_history.h). A frame is
 // staged (beginFrame, add) while its records decode against the committed entries, then commit()
@@ -60,18 +78,7 @@ export class JointsHistory {
     return true;
   }
   commit() {
-    const e = this.entries[this.staged];
-    for (const [id, c] of e.characters) if (c.serial !== e.serial) e.characters.delete(id);
-    // A frame of a tick already held replaces it (a stream's ticks only grow; a resolver used
-    // across streams without reset() would otherwise find either).
-    for (let i = 0; i < this.entries.length; ++i) if (i !== this.staged && this.entries[i].tick === e.tick) this.entries[i].tick = 0;
-    // The oldest committed entry (the smallest tick; an empty one first) is staged next.
-    let oldest = this.staged === 0 ? 1 : 0;
-    for (let i = 0; i < this.entries.length; ++i) {
-      if (i !== this.staged && this.entries[i].tick < this.entries[oldest].tick) oldest = i;
-    }
-    this.staged = oldest;
-    this.entries[oldest].tick = 0; // never found while staged
+    this.staged = commitRing(this.entries, this.staged);
   }
   clear() {
     for (const e of this.entries) e.tick = 0;
@@ -118,15 +125,7 @@ export class HeaderHistory {
     b.serial = this.entries[this.staged].serial;
   }
   commit() {
-    const e = this.entries[this.staged];
-    for (const [id, b] of e.characters) if (b.serial !== e.serial) e.characters.delete(id);
-    for (let i = 0; i < this.entries.length; ++i) if (i !== this.staged && this.entries[i].tick === e.tick) this.entries[i].tick = 0;
-    let oldest = this.staged === 0 ? 1 : 0;
-    for (let i = 0; i < this.entries.length; ++i) {
-      if (i !== this.staged && this.entries[i].tick < this.entries[oldest].tick) oldest = i;
-    }
-    this.staged = oldest;
-    this.entries[oldest].tick = 0;
+    this.staged = commitRing(this.entries, this.staged);
   }
   clear() {
     for (const e of this.entries) e.tick = 0;
