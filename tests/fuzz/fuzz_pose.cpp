@@ -3,7 +3,9 @@
 // decoder, the rest is the payload; the joint or vertex count is the one the payload's size or
 // header implies (as a client would take it from ListTypes), or one off it. Never a crash or an
 // out-of-bounds read; the float formats, which carry values as they are, re-encode to the same
-// bytes; a quantized pose that decodes re-encodes and decodes again.
+// bytes; a quantized pose that decodes re-encodes and decodes again. Selector 0x83 set (low bits 3
+// and bit 7) picks the compact header decoder (guff/wire/header_codec.h) instead: whatever decodes
+// re-encodes to exactly the same bytes (one encoding per header and reference).
 
 #include <algorithm>
 #include <cstddef>
@@ -12,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "guff/wire/header_codec.h"
 #include "guff/wire/pose_codec.h"
 
 namespace {
@@ -31,6 +34,28 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const uint8_t select = data[0];
   const std::string_view in(reinterpret_cast<const char*>(data + 1), size - 1);
   const uint8_t nudge = static_cast<uint8_t>(select >> 2);
+  if ((select & 0x83) == 0x83) {  // a compact header, against a baseline with rates
+    guff::net::HeaderBaseline base;
+    for (int i = 0; i < guff::net::kHeaderWide; ++i) {
+      base.value.wide[i] = 0x405e000000000000ull + static_cast<uint64_t>(i);
+      base.wide_rate[i] = (int64_t{1} << 45) - i;
+    }
+    for (int i = 0; i < guff::net::kHeaderNarrow; ++i) {
+      base.value.narrow[i] = 0x439b2000u + static_cast<uint32_t>(i);
+      base.narrow_rate[i] = 20480 - i;
+    }
+    for (int i = 0; i < guff::net::kHeaderIndices; ++i) base.value.index[i] = static_cast<uint32_t>(i);
+    guff::net::HeaderBaseline out;
+    if (guff::net::decode_header(in, &base, out) == guff::net::HeaderDecode::kOk) {
+      uint32_t ticks = 0;
+      if (!guff::net::read_header_ticks(in, ticks)) __builtin_trap();
+      std::string again;
+      guff::net::HeaderBaseline next;
+      guff::net::encode_header(out.value, &base, ticks, again, next);
+      if (again != in) __builtin_trap();
+    }
+    return 0;
+  }
   switch (select & 3) {
     case 0: {  // POSE_LOCAL_F32 / POSE_MODEL_F32
       std::vector<guff::Transform> out(count_of(static_cast<int>(in.size() / 28), nudge));
